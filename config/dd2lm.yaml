@@ -1,0 +1,51 @@
+# The DD2lm experimental arm (Vink 1993): every node reads this file.
+# SI units throughout: m, kg, N·m, A, V, Ω, H, rad, s.
+# Joint 2's angle is relative to link 1. Sources: chapter 3, appendix A,
+# otwolm_mpa.m (appendix E) and table 4.4.
+/**:
+  ros__parameters:
+    arm:
+      l1: 0.34          # link 1 length [m]
+      l2: 0.355         # link 2 length [m]
+      m1: 0.360         # link 1 mass, uniform rod [kg]
+      m2: 0.33          # link 2 mass, uniform rod [kg]
+      mm: 0.56          # second motor mass, point mass at the end of link 1 [kg]
+      jr1: 1.34e-4      # motor 1 rotor inertia, S19-1B/T [kg·m²] (appendix A)
+      jr2: 3.3e-6       # motor 2 rotor inertia, S372-1A/T [kg·m²] (appendix A)
+      rotor_inertia: false  # add jr1/jr2 to the links; the thesis neglects them (§2.4.2)
+    motor:
+      k2_1: 0.23        # motor 1 torque constant = back-emf constant [N·m/A = V·s/rad]
+      k2_2: 0.044       # motor 2 torque constant [N·m/A]
+      ra_1: 3.4         # motor 1 armature resistance [Ω] (otwolm_mpa.m; appendix A quotes 3.8)
+      ra_2: 5.0         # motor 2 armature resistance [Ω] (otwolm_mpa.m; appendix A quotes 3.5)
+      la_1: 4.0e-3      # motor 1 armature inductance [H] (appendix A)
+      la_2: 1.3e-3      # motor 2 armature inductance [H] (appendix A)
+      inductance: false # model the armature inductance as an electrical state
+    friction:
+      b1: 0.03          # joint 1 viscous friction, linear model [N·m·s/rad] (otwolm_mpa.m)
+      b2: 0.01          # joint 2 viscous friction, linear model [N·m·s/rad] (otwolm_mpa.m)
+      B_1: 0.005        # joint 1 viscous slope, stiction model [N·m·s/rad] (table 4.4)
+      f1_1: 0.04        # joint 1 Coulomb level for ω > 0 [N·m] (table 4.4)
+      f2_1: 0.055       # joint 1 Coulomb level for ω < 0 [N·m] (table 4.4)
+      B_2: 0.0          # joint 2 viscous slope, stiction model [N·m·s/rad] (table 4.4)
+      f1_2: 0.015       # joint 2 Coulomb level for ω > 0 [N·m] (table 4.4)
+      f2_2: 0.015       # joint 2 Coulomb level for ω < 0 [N·m] (table 4.4)
+    amplifier:
+      v_max: 24.0       # EM100B output voltage limit ±v_max [V]
+      i_cont: 2.0       # continuous current limit [A]
+      i_peak: 10.0      # peak current limit [A]
+      t_peak: 0.5       # time the peak current may be held before falling back to i_cont [s]
+      gain: 2.4         # amplifier voltage gain: motor volts per DAC volt [V/V]
+    sensors:
+      pot_gain_1: 2.618         # potentiometer 1 [rad/V] (table 3.1)
+      pot_gain_2: 2.618         # potentiometer 2 [rad/V] (table 3.1)
+      tach_gain_1: 0.1337       # tachometer 1 [V/(rad/s)] (table 3.1)
+      tach_gain_2: 0.0286       # tachometer 2 [V/(rad/s)] (table 3.1)
+      tach_ripple_1: 0.02       # tachometer 1 ripple, fraction peak-to-peak at 500 rpm (appendix A)
+      tach_ripple_2: 0.05       # tachometer 2 ripple, fraction peak-to-peak at 500 rpm (appendix A)
+    daq:
+      adc_range_1: 10.0  # motor 1 ADC input range ±[V] (table 3.1)
+      adc_range_2: 2.5   # motor 2 ADC input range ±[V] (table 3.1)
+      adc_bits: 12       # ADC resolution [bit]
+      dac_range: 10.0    # DAC output range ±[V]
+      dac_bits: 12       # DAC resolution [bit]

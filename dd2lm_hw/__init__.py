@@ -1,0 +1,1 @@
+"""dd2lm_hw: the hardware interface over a DAQ backend or the simulated arm."""

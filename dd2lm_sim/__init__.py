@@ -1,0 +1,1 @@
+"""dd2lm_sim: the arm's parameters, its models (rigid body, bond graph) and the simulated arm."""

@@ -1,0 +1,62 @@
+"""Joint-space model of the whole arm: rigid body + d.c. motors + friction.
+
+The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
+``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
+:data:`BACKENDS` maps backend names to factories; ``pinocchio`` is always
+available.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .friction import check_model, friction_torque
+from .motor import torque_from_voltage, voltage_from_torque
+from .params import Params
+
+
+def _pinocchio(params: Params):
+    from .rigid_body import PinocchioArm
+    return PinocchioArm(params)
+
+
+BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio}
+
+
+def rigid_backend(name: str, params: Params):
+    """Instantiate the rigid-body backend called ``name``."""
+    try:
+        factory = BACKENDS[name]
+    except KeyError:
+        raise ValueError(f"unknown dynamics backend '{name}'; choose one of "
+                         f"{', '.join(sorted(BACKENDS))}") from None
+    return factory(params)
+
+
+class ArmModel:
+    """Inverse and forward dynamics of the arm with motors (eq 6.34–6.36)."""
+
+    def __init__(self, params: Params, backend: str = "pinocchio", friction: str = "viscous"):
+        self.params = params
+        self.friction = check_model(friction)
+        self.rigid = rigid_backend(backend, params)
+        self.k2 = np.asarray(params.motor.k2)
+        self.ra = np.asarray(params.motor.ra)
+
+    def inverse_torque(self, q, v, a) -> np.ndarray:
+        """Motor torques [N·m] that give accelerations a, friction included."""
+        return self.rigid.inverse(q, v, a) + friction_torque(self.friction, v, self.params)
+
+    def inverse_voltage(self, q, v, a) -> np.ndarray:
+        """Motor voltages [V] that give accelerations a (eq 6.36)."""
+        return voltage_from_torque(self.inverse_torque(q, v, a), v, self.k2, self.ra)
+
+    def forward_from_torque(self, q, v, tau) -> np.ndarray:
+        """Accelerations [rad/s²] for motor torques tau [N·m], friction included."""
+        return self.rigid.forward(q, v, np.asarray(tau, float)
+                                  - friction_torque(self.friction, v, self.params))
+
+    def forward_from_voltage(self, q, v, u) -> np.ndarray:
+        """Accelerations [rad/s²] for motor voltages u [V]."""
+        return self.forward_from_torque(q, v, torque_from_voltage(u, v, self.k2, self.ra))

@@ -1,0 +1,340 @@
+"""Typed loader for the arm's parameters (`config/dd2lm.yaml`).
+
+Every module and node reads the arm through :func:`load_params`. Each value is
+checked for type and physical range; an error names the key, the value and
+the allowed range. Overrides (``b1=0`` or ``friction.b1=0``) apply on top of
+the file.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+DEFAULT_PARAMS_FILE = Path(__file__).resolve().parent.parent / "config" / "dd2lm.yaml"
+
+
+class ParamError(ValueError):
+    """A parameter is missing, mistyped or outside its physical range."""
+
+
+def _q(unit: str, doc: str, lo: float | None = None, hi: float | None = None,
+       lo_open: bool = False, kind: type = float) -> Any:
+    """Declare a quantity with its unit, meaning and allowed range."""
+    return field(metadata={"unit": unit, "doc": doc, "lo": lo, "hi": hi,
+                           "lo_open": lo_open, "kind": kind})
+
+
+def _positive(unit: str, doc: str, hi: float | None = None) -> Any:
+    return _q(unit, doc, lo=0.0, hi=hi, lo_open=True)
+
+
+def _nonneg(unit: str, doc: str, hi: float | None = None) -> Any:
+    return _q(unit, doc, lo=0.0, hi=hi)
+
+
+def _flag(doc: str) -> Any:
+    return _q("", doc, kind=bool)
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Geometry and mass of the links (uniform rods) and the second motor."""
+    l1: float = _positive("m", "link 1 length", 10.0)
+    l2: float = _positive("m", "link 2 length", 10.0)
+    m1: float = _positive("kg", "link 1 mass", 1000.0)
+    m2: float = _positive("kg", "link 2 mass", 1000.0)
+    mm: float = _nonneg("kg", "second motor mass at the end of link 1", 1000.0)
+    jr1: float = _nonneg("kg*m^2", "motor 1 rotor inertia", 10.0)
+    jr2: float = _nonneg("kg*m^2", "motor 2 rotor inertia", 10.0)
+    rotor_inertia: bool = _flag("add the rotor inertias to the links")
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """D.c. motor constants; k2 is both torque and back-emf constant in SI."""
+    k2_1: float = _positive("N*m/A", "motor 1 torque constant", 100.0)
+    k2_2: float = _positive("N*m/A", "motor 2 torque constant", 100.0)
+    ra_1: float = _positive("ohm", "motor 1 armature resistance", 1e4)
+    ra_2: float = _positive("ohm", "motor 2 armature resistance", 1e4)
+    la_1: float = _positive("H", "motor 1 armature inductance", 10.0)
+    la_2: float = _positive("H", "motor 2 armature inductance", 10.0)
+    inductance: bool = _flag("model armature inductance as a state")
+
+    @property
+    def k2(self) -> tuple[float, float]:
+        return (self.k2_1, self.k2_2)
+
+    @property
+    def ra(self) -> tuple[float, float]:
+        return (self.ra_1, self.ra_2)
+
+    @property
+    def la(self) -> tuple[float, float]:
+        return (self.la_1, self.la_2)
+
+
+@dataclass(frozen=True)
+class FrictionParams:
+    """Joint friction: linear viscous b, and the stiction model of eq 4.3."""
+    b1: float = _nonneg("N*m*s/rad", "joint 1 viscous friction (linear model)", 100.0)
+    b2: float = _nonneg("N*m*s/rad", "joint 2 viscous friction (linear model)", 100.0)
+    B_1: float = _nonneg("N*m*s/rad", "joint 1 viscous slope (stiction model)", 100.0)
+    f1_1: float = _nonneg("N*m", "joint 1 Coulomb level for w > 0", 100.0)
+    f2_1: float = _nonneg("N*m", "joint 1 Coulomb level for w < 0", 100.0)
+    B_2: float = _nonneg("N*m*s/rad", "joint 2 viscous slope (stiction model)", 100.0)
+    f1_2: float = _nonneg("N*m", "joint 2 Coulomb level for w > 0", 100.0)
+    f2_2: float = _nonneg("N*m", "joint 2 Coulomb level for w < 0", 100.0)
+
+    @property
+    def b(self) -> tuple[float, float]:
+        return (self.b1, self.b2)
+
+    @property
+    def B(self) -> tuple[float, float]:
+        return (self.B_1, self.B_2)
+
+    @property
+    def f1(self) -> tuple[float, float]:
+        return (self.f1_1, self.f1_2)
+
+    @property
+    def f2(self) -> tuple[float, float]:
+        return (self.f2_1, self.f2_2)
+
+
+@dataclass(frozen=True)
+class AmplifierParams:
+    """EM100B servo amplifier in constant-voltage-gain mode."""
+    v_max: float = _positive("V", "output voltage limit (symmetric)", 1000.0)
+    i_cont: float = _positive("A", "continuous current limit", 1000.0)
+    i_peak: float = _positive("A", "peak current limit", 1000.0)
+    t_peak: float = _nonneg("s", "time the peak current may be held", 1000.0)
+    gain: float = _positive("V/V", "motor volts per DAC volt", 1000.0)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Potentiometer and tachometer calibration (table 3.1) and ripple (appendix A)."""
+    pot_gain_1: float = _positive("rad/V", "potentiometer 1 gain", 1e3)
+    pot_gain_2: float = _positive("rad/V", "potentiometer 2 gain", 1e3)
+    tach_gain_1: float = _positive("V/(rad/s)", "tachometer 1 gain", 1e3)
+    tach_gain_2: float = _positive("V/(rad/s)", "tachometer 2 gain", 1e3)
+    tach_ripple_1: float = _nonneg("1", "tachometer 1 ripple (pk-pk fraction at 500 rpm)", 1.0)
+    tach_ripple_2: float = _nonneg("1", "tachometer 2 ripple (pk-pk fraction at 500 rpm)", 1.0)
+
+    @property
+    def pot_gain(self) -> tuple[float, float]:
+        return (self.pot_gain_1, self.pot_gain_2)
+
+    @property
+    def tach_gain(self) -> tuple[float, float]:
+        return (self.tach_gain_1, self.tach_gain_2)
+
+
+@dataclass(frozen=True)
+class DaqParams:
+    """Data-acquisition board ranges and resolutions (table 3.1)."""
+    adc_range_1: float = _positive("V", "motor 1 ADC input range (symmetric)", 100.0)
+    adc_range_2: float = _positive("V", "motor 2 ADC input range (symmetric)", 100.0)
+    adc_bits: int = _q("bit", "ADC resolution", lo=1, hi=32, kind=int)
+    dac_range: float = _positive("V", "DAC output range (symmetric)", 100.0)
+    dac_bits: int = _q("bit", "DAC resolution", lo=1, hi=32, kind=int)
+
+    @property
+    def adc_range(self) -> tuple[float, float]:
+        return (self.adc_range_1, self.adc_range_2)
+
+
+@dataclass(frozen=True)
+class Params:
+    """All of the arm's parameters, grouped as in `config/dd2lm.yaml`."""
+    arm: ArmParams
+    motor: MotorParams
+    friction: FrictionParams
+    amplifier: AmplifierParams
+    sensors: SensorParams
+    daq: DaqParams
+
+    def replace(self, **overrides: Any) -> "Params":
+        """Return a copy with overrides applied (keys as in :func:`apply_overrides`)."""
+        return apply_overrides(self, overrides)
+
+    def as_dict(self) -> dict[str, dict[str, Any]]:
+        return dataclasses.asdict(self)
+
+
+GROUPS: dict[str, type] = {f.name: f.type if isinstance(f.type, type) else
+                           globals()[f.type] for f in dataclasses.fields(Params)}
+
+
+def describe(group: str, key: str) -> str:
+    """Human-readable range of one parameter, e.g. '> 0 ohm'."""
+    meta = _field(group, key).metadata
+    if meta["kind"] is bool:
+        return "true or false"
+    parts = []
+    if meta["lo"] is not None:
+        parts.append(f"{'>' if meta['lo_open'] else '>='} {meta['lo']:g}")
+    if meta["hi"] is not None:
+        parts.append(f"<= {meta['hi']:g}")
+    return " and ".join(parts) + (f" {meta['unit']}" if meta["unit"] else "")
+
+
+def _field(group: str, key: str) -> dataclasses.Field:
+    for f in dataclasses.fields(GROUPS[group]):
+        if f.name == key:
+            return f
+    raise ParamError(f"unknown parameter {group}.{key}; known: "
+                     f"{', '.join(f.name for f in dataclasses.fields(GROUPS[group]))}")
+
+
+def _check(group: str, key: str, value: Any) -> Any:
+    meta = _field(group, key).metadata
+    name = f"{group}.{key}"
+    kind = meta["kind"]
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ParamError(f"{name} = {value!r} has the wrong type: must be true or false")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParamError(f"{name} = {value!r} has the wrong type: must be a number "
+                         f"{describe(group, key)} ({meta['doc']})")
+    if kind is int and float(value) != int(value):
+        raise ParamError(f"{name} = {value!r} must be an integer {describe(group, key)}")
+    value = kind(value)
+    lo, hi = meta["lo"], meta["hi"]
+    bad = (not math.isfinite(value)
+           or (lo is not None and (value <= lo if meta["lo_open"] else value < lo))
+           or (hi is not None and value > hi))
+    if bad:
+        raise ParamError(f"{name} = {value!r} is out of range: must be "
+                         f"{describe(group, key)} ({meta['doc']})")
+    return value
+
+
+def params_from_mapping(data: Mapping[str, Any], source: str = "parameters") -> Params:
+    """Build :class:`Params` from ``{group: {key: value}}``; every key is required."""
+    groups = {}
+    for group, cls in GROUPS.items():
+        raw = data.get(group)
+        if not isinstance(raw, Mapping):
+            raise ParamError(f"{source}: missing parameter group '{group}'")
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(raw) - known)
+        if unknown:
+            raise ParamError(f"{source}: unknown parameter {group}.{unknown[0]}; "
+                             f"known: {', '.join(sorted(known))}")
+        values = {}
+        for key in sorted(known):
+            if key not in raw:
+                raise ParamError(f"{source}: missing parameter {group}.{key} "
+                                 f"({describe(group, key)})")
+            values[key] = _check(group, key, raw[key])
+        groups[group] = cls(**values)
+    return Params(**groups)
+
+
+def ros_parameters(document: Any, source: str) -> dict[str, Any]:
+    """Merge the ``ros__parameters`` blocks of a ROS parameter file.
+
+    The wildcard block ``/**`` comes first, then node-specific blocks, so a
+    file may refine the arm for one node.
+    """
+    if not isinstance(document, Mapping):
+        raise ParamError(f"{source}: not a ROS parameter file (expected a mapping "
+                         "like '/**: {{ros__parameters: ...}}')")
+    merged: dict[str, Any] = {}
+    for node in sorted(document, key=lambda k: k != "/**"):
+        block = document[node]
+        if not isinstance(block, Mapping) or "ros__parameters" not in block:
+            raise ParamError(f"{source}: node entry '{node}' has no ros__parameters")
+        params = block["ros__parameters"]
+        if not isinstance(params, Mapping):
+            raise ParamError(f"{source}: {node}.ros__parameters must be a mapping")
+        _deep_merge(merged, params)
+    return merged
+
+
+def _deep_merge(into: dict[str, Any], new: Mapping[str, Any]) -> None:
+    for key, value in new.items():
+        if isinstance(value, Mapping) and isinstance(into.get(key), dict):
+            _deep_merge(into[key], value)
+        elif isinstance(value, Mapping):
+            into[key] = {}
+            _deep_merge(into[key], value)
+        else:
+            into[key] = value
+
+
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file; syntax errors name the file and line."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParamError(f"cannot read parameter file {path}: {exc.strerror}") from exc
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParamError(f"{path}: invalid YAML: {exc}") from exc
+
+
+def load_params(path: str | Path | None = None,
+                overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Params:
+    """Load and validate the arm's parameters from a ROS parameter file.
+
+    ``overrides`` is a mapping or ``KEY=VALUE`` strings (see
+    :func:`parse_overrides`); they are validated like the file.
+    """
+    path = Path(path) if path is not None else DEFAULT_PARAMS_FILE
+    params = params_from_mapping(ros_parameters(read_yaml(path), str(path)), str(path))
+    if overrides:
+        if not isinstance(overrides, Mapping):
+            overrides = parse_overrides(overrides)
+        params = apply_overrides(params, overrides)
+    return params
+
+
+def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
+    """Parse ``KEY=VALUE`` strings; VALUE is read as YAML (``0``, ``1e-3``, ``true``)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ParamError(f"override '{item}' must look like KEY=VALUE, e.g. b1=0")
+        try:
+            out[key.strip()] = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ParamError(f"override '{item}': cannot read value: {exc}") from exc
+    return out
+
+
+def resolve_key(key: str) -> tuple[str, str]:
+    """Map ``b1`` or ``friction.b1`` to ``('friction', 'b1')``."""
+    if "." in key:
+        group, _, leaf = key.partition(".")
+        if group not in GROUPS:
+            raise ParamError(f"unknown parameter group '{group}' in '{key}'; "
+                             f"known: {', '.join(GROUPS)}")
+        _field(group, leaf)
+        return group, leaf
+    hits = [g for g, cls in GROUPS.items()
+            if key in {f.name for f in dataclasses.fields(cls)}]
+    if not hits:
+        raise ParamError(f"unknown parameter '{key}'")
+    return hits[0], key
+
+
+def apply_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
+    """Return ``params`` with each override validated and applied."""
+    changes: dict[str, dict[str, Any]] = {}
+    for key, value in overrides.items():
+        group, leaf = resolve_key(key)
+        changes.setdefault(group, {})[leaf] = _check(group, leaf, value)
+    return dataclasses.replace(params, **{
+        g: dataclasses.replace(getattr(params, g), **c) for g, c in changes.items()})
