@@ -1,0 +1,177 @@
+"""Reading and writing the stack's rosbag2 bags (MCAP) with the ``rosbags`` library.
+
+Offline simulations write the same topics and message types as the ROS 2
+stack records, so every tool that reads a bag (identification, validation,
+replay, report) takes either. Times are seconds from the bag's first sample.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+NAMESPACE = "/dd2lm"
+JOINT_NAMES = ("joint1", "joint2")
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
+ARRAY = "std_msgs/msg/Float64MultiArray"
+STRING = "std_msgs/msg/String"
+
+#: The stack's topics (relative to the namespace) and their message types.
+TOPICS = {
+    "joint_states": JOINT_STATE,
+    "observed_joint_states": JOINT_STATE,
+    "reference": TRAJECTORY,
+    "voltage_command": ARRAY,
+    "applied_voltage": ARRAY,
+    "config": STRING,
+}
+
+
+class BagError(ValueError):
+    """A bag is missing, unreadable or lacks a topic a tool needs."""
+
+
+def topic_name(name: str, namespace: str = NAMESPACE) -> str:
+    return name if name.startswith("/") else f"{namespace}/{name}"
+
+
+def _stamp(t: float):
+    Time = TYPESTORE.types["builtin_interfaces/msg/Time"]
+    sec = int(np.floor(t))
+    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+def _header(t: float, frame: str = ""):
+    return TYPESTORE.types["std_msgs/msg/Header"](stamp=_stamp(t), frame_id=frame)
+
+
+def joint_state_msg(t: float, q: Sequence[float], v: Sequence[float]):
+    """sensor_msgs/JointState for joints 1-2: positions [rad], velocities [rad/s]."""
+    return TYPESTORE.types[JOINT_STATE](
+        header=_header(t), name=list(JOINT_NAMES), position=np.asarray(q, dtype=np.float64),
+        velocity=np.asarray(v, dtype=np.float64), effort=np.zeros(0, dtype=np.float64))
+
+
+def reference_msg(t: float, q, v, a):
+    """trajectory_msgs/JointTrajectory holding one point (θd, θ̇d, θ̈d)."""
+    types = TYPESTORE.types
+    point = types["trajectory_msgs/msg/JointTrajectoryPoint"](
+        positions=np.asarray(q, np.float64), velocities=np.asarray(v, np.float64),
+        accelerations=np.asarray(a, np.float64), effort=np.zeros(0, np.float64),
+        time_from_start=types["builtin_interfaces/msg/Duration"](sec=0, nanosec=0))
+    return types[TRAJECTORY](header=_header(t), joint_names=list(JOINT_NAMES), points=[point])
+
+
+def array_msg(values: Sequence[float]):
+    """std_msgs/Float64MultiArray with an empty layout."""
+    types = TYPESTORE.types
+    layout = types["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
+    return types[ARRAY](layout=layout, data=np.asarray(values, dtype=np.float64))
+
+
+def string_msg(text: str):
+    return TYPESTORE.types[STRING](data=text)
+
+
+class BagWriter:
+    """Write stack topics to a new MCAP bag; use as a context manager."""
+
+    def __init__(self, path: str | Path, namespace: str = NAMESPACE):
+        self.path = Path(path)
+        self.namespace = namespace
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._connections: dict[str, object] = {}
+
+    def __enter__(self) -> "BagWriter":
+        self._writer.open()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._writer.close()
+
+    def _connection(self, name: str, msgtype: str | None):
+        topic = topic_name(name, self.namespace)
+        conn = self._connections.get(topic)
+        if conn is None:
+            msgtype = msgtype or TOPICS[name.rsplit("/", 1)[-1]]
+            conn = self._writer.add_connection(topic, msgtype, typestore=TYPESTORE)
+            self._connections[topic] = conn
+        return conn
+
+    def write(self, name: str, t: float, msg, msgtype: str | None = None) -> None:
+        """Write ``msg`` on topic ``name`` at time ``t`` [s]."""
+        conn = self._connection(name, msgtype)
+        self._writer.write(conn, int(round(t * 1e9)), TYPESTORE.serialize_cdr(msg, conn.msgtype))
+
+    def write_raw(self, name: str, t: float, msgtype: str, data: bytes) -> None:
+        """Write already CDR-serialised bytes (e.g. from a raw rclpy subscription)."""
+        self._writer.write(self._connection(name, msgtype), int(round(t * 1e9)), data)
+
+
+@dataclass
+class Series:
+    """One topic as arrays: receive times ``t`` [s], header stamps, and values (N, k)."""
+    t: np.ndarray
+    stamp: np.ndarray
+    values: dict[str, np.ndarray]
+
+
+def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
+    if msgtype == JOINT_STATE:
+        return {"position": np.asarray(msg.position, float), "velocity": np.asarray(msg.velocity, float)}
+    if msgtype == TRAJECTORY:
+        p = msg.points[0]
+        return {"position": np.asarray(p.positions, float), "velocity": np.asarray(p.velocities, float),
+                "acceleration": np.asarray(p.accelerations, float)}
+    if msgtype == ARRAY:
+        return {"data": np.asarray(msg.data, float)}
+    raise BagError(f"unsupported message type {msgtype}")
+
+
+def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPACE) -> dict[str, Series]:
+    """Read numeric topics of a bag into :class:`Series`, keyed by the names given.
+
+    A missing bag or topic raises :class:`BagError` naming it and the topics
+    the bag does have. Times are relative to the earliest message in the bag.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f"bag {path} does not exist")
+    names = list(names)
+    wanted = {topic_name(n, namespace): n for n in names}
+    try:
+        reader = AnyReader([path], default_typestore=TYPESTORE)
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for unreadable bags
+        raise BagError(f"cannot read bag {path}: {exc}") from exc
+    try:
+        present = {c.topic for c in reader.connections}
+        for topic, name in wanted.items():
+            if topic not in present:
+                raise BagError(f"bag {path} has no topic {topic} (needed for '{name}'); "
+                               f"it has: {', '.join(sorted(present)) or 'no topics'}")
+        t0 = reader.start_time
+        rows: dict[str, list] = {n: [] for n in names}
+        conns = [c for c in reader.connections if c.topic in wanted]
+        for conn, ts, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 if hasattr(msg, "header") else ts * 1e-9
+            rows[wanted[conn.topic]].append(((ts - t0) * 1e-9, stamp, _values(conn.msgtype, msg)))
+    finally:
+        reader.close()
+    out = {}
+    for name, items in rows.items():
+        if not items:
+            raise BagError(f"bag {path}: topic {topic_name(name, namespace)} has no messages")
+        keys = items[0][2].keys()
+        out[name] = Series(t=np.array([i[0] for i in items]), stamp=np.array([i[1] for i in items]),
+                           values={k: np.array([i[2][k] for i in items]) for k in keys})
+    return out
