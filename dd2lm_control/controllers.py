@@ -1,0 +1,217 @@
+"""Joint-space controllers of chapters 1, 5 and 6 behind one interface.
+
+Every controller has ``reset()`` and ``update(t, state, ref) -> volts``: t [s],
+``state`` a measured or observed :class:`~dd2lm_control.signals.JointState`,
+``ref`` a :class:`~dd2lm_control.signals.Reference`; the result is the two
+armature voltages [V], clamped to the amplifier's ±v_max. The same object
+runs in the offline simulation loop and inside the ROS node.
+
+- ``independent_joint``: V = kp(θd − θ) − kv·θ̇ (eq 1.3 / 5.27), volts.
+- ``pd_velocity_ff``: V = kp(θd − θ) + kv(θ̇d − θ̇) (eq 1.4; the thesis
+  prints the velocity term with a minus sign, a typo: it must damp the error).
+- ``feedforward``: V = R̂⁻¹_V(θd, θ̇d, θ̈d) + kp(θd − θ) + kv(θ̇d − θ̇) (eq 1.10;
+  the inverse model in volts by eq 6.36, feedback in volts as for the PD
+  controllers, i.e. torque gains scaled by ra/k2).
+- ``computed_torque``: θ̈* = θ̈d + kv(θ̇d − θ̇) + kp(θd − θ) (eq 6.4), τ =
+  R̂⁻¹(θ, θ̇, θ̈*) (eq 6.3), V = ra/k2·τ + k2·θ̇ (eq 6.36); kp [1/s²], kv [1/s].
+
+The inverse model is :class:`dd2lm_sim.arm_model.ArmModel` with a switchable
+rigid-body backend (``pinocchio`` or ``bondgraph``).
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Mapping
+
+import numpy as np
+
+from . import gains as G
+from .signals import JointState, Reference
+
+
+def clamp(u: np.ndarray, v_max: float) -> np.ndarray:
+    """Limit voltages to ±v_max [V] in place and return them."""
+    return np.clip(u, -v_max, v_max, out=u)
+
+
+class Controller:
+    """Base: gains kp, kv as (joint1, joint2), the ±v_max clamp, ``last`` output."""
+
+    name = "controller"
+    defaults: Mapping[str, tuple[float, float]] = {}
+
+    def __init__(self, params, backend: str = "pinocchio", kp=None, kv=None,
+                 v_max: float | None = None):
+        self.params = params
+        self.backend = backend
+        self.kp = G.pair("kp", self.defaults["kp"] if kp is None else kp)
+        self.kv = G.pair("kv", self.defaults["kv"] if kv is None else kv)
+        self.v_max = float(params.amplifier.v_max if v_max is None else v_max)
+        if not (math.isfinite(self.v_max) and self.v_max > 0):
+            raise ValueError(f"v_max = {v_max} must be a finite voltage > 0 V")
+        self.last = np.zeros(2)
+
+    def reset(self) -> None:
+        self.last = np.zeros(2)
+
+    def law(self, t: float, state: JointState, ref: Reference) -> np.ndarray:
+        raise NotImplementedError
+
+    def update(self, t: float, state: JointState, ref: Reference) -> np.ndarray:
+        """Armature voltages [V] for this sample, clamped to ±v_max."""
+        self.last = clamp(self.law(t, state, ref), self.v_max)
+        return self.last
+
+    def describe(self) -> dict:
+        return {"controller": self.name, "kp": list(self.kp), "kv": list(self.kv),
+                "backend": self.backend, "v_max": self.v_max}
+
+
+class IndependentJoint(Controller):
+    """PD on each joint without velocity reference (eq 1.3, 5.27); gains of table 5.1."""
+
+    name = "independent_joint"
+    defaults = G.TABLE_5_1
+
+    def law(self, t, state, ref):
+        q, v, qd = state.q, state.v, ref.q
+        kp, kv = self.kp, self.kv
+        return np.array((kp[0] * (qd[0] - q[0]) - kv[0] * v[0],
+                         kp[1] * (qd[1] - q[1]) - kv[1] * v[1]))
+
+
+class PDVelocityFeedForward(Controller):
+    """PD with the velocity reference (eq 1.4); independent-joint gains of table 6.1."""
+
+    name = "pd_velocity_ff"
+    defaults = G.TABLE_6_1_INDEPENDENT
+
+    def law(self, t, state, ref):
+        q, v, qd, vd = state.q, state.v, ref.q, ref.v
+        kp, kv = self.kp, self.kv
+        return np.array((kp[0] * (qd[0] - q[0]) + kv[0] * (vd[0] - v[0]),
+                         kp[1] * (qd[1] - q[1]) + kv[1] * (vd[1] - v[1])))
+
+
+class _ModelBased(Controller):
+    """A controller that runs the inverse model (eq 6.34-6.36)."""
+
+    def __init__(self, params, backend: str = "pinocchio", kp=None, kv=None,
+                 v_max: float | None = None, friction: str = "viscous"):
+        from dd2lm_sim.arm_model import ArmModel
+
+        super().__init__(params, backend, kp, kv, v_max)
+        self.model = ArmModel(params, backend, friction)
+        self.friction = friction
+
+    def describe(self) -> dict:
+        return {**super().describe(), "friction": self.friction}
+
+
+class FeedForward(_ModelBased):
+    """Inverse model along the trajectory plus PD feedback in volts (eq 1.10)."""
+
+    name = "feedforward"
+    defaults = G.TABLE_6_1_INDEPENDENT
+
+    def law(self, t, state, ref):
+        u = self.model.inverse_voltage(ref.q, ref.v, ref.a)
+        q, v = state.q, state.v
+        kp, kv = self.kp, self.kv
+        u[0] += kp[0] * (ref.q[0] - q[0]) + kv[0] * (ref.v[0] - v[0])
+        u[1] += kp[1] * (ref.q[1] - q[1]) + kv[1] * (ref.v[1] - v[1])
+        return u
+
+
+class ComputedTorque(_ModelBased):
+    """Computed torque (eq 6.2-6.4), volts by eq 6.36; default kp = 25, kv = 10 (§6.4.2)."""
+
+    name = "computed_torque"
+    defaults = G.SIMULATED_COMPUTED_TORQUE
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._a = np.zeros(2)
+
+    def law(self, t, state, ref):
+        q, v = state.q, state.v
+        kp, kv, a = self.kp, self.kv, self._a
+        a[0] = ref.a[0] + kv[0] * (ref.v[0] - v[0]) + kp[0] * (ref.q[0] - q[0])
+        a[1] = ref.a[1] + kv[1] * (ref.v[1] - v[1]) + kp[1] * (ref.q[1] - q[1])
+        return self.model.inverse_voltage(q, v, a)
+
+
+#: name -> (one-line description, class)
+CONTROLLERS: dict[str, tuple[str, Callable[..., Controller]]] = {
+    "independent_joint": ("PD, V = kp·e − kv·θ̇ (eq 1.3, 5.27; table 5.1)", IndependentJoint),
+    "pd_velocity_ff": ("PD with velocity feed-forward (eq 1.4; table 6.1)", PDVelocityFeedForward),
+    "feedforward": ("inverse model on the trajectory + PD (eq 1.10)", FeedForward),
+    "computed_torque": ("computed torque (eq 6.2-6.4, 6.36)", ComputedTorque),
+}
+
+
+def make_controller(name: str, params, backend: str = "pinocchio", **gains) -> Controller:
+    """Build the controller called ``name`` (see :data:`CONTROLLERS`).
+
+    ``gains`` are ``kp``, ``kv`` (one number or a joint pair), ``v_max`` [V]
+    and, for the model-based ones, ``friction`` (none, viscous, stiction).
+    """
+    try:
+        cls = CONTROLLERS[name][1]
+    except KeyError:
+        raise ValueError(f"unknown controller '{name}'; choose one of {', '.join(CONTROLLERS)}") from None
+    return cls(params, backend, **gains)
+
+
+class BumplessSwitch:
+    """Runs one of several controllers and changes law without a voltage step.
+
+    At a switch the difference between the old law's last output and the new
+    law's first output is held as an offset that decays with time constant
+    ``blend`` [s], so the applied voltage is continuous across the switch.
+    """
+
+    def __init__(self, controllers: Mapping[str, Controller], active: str, blend: float = 0.2):
+        if active not in controllers:
+            raise ValueError(f"active controller '{active}' is not one of {', '.join(controllers)}")
+        if not (math.isfinite(blend) and blend > 0):
+            raise ValueError(f"blend = {blend} must be a time constant > 0 s")
+        self.controllers = dict(controllers)
+        self.active = active
+        self.blend = float(blend)
+        self.last = np.zeros(2)
+        self._offset = np.zeros(2)
+        self._t_switch = 0.0
+        self._pending = False
+
+    @property
+    def v_max(self) -> float:
+        return self.controllers[self.active].v_max
+
+    def reset(self) -> None:
+        for c in self.controllers.values():
+            c.reset()
+        self.last = np.zeros(2)
+        self._offset[:] = 0.0
+        self._pending = False
+
+    def switch(self, name: str) -> None:
+        """Change to controller ``name`` from the next update on."""
+        if name not in self.controllers:
+            raise ValueError(f"unknown controller '{name}'; choose one of {', '.join(self.controllers)}")
+        if name != self.active:
+            self.controllers[name].reset()
+            self.active = name
+            self._pending = True
+
+    def update(self, t: float, state: JointState, ref: Reference) -> np.ndarray:
+        u = self.controllers[self.active].law(t, state, ref)
+        if self._pending:
+            self._offset = self.last - u
+            self._t_switch = t
+            self._pending = False
+        decay = math.exp(-(t - self._t_switch) / self.blend)
+        if decay > 1e-9:
+            u += self._offset * decay
+        self.last = clamp(u, self.v_max)
+        return self.last

@@ -1,0 +1,113 @@
+"""One closed-loop run: profile → controller → arm, with an optional observer.
+
+Each sample k at t = k·dt: read the measurements y_k, take the observer's
+estimate x̂_k, compute the voltages from the feedback state, apply them for
+dt, then advance the observer with (y_k, applied volts). The feedback state
+is the ``true`` arm state, the ``measured`` one, or ``observed`` (measured
+positions, observed velocities, as in §5.4.1).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..signals import JointState
+from .arms import ArmSpec, build_arm
+
+FEEDBACK = ("true", "measured", "observed")
+
+
+@dataclass
+class RunSpec:
+    """Everything one run needs. Angles [rad], velocities [rad/s], times [s]."""
+    label: str
+    profile: object
+    controller: object
+    feedback: str = "measured"
+    arm: ArmSpec = field(default_factory=ArmSpec)
+    observer: dict | None = None  # Observer keyword arguments
+    q0: tuple[float, float] = (0.0, 0.0)
+    v0: tuple[float, float] = (0.0, 0.0)
+    observer_q0: tuple[float, float] | None = None
+    observer_v0: tuple[float, float] | None = None
+    rate: float = 1000.0
+    duration: float | None = None
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.feedback not in FEEDBACK:
+            raise ValueError(f"feedback '{self.feedback}' is not one of {', '.join(FEEDBACK)}")
+        if self.feedback == "observed" and self.observer is None:
+            raise ValueError(f"run '{self.label}': observed feedback needs an observer")
+        if not (np.isfinite(self.rate) and self.rate > 0):
+            raise ValueError(f"rate = {self.rate} must be a sample rate > 0 Hz")
+
+
+@dataclass
+class RunResult:
+    """Time series of one run, shape (N,) or (N, 2)."""
+    spec: RunSpec
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_meas: np.ndarray
+    v_meas: np.ndarray
+    q_obs: np.ndarray | None
+    v_obs: np.ndarray | None
+    q_ref: np.ndarray
+    v_ref: np.ndarray
+    a_ref: np.ndarray
+    u_cmd: np.ndarray
+    u_applied: np.ndarray
+    v_max: float
+    observer_gain: object = None
+
+
+def run(spec: RunSpec, params, backend: str = "pinocchio") -> RunResult:
+    """Simulate ``spec`` and return its time series."""
+    from ..observer import Observer
+
+    dt = 1.0 / spec.rate
+    duration = spec.profile.duration if spec.duration is None else spec.duration
+    n = int(round(duration / dt)) + 1
+    arm = build_arm(spec.arm, params, backend, spec.seed)
+    observer = Observer(params, **spec.observer) if spec.observer is not None else None
+    controller = spec.controller
+    controller.reset()
+    arm.reset(spec.q0, spec.v0)
+    if observer is not None:
+        observer.reset(spec.q0 if spec.observer_q0 is None else spec.observer_q0,
+                       spec.v0 if spec.observer_v0 is None else spec.observer_v0)
+    rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua")}
+    t_axis = np.arange(n) * dt
+    try:
+        for k in range(n):
+            t = t_axis[k]
+            true = arm.true_state()
+            meas = arm.measure()
+            ref = spec.profile.sample(t)
+            if observer is not None:
+                est = observer.estimate()
+                rec["qo"][k], rec["vo"][k] = est.q, est.v
+            if spec.feedback == "true":
+                fb = true
+            elif spec.feedback == "measured":
+                fb = meas
+            else:
+                fb = JointState(meas.q, est.v)
+            u = controller.update(t, fb, ref)
+            applied = arm.step(dt, u)
+            if observer is not None:
+                observer.update(dt, meas, applied)
+            rec["q"][k], rec["v"][k] = true.q, true.v
+            rec["qm"][k], rec["vm"][k] = meas.q, meas.v
+            rec["qr"][k], rec["vr"][k], rec["ar"][k] = ref.q, ref.v, ref.a
+            rec["uc"][k], rec["ua"][k] = u, applied
+    finally:
+        arm.close()
+    has_obs = observer is not None
+    return RunResult(spec, t_axis, rec["q"], rec["v"], rec["qm"], rec["vm"],
+                     rec["qo"] if has_obs else None, rec["vo"] if has_obs else None,
+                     rec["qr"], rec["vr"], rec["ar"], rec["uc"], rec["ua"],
+                     float(controller.v_max), observer.gain if has_obs else None)
