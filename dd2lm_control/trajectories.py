@@ -142,12 +142,17 @@ def smooth_profile(amplitude: float = 1.0, ramp: float = 1.5, hold: float = 1.0)
     return JointProfile("smooth", [j1, j2])
 
 
-def demanding_profile(amplitude: float = 1.5, ramp: float = 0.6, hold: float = 0.3) -> JointProfile:
-    """A demanding profile like figure 6.17: larger, faster, overlapping moves of both links."""
+def demanding_profile(amplitude: float = 0.8, ramp: float = 1.1, hold: float = 0.2) -> JointProfile:
+    """A demanding profile like figure 6.17: back-to-back reversals of ±A on both links.
+
+    Spans of 2A with short holds, joint 2 in antiphase; the defaults need
+    about 17 V and 22 V through the inverse model, near the ±24 V limit, against
+    about 6 V for the smooth profile.
+    """
     ramp, hold = _positive("ramp", ramp), _positive("hold", hold)
     a = float(amplitude)
-    j1 = ramp_chain(0.0, [a, -a / 2, a / 2, -a, 0.0], ramp, hold, t_start=0.3)
-    j2 = ramp_chain(0.0, [-a, a / 2, -a / 3, a, 0.0], ramp, hold, t_start=0.3 + ramp / 2)
+    j1 = ramp_chain(0.0, [a, -a, a, -a, 0.0], ramp, hold, t_start=0.3)
+    j2 = ramp_chain(0.0, [-a, a, -a, a, 0.0], ramp, hold, t_start=0.3)
     return JointProfile("demanding", [j1, j2])
 
 
@@ -189,7 +194,7 @@ def identification_profile(step: float = 1.0, amplitude: float = 0.5, ramp: floa
 #: name -> (one-line description, builder(**options) -> JointProfile)
 PROFILES: dict[str, tuple[str, Callable[..., JointProfile]]] = {
     "smooth": ("fourth-order set points of chapter 5 tests 1-2 / §6.4.1", smooth_profile),
-    "demanding": ("larger, faster overlapping moves like figure 6.17", demanding_profile),
+    "demanding": ("back-to-back ±0.8 rad reversals near the amplifier limit (figure 6.17)", demanding_profile),
     "square": ("square-wave set points of chapter 5 tests 3-4", square_profile),
     "identification": ("step then slow ramps of figure 4.3 (one joint)", identification_profile),
 }
