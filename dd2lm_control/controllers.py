@@ -195,6 +195,10 @@ class BumplessSwitch:
         self._offset[:] = 0.0
         self._pending = False
 
+    def describe(self) -> dict:
+        return {"controller": "bumpless_switch", "active": self.active, "blend": self.blend,
+                "laws": {n: c.describe() for n, c in self.controllers.items()}}
+
     def switch(self, name: str) -> None:
         """Change to controller ``name`` from the next update on."""
         if name not in self.controllers:
