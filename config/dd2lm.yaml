@@ -43,9 +43,22 @@
       tach_gain_2: 0.0286       # tachometer 2 [V/(rad/s)] (table 3.1)
       tach_ripple_1: 0.02       # tachometer 1 ripple, fraction peak-to-peak at 500 rpm (appendix A)
       tach_ripple_2: 0.05       # tachometer 2 ripple, fraction peak-to-peak at 500 rpm (appendix A)
+      tach_segments_1: 13       # commutator segments = ripple cycles per shaft rev; not in the thesis (assumed, typical small tachogenerator)
+      tach_segments_2: 7        # as above for the smaller S372 tachometer (assumed)
+      tach_noise_1: 0.005       # tachometer 1 white noise std [V] = 0.037 rad/s, about one ADC step (assumed; figs 4.5, 4.6)
+      tach_noise_2: 0.010       # tachometer 2 white noise std [V] = 0.35 rad/s, ~8 ADC steps: "far noisier" (assumed; figs 4.10, 4.12)
+      pot_noise_1: 0.001        # potentiometer 1 white noise std [V] = 2.6 mrad, below one ADC step (assumed; zener-fed pots, §3.3)
+      pot_noise_2: 0.001        # potentiometer 2 white noise std [V] = 2.6 mrad (assumed)
+      vmon_divider_1: 0.4       # motor 1 voltage monitor divider [V/V]: ±24 V -> ±9.6 V in the ±10 V ADC (§3.5.1; ratio assumed)
+      vmon_divider_2: 0.1       # motor 2 voltage monitor divider [V/V]: ±24 V -> ±2.4 V in the ±2.5 V ADC (§3.5.1; ratio assumed)
     daq:
       adc_range_1: 10.0  # motor 1 ADC input range ±[V] (table 3.1)
       adc_range_2: 2.5   # motor 2 ADC input range ±[V] (table 3.1)
       adc_bits: 12       # ADC resolution [bit]
       dac_range: 10.0    # DAC output range ±[V]
       dac_bits: 12       # DAC resolution [bit]
+      aa_filter: false   # analogue anti-aliasing filters on pot and tach channels (appendix C; off in ch 5)
+      aa_order: 8        # eight-pole elliptic (appendix C)
+      aa_cutoff: 12.0    # pass-band edge [Hz] (appendix C, about a third of the 34 Hz sample rate)
+      aa_ripple: 0.5     # pass-band ripple [dB] (not in the thesis; assumed)
+      aa_attenuation: 60.0  # stop-band attenuation [dB] (not in the thesis; assumed)

@@ -3,7 +3,8 @@
 The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
 ``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
 :data:`BACKENDS` maps backend names to factories; ``pinocchio`` is always
-available.
+available, and ``closed_form`` (the hand derivation in plain scalar
+Python, :mod:`dd2lm_sim.closed_form`).
 """
 from __future__ import annotations
 
@@ -21,7 +22,13 @@ def _pinocchio(params: Params):
     return PinocchioArm(params)
 
 
+def _closed_form(params: Params):
+    from .closed_form import ClosedFormArm
+    return ClosedFormArm(params)
+
+
 BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio}
+BACKENDS["closed_form"] = _closed_form
 
 
 def rigid_backend(name: str, params: Params):

@@ -7,6 +7,8 @@ break-away is the simulator's job.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .params import Params
@@ -30,3 +32,49 @@ def friction_torque(model: str, omega, params: Params) -> np.ndarray:
         return np.asarray(f.b) * omega
     return (np.asarray(f.B) * omega + np.asarray(f.f1) * (omega > 0)
             - np.asarray(f.f2) * (omega < 0))
+
+
+@dataclass(frozen=True)
+class JointFriction:
+    """One joint's friction law for the simulator.
+
+    ``slope`` is the viscous coefficient [N·m·s/rad] (b for ``viscous``, B for
+    ``stiction``); ``f_pos``/``f_neg`` [N·m] are the Coulomb levels f1 (ω > 0)
+    and f2 (ω < 0) of eq 4.3, which are also the break-away levels: a joint at
+    rest stays stuck while the friction torque needed to hold it lies in
+    [−f_neg, f_pos].
+    """
+    model: str
+    slope: float
+    f_pos: float = 0.0
+    f_neg: float = 0.0
+
+    @property
+    def sticks(self) -> bool:
+        return self.model == "stiction"
+
+    def coulomb(self, direction: int) -> float:
+        """Coulomb term [N·m] while sliding in ``direction`` (+1 or −1)."""
+        if not self.sticks:
+            return 0.0
+        return self.f_pos if direction > 0 else -self.f_neg
+
+
+def joint_frictions(models, params: Params) -> tuple[JointFriction, JointFriction]:
+    """Per-joint friction laws from one model name or a pair, e.g. ("stiction", "viscous")."""
+    if isinstance(models, str):
+        models = (models, models)
+    models = tuple(models)
+    if len(models) != 2:
+        raise ValueError(f"friction must be one model name or a pair, got {models!r}")
+    f = params.friction
+    out = []
+    for j, name in enumerate(models):
+        check_model(name)
+        if name == "none":
+            out.append(JointFriction("none", 0.0))
+        elif name == "viscous":
+            out.append(JointFriction("viscous", f.b[j]))
+        else:
+            out.append(JointFriction("stiction", f.B[j], f.f1[j], f.f2[j]))
+    return out[0], out[1]

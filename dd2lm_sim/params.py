@@ -126,6 +126,16 @@ class SensorParams:
     tach_gain_2: float = _positive("V/(rad/s)", "tachometer 2 gain", 1e3)
     tach_ripple_1: float = _nonneg("1", "tachometer 1 ripple (pk-pk fraction at 500 rpm)", 1.0)
     tach_ripple_2: float = _nonneg("1", "tachometer 2 ripple (pk-pk fraction at 500 rpm)", 1.0)
+    tach_segments_1: int = _q("1", "tachometer 1 commutator segments (ripple cycles per rev)",
+                              lo=1, hi=1000, kind=int)
+    tach_segments_2: int = _q("1", "tachometer 2 commutator segments (ripple cycles per rev)",
+                              lo=1, hi=1000, kind=int)
+    tach_noise_1: float = _nonneg("V", "tachometer 1 white noise, standard deviation per sample", 10.0)
+    tach_noise_2: float = _nonneg("V", "tachometer 2 white noise, standard deviation per sample", 10.0)
+    pot_noise_1: float = _nonneg("V", "potentiometer 1 white noise, standard deviation per sample", 10.0)
+    pot_noise_2: float = _nonneg("V", "potentiometer 2 white noise, standard deviation per sample", 10.0)
+    vmon_divider_1: float = _positive("V/V", "motor 1 voltage monitor divider: ADC volts per motor volt", 1.0)
+    vmon_divider_2: float = _positive("V/V", "motor 2 voltage monitor divider: ADC volts per motor volt", 1.0)
 
     @property
     def pot_gain(self) -> tuple[float, float]:
@@ -134,6 +144,26 @@ class SensorParams:
     @property
     def tach_gain(self) -> tuple[float, float]:
         return (self.tach_gain_1, self.tach_gain_2)
+
+    @property
+    def tach_ripple(self) -> tuple[float, float]:
+        return (self.tach_ripple_1, self.tach_ripple_2)
+
+    @property
+    def tach_segments(self) -> tuple[int, int]:
+        return (self.tach_segments_1, self.tach_segments_2)
+
+    @property
+    def tach_noise(self) -> tuple[float, float]:
+        return (self.tach_noise_1, self.tach_noise_2)
+
+    @property
+    def pot_noise(self) -> tuple[float, float]:
+        return (self.pot_noise_1, self.pot_noise_2)
+
+    @property
+    def vmon_divider(self) -> tuple[float, float]:
+        return (self.vmon_divider_1, self.vmon_divider_2)
 
 
 @dataclass(frozen=True)
@@ -144,6 +174,11 @@ class DaqParams:
     adc_bits: int = _q("bit", "ADC resolution", lo=1, hi=32, kind=int)
     dac_range: float = _positive("V", "DAC output range (symmetric)", 100.0)
     dac_bits: int = _q("bit", "DAC resolution", lo=1, hi=32, kind=int)
+    aa_filter: bool = _flag("apply the analogue anti-aliasing filter to pot and tach channels")
+    aa_order: int = _q("1", "anti-aliasing elliptic filter order (poles)", lo=1, hi=16, kind=int)
+    aa_cutoff: float = _positive("Hz", "anti-aliasing filter pass-band edge", 1e5)
+    aa_ripple: float = _positive("dB", "anti-aliasing filter pass-band ripple", 10.0)
+    aa_attenuation: float = _positive("dB", "anti-aliasing filter stop-band attenuation", 200.0)
 
     @property
     def adc_range(self) -> tuple[float, float]:

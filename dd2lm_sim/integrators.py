@@ -1,0 +1,59 @@
+"""Integrators for the plant: fixed-step Euler and RK4 on plain lists, and solve_ivp.
+
+``rhs(x, m) -> list`` is the state derivative for state list ``x`` in the
+constant mode ``m`` (inputs, stuck joints, current limits); mode changes
+happen between steps (fixed step, with event location done by the plant) or
+at solve_ivp events.
+"""
+from __future__ import annotations
+
+from scipy.integrate import solve_ivp
+
+
+def euler_step(rhs, x: list, h: float, m) -> list:
+    """One explicit Euler step of size h [s]."""
+    return [a + h * b for a, b in zip(x, rhs(x, m))]
+
+
+def rk4_step(rhs, x: list, h: float, m) -> list:
+    """One classical fourth-order Runge–Kutta step of size h [s]."""
+    hh = 0.5 * h
+    k1 = rhs(x, m)
+    k2 = rhs([a + hh * b for a, b in zip(x, k1)], m)
+    k3 = rhs([a + hh * b for a, b in zip(x, k2)], m)
+    k4 = rhs([a + h * b for a, b in zip(x, k3)], m)
+    h6 = h / 6.0
+    return [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+
+
+FIXED_STEP = {"euler": euler_step, "rk4": rk4_step}
+INTEGRATORS = ("euler", "rk4", "solve_ivp")
+
+
+def check_integrator(name: str) -> str:
+    if name not in INTEGRATORS:
+        raise ValueError(f"integrator '{name}' is not one of {', '.join(INTEGRATORS)}")
+    return name
+
+
+def ivp_segment(rhs, x: list, t0: float, t1: float, m, events: list, options: dict):
+    """Integrate from t0 to t1 [s] until the first terminal event.
+
+    ``events`` are ``g(x) -> float`` with a ``direction`` attribute. Returns
+    (t, x, index of the event that fired or None).
+    """
+    wrapped = []
+    for g in events:
+        def ev(t, y, g=g):
+            return g(y)
+        ev.terminal = True
+        ev.direction = g.direction
+        wrapped.append(ev)
+    sol = solve_ivp(lambda t, y: rhs(y, m), (t0, t1), x, events=wrapped or None, **options)
+    if sol.status < 0:
+        raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+    if sol.status == 1:
+        for k, te in enumerate(sol.t_events):
+            if len(te):
+                return float(te[0]), [float(v) for v in sol.y_events[k][0]], k
+    return t1, [float(v) for v in sol.y[:, -1]], None

@@ -1,0 +1,348 @@
+"""The simulated arm: links, d.c. motors, EM100B amplifiers and joint friction.
+
+``Plant.step(dt, demand)`` holds the amplifier demand [V] constant for dt [s]
+(zero-order hold, as a DAC does) and integrates the state equations of
+:mod:`dd2lm_sim.plant_equations`. Friction per joint is ``none``,
+``viscous`` or ``stiction`` (eq 4.3); a stiction joint sticks when its
+velocity reaches zero and the friction torque needed to hold it — computed
+from the coupled dynamics with that joint's acceleration zero — lies within
+its break-away levels [−f2, f1], and is released, sliding towards the side
+it is pushed, when that torque leaves the band. Stick/slip transitions are
+located inside the step (fixed-step integrators: regula falsi on the step
+size; ``solve_ivp``: terminal events), so the velocity never chatters about
+zero and friction never feeds energy in.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .amplifier import CurrentReserve
+from .arm_model import rigid_backend
+from .closed_form import ClosedFormArm, scalar_mass_bias
+from .friction import joint_frictions
+from .integrators import FIXED_STEP, check_integrator, ivp_segment
+from .params import Params
+from .plant_equations import Layout, make_equations
+
+_MAX_EVENTS_PER_STEP = 50
+_VELOCITY_TOL = 1e-10  # rad/s: a located velocity zero is this close
+
+
+class Plant:
+    """State (q, q̇) of the two links driven by the amplifiers' demanded voltages.
+
+    ``friction``: one model name or a pair per joint; ``backend``: any name
+    in :data:`dd2lm_sim.arm_model.BACKENDS` (``closed_form`` is the fast
+    scalar path, ``pinocchio`` the cross-check, ``bondgraph`` once
+    registered); ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
+    ``substeps``: fixed steps per ``step`` call (raised automatically to
+    keep h ≤ la/ra when inductance is modelled); ``track_energy``: integrate
+    the energy terms (see :attr:`energy`); ``ivp_options``: keyword
+    arguments for scipy's ``solve_ivp``.
+    """
+
+    def __init__(self, params: Params, friction="viscous", backend: str = "closed_form",
+                 integrator: str = "rk4", substeps: int = 1, track_energy: bool = False,
+                 ivp_options: dict | None = None):
+        if not isinstance(substeps, int) or substeps < 1:
+            raise ValueError(f"substeps = {substeps!r} must be an integer >= 1")
+        self.params = params
+        self.frictions = joint_frictions(friction, params)
+        self.backend_name = backend
+        self.rigid = rigid_backend(backend, params)
+        self.integrator = check_integrator(integrator)
+        self.substeps = substeps
+        self.layout = Layout(params.motor.inductance, track_energy)
+        self._mass_bias = scalar_mass_bias(self.rigid)
+        inline = ((self.rigid.alpha, self.rigid.beta, self.rigid.h)
+                  if isinstance(self.rigid, ClosedFormArm) else None)
+        self._rhs, self._electrical, self._holding = make_equations(
+            params, self.frictions, self._mass_bias, self.layout, inline)
+        self._step = FIXED_STEP.get(integrator)
+        m = params.motor
+        self._h_max = min(m.la_1 / m.ra_1, m.la_2 / m.ra_2) if m.inductance else math.inf
+        self.ivp_options = {"method": "RK45", "rtol": 1e-9, "atol": 1e-12, **(ivp_options or {})}
+        self.reserves = (CurrentReserve(params), CurrentReserve(params))
+        self.reset()
+
+    # ----------------------------------------------------------------- state
+    def reset(self, q=(0.0, 0.0), v=(0.0, 0.0), t: float = 0.0) -> None:
+        """Put the links at q [rad] with velocities v [rad/s], motors unpowered."""
+        q, v = _pair(q, "q"), _pair(v, "v")
+        x = [0.0] * self.layout.size
+        x[0:4] = [q[0], q[1], v[0], v[1]]
+        for r in self.reserves:
+            r.reset()
+        x[self.layout.reserve:self.layout.reserve + 2] = [r.charge for r in self.reserves]
+        self._x = x
+        self._t = float(t)
+        self._u = (0.0, 0.0)
+        self._stuck = [f.sticks and v[j] == 0.0 for j, f in enumerate(self.frictions)]
+        self._dir = [0 if v[j] == 0.0 else (1 if v[j] > 0 else -1) for j in range(2)]
+        self._energy0 = self._stored_energy()
+        self._update_mode()
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self._t
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles [rad] (q2 relative to link 1)."""
+        return np.array(self._x[0:2])
+
+    @property
+    def v(self) -> np.ndarray:
+        """Joint velocities [rad/s]."""
+        return np.array(self._x[2:4])
+
+    @property
+    def state(self) -> list:
+        """A copy of the full state list (see :class:`~dd2lm_sim.plant_equations.Layout`)."""
+        return list(self._x)
+
+    @property
+    def current(self) -> np.ndarray:
+        """Armature currents [A]."""
+        return np.array(self._electrical(self._x, self._m)[2:4])
+
+    @property
+    def applied_voltage(self) -> np.ndarray:
+        """Armature voltages the amplifiers apply now [V] (after both limits)."""
+        return np.array(self._electrical(self._x, self._m)[0:2])
+
+    @property
+    def current_limit(self) -> np.ndarray:
+        """Present current limit of each amplifier [A]."""
+        return np.array([r.limit for r in self.reserves])
+
+    @property
+    def stuck(self) -> tuple[bool, bool]:
+        """Whether each joint is held at rest by stiction."""
+        return tuple(self._stuck)
+
+    def kinetic_energy(self) -> float:
+        """Kinetic energy of the links [J]."""
+        m11, m12, m22, _, _ = self._mass_bias(self._x[0], self._x[1], 0.0, 0.0)
+        v1, v2 = self._x[2], self._x[3]
+        return 0.5 * (m11 * v1 * v1 + 2.0 * m12 * v1 * v2 + m22 * v2 * v2)
+
+    def _stored_energy(self) -> float:
+        e = self.kinetic_energy()
+        if self.layout.inductance:
+            m = self.params.motor
+            e += 0.5 * (m.la_1 * self._x[4] ** 2 + m.la_2 * self._x[5] ** 2)
+        return e
+
+    @property
+    def energy(self) -> dict:
+        """Energy terms since reset [J]: ``input`` ∫u·i, ``resistive`` ∫ra·i²,
+        ``friction`` ∫τf·ω, and ``stored`` change of kinetic (+ magnetic) energy.
+        Needs ``track_energy=True``."""
+        if not self.layout.track_energy:
+            raise RuntimeError("construct the Plant with track_energy=True to read energy")
+        e = self.layout.energy
+        return {"input": self._x[e], "resistive": self._x[e + 1], "friction": self._x[e + 2],
+                "stored": self._stored_energy() - self._energy0}
+
+    # ------------------------------------------------------------------ step
+    def step(self, dt: float, demand) -> None:
+        """Advance dt [s] with the amplifiers' demanded motor voltages [V] held."""
+        if not 0.0 < dt < math.inf:
+            raise ValueError(f"dt = {dt!r} must be a finite time > 0 s")
+        self._u = _pair(demand, "demand")
+        self._m = self._u + self._m_rest
+        t_end = self._t + dt
+        if self.integrator == "solve_ivp":
+            self._advance_ivp(dt)
+        else:
+            n = max(self.substeps, math.ceil(dt / self._h_max - 1e-9))
+            h = dt / n
+            for _ in range(n):
+                self._advance_fixed(h)
+        self._t = t_end
+
+    def _update_mode(self) -> None:
+        f = self.frictions
+        self._m_rest = (self._stuck[0], self._stuck[1],
+                        0.0 if self._stuck[0] else f[0].coulomb(self._dir[0]),
+                        0.0 if self._stuck[1] else f[1].coulomb(self._dir[1]),
+                        self.reserves[0].limit, self.reserves[1].limit,
+                        self.reserves[0].ready, self.reserves[1].ready)
+        self._m = self._u + self._m_rest
+
+    def _release(self) -> bool:
+        """Release the stuck joint pushed hardest beyond break-away; True if one was."""
+        if not (self._stuck[0] or self._stuck[1]):
+            return False
+        hold = self._holding(self._x, self._m)
+        worst, excess, direction = None, 0.0, 0
+        for j in (0, 1):
+            if not self._stuck[j]:
+                continue
+            f = self.frictions[j]
+            over = hold[j] - f.f_pos if hold[j] > f.f_pos else -f.f_neg - hold[j]
+            if over > excess:
+                worst, excess, direction = j, over, (1 if hold[j] > 0 else -1)
+        if worst is None:
+            return False
+        self._stuck[worst] = False
+        self._dir[worst] = direction
+        self._update_mode()
+        return True
+
+    def _settle(self, x: list) -> None:
+        """Accept state x: clamp the reserves and switch current limits."""
+        ir = self.layout.reserve
+        changed = False
+        for j, r in enumerate(self.reserves):
+            charge = x[ir + j]
+            if 0.0 < charge < r.capacity or (r.ready and charge == r.capacity):
+                r.charge = charge
+                continue
+            changed |= r.settle(charge)
+            x[ir + j] = r.charge
+        self._x = x
+        if changed:
+            self._update_mode()
+
+    def _stick(self, x: list, j: int) -> None:
+        x[2 + j] = 0.0
+        self._stuck[j] = True
+        self._dir[j] = 0
+        self._update_mode()
+
+    def _crossing(self, x0: list, x1: list) -> int | None:
+        """The sliding stiction joint whose velocity reached zero over the step."""
+        for j in (0, 1):
+            if (self.frictions[j].sticks and not self._stuck[j]
+                    and self._dir[j] * x1[2 + j] <= 0.0):
+                return j
+        return None
+
+    def _advance_fixed(self, h: float) -> None:
+        remaining = h
+        stuck = self._stuck
+        for _ in range(_MAX_EVENTS_PER_STEP):
+            if stuck[0] or stuck[1]:
+                while self._release():
+                    pass
+            x0 = self._x
+            x1 = self._step(self._rhs, x0, remaining, self._m)
+            j = self._crossing(x0, x1)
+            if j is None:
+                self._settle(x1)
+                return
+            d = self._dir[j]
+            if d * x0[2 + j] <= 0.0:
+                # released at rest this step and already back at rest: stays stuck
+                self._stick(x1, j)
+                self._settle(x1)
+                return
+            hs, xs = self._locate(x0, remaining, j, d, x1)
+            self._stick(xs, j)
+            self._settle(xs)
+            remaining -= hs
+            if remaining <= 1e-12 * h:
+                return
+        raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} stick/slip events in one step "
+                           f"at t = {self._t:.6g} s")
+
+    def _locate(self, x0, h, j, d, x1):
+        """Step size in (0, h] at which joint j's velocity reaches zero (Illinois method)."""
+        lo, glo = 0.0, d * x0[2 + j]
+        hi, ghi, xhi = h, d * x1[2 + j], x1
+        side = 0
+        for _ in range(60):
+            hm = (lo * ghi - hi * glo) / (ghi - glo)
+            xm = self._step(self._rhs, x0, hm, self._m)
+            gm = d * xm[2 + j]
+            if gm <= 0.0:
+                hi, ghi, xhi = hm, gm, xm
+                if abs(gm) < _VELOCITY_TOL:
+                    break
+                if side == -1:
+                    glo *= 0.5
+                side = -1
+            else:
+                lo, glo = hm, gm
+                if gm < _VELOCITY_TOL:
+                    hi, xhi = hm, xm
+                    break
+                if side == 1:
+                    ghi *= 0.5
+                side = 1
+            if hi - lo < 1e-15:
+                break
+        return hi, list(xhi)
+
+    def _advance_ivp(self, dt: float) -> None:
+        t, t_end = 0.0, dt
+        for _ in range(_MAX_EVENTS_PER_STEP):
+            while self._release():
+                pass
+            kinds, events = self._events()
+            t, x, k = ivp_segment(self._rhs, self._x, t, t_end, self._m, events, self.ivp_options)
+            if k is None:
+                self._settle(x)
+                return
+            kind, j = kinds[k]
+            if kind == "stop":
+                self._stick(x, j)
+            elif kind == "break":
+                self._x = x
+                self._stuck[j] = False
+                self._dir[j] = events[k].direction
+                self._update_mode()
+            elif kind == "reserve":
+                # the event lands within the root tolerance of the threshold: snap to it
+                r = self.reserves[j]
+                x[self.layout.reserve + j] = 0.0 if r.ready else r.capacity
+            self._settle(x)
+            if t >= t_end:
+                return
+        raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} events in one step "
+                           f"at t = {self._t:.6g} s")
+
+    def _events(self):
+        """Event functions for the present mode: velocity zeros, break-away, reserve."""
+        kinds, events = [], []
+
+        def add(kind, j, g, direction):
+            g.direction = direction
+            kinds.append((kind, j))
+            events.append(g)
+
+        for j, f in enumerate(self.frictions):
+            if not f.sticks:
+                continue
+            if self._stuck[j]:
+                add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] - f.f_pos, 1)
+                add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] + f.f_neg, -1)
+            else:
+                add("stop", j, lambda y, j=j: y[2 + j], -self._dir[j])
+        ir = self.layout.reserve
+        for j, r in enumerate(self.reserves):
+            if r.capacity <= 0.0:
+                continue
+            if r.ready:
+                add("reserve", j, lambda y, k=ir + j: y[k], -1)
+            else:
+                add("reserve", j, lambda y, k=ir + j, c=r.capacity: y[k] - c, 1)
+        return kinds, events
+
+
+def _pair(value, name: str) -> tuple[float, float]:
+    try:
+        if len(value) != 2:
+            raise ValueError
+        a = float(value[0])
+        b = float(value[1])
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be two numbers (joint1, joint2), got {value!r}") from None
+    if not (-math.inf < a < math.inf and -math.inf < b < math.inf):
+        raise ValueError(f"{name} = ({a}, {b}) must be finite")
+    return a, b
