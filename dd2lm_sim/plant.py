@@ -124,6 +124,11 @@ class Plant:
         """Whether each joint is held at rest by stiction."""
         return tuple(self._stuck)
 
+    @property
+    def holding_torque(self) -> np.ndarray:
+        """Friction torque [N·m] now holding each stuck joint at rest (0 if sliding)."""
+        return np.array(self._holding(self._x, self._m))
+
     def kinetic_energy(self) -> float:
         """Kinetic energy of the links [J]."""
         m11, m12, m22, _, _ = self._mass_bias(self._x[0], self._x[1], 0.0, 0.0)

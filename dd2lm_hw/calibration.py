@@ -1,0 +1,66 @@
+"""DAQ volts ↔ SI units for the arm's instruments (table 3.1, §3.5.1).
+
+Inputs in the board's channel order (``dd2lm_sim.daq.INPUT_CHANNELS``:
+pot1, tach1, pot2, tach2, vmon1, vmon2): angle q = pot_gain·v [rad],
+velocity q̇ = v/tach_gain [rad/s], motor voltage = v/vmon_divider [V].
+Outputs: the DAC volts that make the amplifier apply motor volts u, ao =
+u/amplifier.gain. The same object serves the simulated and the real arm.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from dd2lm_control.signals import JointState
+from dd2lm_sim.daq import INPUT_CHANNELS
+from dd2lm_sim.params import Params
+
+
+class Calibration:
+    """Linear calibration of the DD2lm's channels from the parameters."""
+
+    def __init__(self, params: Params, channels=INPUT_CHANNELS):
+        missing = [c for c in INPUT_CHANNELS if c not in channels]
+        if missing:
+            raise ValueError(f"input channels {tuple(channels)} lack {', '.join(missing)}")
+        self.channels = tuple(channels)
+        self._index = {c: self.channels.index(c) for c in INPUT_CHANNELS}
+        s = params.sensors
+        self.pot_gain = np.asarray(s.pot_gain, float)
+        self.tach_gain = np.asarray(s.tach_gain, float)
+        self.vmon_divider = np.asarray(s.vmon_divider, float)
+        self.gain = params.amplifier.gain
+
+    def _pick(self, ai, names) -> np.ndarray:
+        ai = np.asarray(ai, float)
+        if ai.shape != (len(self.channels),):
+            raise ValueError(f"expected {len(self.channels)} input volts for "
+                             f"{self.channels}, got shape {ai.shape}")
+        return ai[[self._index[n] for n in names]]
+
+    def to_joint_state(self, ai) -> JointState:
+        """Joint angles [rad] and velocities [rad/s] from the input volts."""
+        return JointState(q=self.pot_gain * self._pick(ai, ("pot1", "pot2")),
+                          v=self._pick(ai, ("tach1", "tach2")) / self.tach_gain)
+
+    def motor_voltage(self, ai) -> np.ndarray:
+        """Applied armature voltages [V] from the monitor channels."""
+        return self._pick(ai, ("vmon1", "vmon2")) / self.vmon_divider
+
+    def to_inputs(self, q, v, motor_voltage=(0.0, 0.0)) -> np.ndarray:
+        """The ideal input volts for a state (the inverse of the above)."""
+        ai = np.empty(len(self.channels))
+        values = dict(zip(("pot1", "pot2"), np.asarray(q, float) / self.pot_gain))
+        values.update(zip(("tach1", "tach2"), np.asarray(v, float) * self.tach_gain))
+        values.update(zip(("vmon1", "vmon2"),
+                          np.asarray(motor_voltage, float) * self.vmon_divider))
+        for name, k in self._index.items():
+            ai[k] = values[name]
+        return ai
+
+    def motor_to_dac(self, u) -> np.ndarray:
+        """DAC volts (ao1, ao2) for demanded motor volts u [V]."""
+        return np.asarray(u, float) / self.gain
+
+    def dac_to_motor(self, ao) -> np.ndarray:
+        """Demanded motor volts [V] for DAC volts ao."""
+        return np.asarray(ao, float) * self.gain

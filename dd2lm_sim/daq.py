@@ -1,0 +1,142 @@
+"""A simulated pair of MPV901A data-acquisition boards wired to the simulated arm.
+
+It exposes analogue channels exactly as a board driver does, so the hardware
+interface treats the simulated and the real arm alike; conversion to SI
+units lives in :mod:`dd2lm_hw.calibration`.
+
+Inputs (volts, in :data:`INPUT_CHANNELS` order): ``pot1, tach1, pot2,
+tach2`` (:mod:`dd2lm_sim.sensors`) and ``vmon1, vmon2``, the applied motor
+voltages through the monitor dividers (§3.5.1: "scaled down using a
+potential divider"). Motor 1's channels use the ±adc_range_1 (10 V) board,
+motor 2's the ±adc_range_2 (2.5 V) board (table 3.1), 12-bit each.
+Outputs ``ao1, ao2``: 12-bit DACs over ±dac_range; the amplifier demand is
+amplifier.gain × the DAC voltage.
+
+Noise: white noise on the pots and tachs (``sensors.*_noise``) and tach
+commutation ripple, from one ``numpy.random.default_rng(seed)``; ``noise``
+switches all of it, ``ripple`` just the ripple. With ``aa_filter`` the pot and
+tach signals pass through the appendix-C elliptic filter, advanced once per
+``advance`` (so call ``advance`` with a fixed dt); without it, each
+``read_inputs`` is a fresh conversion with fresh noise.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .params import Params
+from .sensors import AntiAliasFilter, Converter, tach_ripple
+
+INPUT_CHANNELS = ("pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2")
+OUTPUT_CHANNELS = ("ao1", "ao2")
+_FILTERED = slice(0, 4)  # pot and tach channels (appendix C)
+
+
+class SimulatedDaq:
+    """Analogue in/out channels of the simulated arm (see module docstring)."""
+
+    input_channels = INPUT_CHANNELS
+    output_channels = OUTPUT_CHANNELS
+
+    def __init__(self, plant, params: Params, seed: int = 0, noise: bool = True,
+                 ripple: bool | None = None, quantise: bool = True,
+                 aa_filter: bool | None = None):
+        self.plant = plant
+        self.params = params
+        self.noise = bool(noise)
+        self.ripple = self.noise if ripple is None else bool(ripple)
+        self.quantise = bool(quantise)
+        self.aa_filter = params.daq.aa_filter if aa_filter is None else bool(aa_filter)
+        d, s = params.daq, params.sensors
+        r1, r2 = d.adc_range
+        self.adc = Converter([r1, r1, r2, r2, r1, r2], d.adc_bits)
+        self.dac = Converter([d.dac_range, d.dac_range], d.dac_bits)
+        self._rng = np.random.default_rng(seed)
+        self._sigma = np.array([s.pot_noise_1, s.tach_noise_1, s.pot_noise_2, s.tach_noise_2,
+                                0.0, 0.0])
+        self._phase = self._rng.uniform(0.0, 2.0 * math.pi, 2)
+        self._ao = np.zeros(2)
+        self._filter = None
+        self._filtered = None
+        self._closed = False
+
+    # --------------------------------------------------------------- driver API
+    def read_inputs(self) -> np.ndarray:
+        """Convert every input channel once; volts in :attr:`input_channels` order."""
+        self._check_open()
+        if self.aa_filter:
+            if self._filtered is None:
+                self._filtered = self._analogue()[_FILTERED]
+            volts = np.concatenate([self._filtered, self._monitor()])
+        else:
+            volts = self._analogue()
+        return self.adc.quantise(volts) if self.quantise else volts
+
+    def write_outputs(self, volts) -> None:
+        """Set the DAC outputs [V] (``ao1, ao2``); beyond ±dac_range they saturate."""
+        self._check_open()
+        ao = np.asarray(volts, float)
+        if ao.shape != (2,) or not np.all(np.isfinite(ao)):
+            raise ValueError(f"write_outputs needs two finite volts for {OUTPUT_CHANNELS}, "
+                             f"got {volts!r}")
+        self._ao = self.dac.quantise(ao) if self.quantise else np.clip(
+            ao, -self.params.daq.dac_range, self.params.daq.dac_range)
+
+    def advance(self, dt: float) -> None:
+        """Let dt [s] pass: the arm moves under the last outputs (zero-order hold)."""
+        self._check_open()
+        a, b = self.params.amplifier.gain * self._ao
+        self.plant.step(dt, (float(a), float(b)))
+        if self.aa_filter:
+            sample = self._analogue()[_FILTERED]
+            if self._filter is None:
+                self._filter = AntiAliasFilter(self.params, dt,
+                                               self._filtered if self._filtered is not None
+                                               else sample)
+            elif not math.isclose(dt, self._filter.dt, rel_tol=1e-6):
+                raise ValueError(f"advance(dt = {dt:g} s): the anti-aliasing filter was "
+                                 f"discretised for dt = {self._filter.dt:g} s; use a fixed dt")
+            self._filtered = self._filter(sample)
+
+    def close(self) -> None:
+        """Release the boards: outputs go to 0 V; further calls raise."""
+        self._ao = np.zeros(2)
+        self._closed = True
+
+    @property
+    def outputs(self) -> np.ndarray:
+        """The DAC voltages now applied [V]."""
+        return self._ao.copy()
+
+    # ---------------------------------------------------------------- signals
+    def _monitor(self) -> np.ndarray:
+        return self.plant.applied_voltage * np.asarray(self.params.sensors.vmon_divider)
+
+    def _analogue(self) -> np.ndarray:
+        """Sensor voltages now, before the converter [V]."""
+        s = self.params.sensors
+        q, v = self.plant.q, self.plant.v
+        volts = np.empty(6)
+        volts[0] = q[0] / s.pot_gain_1
+        volts[1] = s.tach_gain_1 * v[0]
+        volts[2] = q[1] / s.pot_gain_2
+        volts[3] = s.tach_gain_2 * v[1]
+        volts[4:6] = self._monitor()
+        if self.ripple:
+            for j, ch in ((0, 1), (1, 3)):
+                volts[ch] += tach_ripple(v[j], q[j], s.tach_gain[j], s.tach_ripple[j],
+                                         s.tach_segments[j], self._phase[j])
+        if self.noise:
+            volts += self._sigma * self._rng.standard_normal(6)
+        return volts
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("the simulated DAQ is closed")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

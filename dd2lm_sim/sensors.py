@@ -1,0 +1,82 @@
+"""Sensor voltages and the converters between them and numbers.
+
+Potentiometer: v = q/pot_gain [V] (table 3.1, 2.618 rad/V; q2 is measured
+between the links). Tachometer: v = K·ω + ½·r·K·|ω|·sin(N·θ + φ) [V] with K
+the gain [V/(rad/s)], r the commutation ripple as a peak-to-peak fraction
+(appendix A: 2 % and 5 % at 500 rpm, taken as a constant fraction of the
+output at every speed), N commutator segments so the ripple frequency is
+N·|ω|/2π [Hz], tied to the shaft angle θ, and φ the segment phase at θ = 0.
+White noise of a set standard deviation [V] is added to each sample.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+from .params import Params
+
+
+class Converter:
+    """A bipolar converter: ``bits`` over ±``full_scale`` volts, offset-binary codes.
+
+    Step (LSB) = 2·full_scale/2**bits; the output is clipped to
+    [−full_scale, full_scale − LSB], as a real 12-bit ADC or DAC does.
+    """
+
+    def __init__(self, full_scale, bits: int):
+        self.full_scale = np.asarray(full_scale, float)
+        self.bits = int(bits)
+        self.lsb = 2.0 * self.full_scale / 2 ** self.bits
+
+    def codes(self, volts) -> np.ndarray:
+        """Integer codes 0 … 2**bits − 1 for these voltages."""
+        raw = np.floor((np.asarray(volts, float) + self.full_scale) / self.lsb + 0.5)
+        return np.clip(raw, 0, 2 ** self.bits - 1).astype(np.int64)
+
+    def volts(self, codes) -> np.ndarray:
+        """Voltages the codes stand for."""
+        return np.asarray(codes) * self.lsb - self.full_scale
+
+    def quantise(self, volts) -> np.ndarray:
+        """The voltage after conversion (nearest step, clipped to the range)."""
+        return self.volts(self.codes(volts))
+
+
+def tach_ripple(omega: float, theta: float, gain: float, ripple: float, segments: int,
+                phase: float) -> float:
+    """Commutation ripple voltage [V] of a tachometer at ω [rad/s], shaft angle θ [rad]."""
+    return 0.5 * ripple * gain * abs(omega) * np.sin(segments * theta + phase)
+
+
+class AntiAliasFilter:
+    """Analogue anti-aliasing low-pass on several channels (appendix C), per sample.
+
+    An elliptic filter of ``daq.aa_order`` poles, pass-band edge
+    ``daq.aa_cutoff`` [Hz], ripple ``aa_ripple`` and attenuation
+    ``aa_attenuation`` [dB], discretised for sample interval dt by the
+    bilinear transform pre-warped at the edge (scipy.signal.ellip with fs), as
+    second-order sections scaled to unit d.c. gain. The state starts in steady state at ``initial``.
+    """
+
+    def __init__(self, params: Params, dt: float, initial):
+        d = params.daq
+        fs = 1.0 / dt
+        if d.aa_cutoff >= 0.5 * fs:
+            raise ValueError(f"daq.aa_cutoff = {d.aa_cutoff} Hz must be below the Nyquist "
+                             f"frequency {0.5 * fs:g} Hz of the {dt:g} s step")
+        self.dt = dt
+        self.sos = signal.ellip(d.aa_order, d.aa_ripple, d.aa_attenuation, d.aa_cutoff,
+                                btype="low", output="sos", fs=fs)
+        # an even-order elliptic filter sits at the bottom of its ripple at d.c.;
+        # scale to unit d.c. gain so a calibrated channel reads true at rest
+        _, h0 = signal.sosfreqz(self.sos, worN=[0.0], fs=fs)
+        self.sos[0, :3] /= h0[0].real
+        initial = np.asarray(initial, float)
+        zi = signal.sosfilt_zi(self.sos)
+        self._z = zi[:, :, None] * initial[None, None, :]
+
+    def __call__(self, sample) -> np.ndarray:
+        """Filter one sample (one value per channel) and return the output."""
+        y, self._z = signal.sosfilt(self.sos, np.asarray(sample, float)[None, :],
+                                    axis=0, zi=self._z)
+        return y[0]
