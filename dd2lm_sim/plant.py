@@ -38,7 +38,7 @@ class Plant:
     scalar path, ``pinocchio`` the cross-check, ``bondgraph`` once
     registered); ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
     ``substeps``: fixed steps per ``step`` call (raised automatically to
-    keep h ≤ la/ra when inductance is modelled); ``track_energy``: integrate
+    keep h ≤ la/(4·ra) when inductance is modelled); ``track_energy``: integrate
     the energy terms (see :attr:`energy`); ``ivp_options``: keyword
     arguments for scipy's ``solve_ivp``.
     """
@@ -62,7 +62,9 @@ class Plant:
             params, self.frictions, self._mass_bias, self.layout, inline)
         self._step = FIXED_STEP.get(integrator)
         m = params.motor
-        self._h_max = min(m.la_1 / m.ra_1, m.la_2 / m.ra_2) if m.inductance else math.inf
+        # the electrical time constants la/ra (0.26 ms for motor 2) are stiff for
+        # explicit steps: keep h ≤ τe/4 (RK4 error per step ~ (h/τe)⁵/120)
+        self._h_max = 0.25 * min(m.la_1 / m.ra_1, m.la_2 / m.ra_2) if m.inductance else math.inf
         self.ivp_options = {"method": "RK45", "rtol": 1e-9, "atol": 1e-12, **(ivp_options or {})}
         self.reserves = (CurrentReserve(params), CurrentReserve(params))
         self.reset()
