@@ -67,7 +67,7 @@ class SimulatedDaq:
         self._check_open()
         if self.aa_filter:
             if self._filtered is None:
-                self._filtered = self._analogue()[_FILTERED]
+                self._filtered = self._analogue(ideal=True)[_FILTERED]
             volts = np.concatenate([self._filtered, self._monitor()])
         else:
             volts = self._analogue()
@@ -91,9 +91,10 @@ class SimulatedDaq:
         if self.aa_filter:
             sample = self._analogue()[_FILTERED]
             if self._filter is None:
-                self._filter = AntiAliasFilter(self.params, dt,
-                                               self._filtered if self._filtered is not None
-                                               else sample)
+                # start in steady state on the signal's mean (no ripple, no noise)
+                start = self._filtered if self._filtered is not None else \
+                    self._analogue(ideal=True)[_FILTERED]
+                self._filter = AntiAliasFilter(self.params, dt, start)
             elif not math.isclose(dt, self._filter.dt, rel_tol=1e-6):
                 raise ValueError(f"advance(dt = {dt:g} s): the anti-aliasing filter was "
                                  f"discretised for dt = {self._filter.dt:g} s; use a fixed dt")
@@ -113,8 +114,8 @@ class SimulatedDaq:
     def _monitor(self) -> np.ndarray:
         return self.plant.applied_voltage * np.asarray(self.params.sensors.vmon_divider)
 
-    def _analogue(self) -> np.ndarray:
-        """Sensor voltages now, before the converter [V]."""
+    def _analogue(self, ideal: bool = False) -> np.ndarray:
+        """Sensor voltages now, before the converter [V]; ``ideal``: no ripple or noise."""
         s = self.params.sensors
         q, v = self.plant.q, self.plant.v
         volts = np.empty(6)
@@ -123,6 +124,8 @@ class SimulatedDaq:
         volts[2] = q[1] / s.pot_gain_2
         volts[3] = s.tach_gain_2 * v[1]
         volts[4:6] = self._monitor()
+        if ideal:
+            return volts
         if self.ripple:
             for j, ch in ((0, 1), (1, 3)):
                 volts[ch] += tach_ripple(v[j], q[j], s.tach_gain[j], s.tach_ripple[j],
