@@ -1,0 +1,201 @@
+"""Equations of a causally complete bond graph (eq 2.31-2.55, 5.11-5.15).
+
+Every bond has an effort and a flow; causality says which end computes
+each. The assignments are ordered by dependency (strongly connected
+components); a component with more than one variable is an algebraic loop
+and is solved jointly with sympy. Results:
+
+* the differential-algebraic form ẋ = dae(x, u, ż), z = Z(x), y = h(x, u, ż);
+* the constrained-state form E(x)·ẋ = rhs(x, u), E = I − F·G with
+  F = ∂ẋ/∂ż and G = ∂z/∂x (MTT's rda2rcs).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.utilities.iterables import strongly_connected_components
+
+from .causality import Causality, assign_causality
+from .model import JUNCTIONS, BondGraph, ModelError
+
+
+@dataclass(frozen=True)
+class Dae:
+    """Differential-algebraic equations of a bond graph."""
+    states: tuple[sp.Symbol, ...]        # x: integral-causality C/I (q or p)
+    nonstates: tuple[sp.Symbol, ...]     # z: derivative-causality C/I
+    dz: tuple[sp.Symbol, ...]            # symbols standing for ż
+    inputs: tuple[sp.Symbol, ...]        # u: source inputs
+    dae: sp.Matrix                       # ẋ in x, u, ż
+    z: sp.Matrix                         # z in x, u
+    outputs: tuple[str, ...]
+    y: sp.Matrix                         # outputs in x, u, ż
+    loops: tuple[tuple[str, ...], ...]   # algebraic loops (bond variables solved jointly)
+    causality: Causality
+
+    def constrained(self) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+        """(E, rhs, F, G) with E·ẋ = rhs (eq 2.46, 5.15)."""
+        n = len(self.states)
+        if not self.dz:
+            return sp.eye(n), self.dae, sp.zeros(n, 0), sp.zeros(0, n)
+        F = self.dae.jacobian(self.dz)
+        if F.free_symbols & set(self.dz):
+            raise ModelError("state derivatives are nonlinear in the constrained-state "
+                             "derivatives ż; no constrained-state form exists")
+        if self.z.free_symbols & set(self.inputs):
+            raise ModelError("a derivative-causality element depends on an input; the "
+                             "constrained-state form needs z = Z(x)")
+        G = self.z.jacobian(self.states)
+        rhs = self.dae.xreplace({d: 0 for d in self.dz})
+        return sp.eye(n) - F * G, rhs, F, G
+
+
+def _solve_law(law: sp.Eq, target: sp.Symbol, given: dict, where: str) -> sp.Expr:
+    eq = law.lhs.xreplace(given) - law.rhs.xreplace(given)
+    sols = sp.solve(eq, target, dict=False)
+    if len(sols) != 1:
+        raise ModelError(f"{where}: cannot invert its constitutive law {law} for "
+                         f"{target} (this causality needs it; {len(sols)} solutions)")
+    return sols[0]
+
+
+def derive(model: BondGraph, causality: Causality | None = None) -> Dae:
+    """Derive the DAE of ``model`` (causality from SCAP unless given)."""
+    cz = causality or assign_causality(model)
+    cause = cz.effort_from
+    nb = len(model.bonds)
+    e = [sp.Symbol(f"_e{i}") for i in range(nb)]
+    f = [sp.Symbol(f"_f{i}") for i in range(nb)]
+    defs: dict[sp.Symbol, sp.Expr] = {}
+    xdot: dict[str, sp.Expr] = {}
+    zexpr: dict[str, sp.Expr] = {}
+    states = [sp.Symbol(n) for n in cz.integral]
+    nonstates = [sp.Symbol(n) for n in cz.derivative]
+    dzs = {n: sp.Symbol(f"dz_{n}") for n in cz.derivative}
+    inputs = []
+    sym_e, sym_f = sp.Symbol("e"), sp.Symbol("f")
+
+    def define(var, expr):
+        defs[var] = expr
+
+    for name, el in model.elements.items():
+        ports = model.bonds_of(name)
+        where = f"{model.source}: element '{name}'"
+        if el.kind in ("Se", "Sf", "C", "I", "R"):
+            (b,) = ports
+            i = b.index
+            s = 1 if b.head == name else -1           # +1: power flows into the element
+            if el.kind in ("Se", "Sf"):
+                if el.input is not None:
+                    value = sp.Symbol(el.input)
+                    inputs.append(value)
+                else:
+                    value = el.expr
+                define(e[i] if el.kind == "Se" else f[i], value)
+            elif el.kind == "C":
+                q = sp.Symbol(name)
+                law = el.law if el.law is not None else sp.Eq(sym_e, sp.Symbol("q") / el.expr)
+                law = law.xreplace({sp.Symbol("q"): q})
+                if cause[i] == name:                   # integral: e = law(q), q̇ = f_in
+                    define(e[i], _solve_law(law, sym_e, {}, where))
+                    xdot[name] = s * f[i]
+                else:                                  # derivative: q = law⁻¹(e), f_in = ż
+                    zexpr[name] = _solve_law(law, q, {sym_e: e[i]}, where)
+                    define(f[i], s * dzs[name])
+            elif el.kind == "I":
+                p = sp.Symbol(name)
+                law = el.law if el.law is not None else sp.Eq(sym_f, sp.Symbol("p") / el.expr)
+                law = law.xreplace({sp.Symbol("p"): p})
+                if cause[i] != name:                   # integral: f_in = law(p), ṗ = e
+                    define(f[i], s * _solve_law(law, sym_f, {}, where))
+                    xdot[name] = e[i]
+                else:                                  # derivative: p = law⁻¹(f_in), e = ż
+                    zexpr[name] = _solve_law(law, p, {sym_f: s * f[i]}, where)
+                    define(e[i], dzs[name])
+            else:
+                law = el.law if el.law is not None else sp.Eq(sym_e, el.expr * sym_f)
+                if cause[i] == name:                   # flow in, effort out
+                    define(e[i], _solve_law(law, sym_e, {sym_f: s * f[i]}, where))
+                else:
+                    define(f[i], s * _solve_law(law, sym_f, {sym_e: e[i]}, where))
+        elif el.kind in ("TF", "MTF", "GY", "MGY"):
+            a = next(b for b in ports if b.head == name)
+            b = next(b for b in ports if b.tail == name)
+            n = el.expr
+            if el.kind in ("TF", "MTF"):               # f_out = n·f_in, e_in = n·e_out
+                if cause[a.index] == name:
+                    define(e[a.index], n * e[b.index])
+                    define(f[b.index], n * f[a.index])
+                else:
+                    define(e[b.index], e[a.index] / n)
+                    define(f[a.index], f[b.index] / n)
+            else:                                      # e_in = n·f_out, e_out = n·f_in
+                if cause[a.index] == name:
+                    define(e[a.index], n * f[b.index])
+                    define(e[b.index], n * f[a.index])
+                else:
+                    define(f[b.index], e[a.index] / n)
+                    define(f[a.index], e[b.index] / n)
+        else:
+            taps = [b for b in ports if b.active and b.tail == name]
+            power = [b for b in ports if b not in taps]
+            sign = {b.index: (1 if b.head == name else -1) for b in power}
+            if el.kind == "0":
+                (k,) = [b for b in power if cause[b.index] != name]
+                for b in power:
+                    if b is not k:
+                        define(e[b.index], e[k.index])
+                define(f[k.index], -sp.Add(*[sign[b.index] * f[b.index] for b in power
+                                              if b is not k]) / sign[k.index])
+                if taps:
+                    raise ModelError(f"{where}: active bonds must start at a 1 junction")
+            else:
+                (k,) = [b for b in power if cause[b.index] == name]
+                for b in power + taps:
+                    if b is not k:
+                        define(f[b.index], f[k.index])
+                define(e[k.index], -sp.Add(*[sign[b.index] * e[b.index] for b in power
+                                              if b is not k]) / sign[k.index])
+
+    resolved, loops = _resolve(defs)
+
+    def sub(expr):
+        return expr.xreplace({s: resolved[s] for s in expr.free_symbols if s in resolved})
+
+    common = {}
+    for name, el in model.elements.items():
+        if el.kind in JUNCTIONS:
+            b = model.bonds_of(name)[0]
+            common[sp.Symbol(name)] = resolved[f[b.index]] if el.kind == "1" else \
+                resolved[e[b.index]]
+    y = [sub(expr).xreplace(common) for expr in model.outputs.values()]
+    return Dae(tuple(states), tuple(nonstates), tuple(dzs[n] for n in cz.derivative),
+               tuple(inputs),
+               sp.Matrix([sub(xdot[s.name]) for s in states]),
+               sp.Matrix([sub(zexpr[s.name]) for s in nonstates]),
+               tuple(model.outputs), sp.Matrix(y), loops, cz)
+
+
+def _resolve(defs: dict[sp.Symbol, sp.Expr]):
+    """Substitute definitions in dependency order; solve loops jointly."""
+    deps = {v: [s for s in ex.free_symbols if s in defs] for v, ex in defs.items()}
+    edges = [(v, w) for v, ws in deps.items() for w in ws]
+    resolved: dict[sp.Symbol, sp.Expr] = {}
+    loops = []
+    for comp in strongly_connected_components((list(defs), edges)):
+        if len(comp) == 1 and comp[0] not in deps[comp[0]]:
+            v = comp[0]
+            ex = defs[v]
+            resolved[v] = ex.xreplace({s: resolved[s] for s in ex.free_symbols
+                                       if s in resolved})
+            continue
+        eqs = [v - defs[v].xreplace({s: resolved[s] for s in defs[v].free_symbols
+                                     if s in resolved}) for v in comp]
+        sol = sp.solve(eqs, comp, dict=True)
+        if len(sol) != 1:
+            raise ModelError(f"algebraic loop through {', '.join(map(str, comp))} has "
+                             f"{len(sol)} solutions")
+        resolved.update(sol[0])
+        loops.append(tuple(str(v) for v in comp))
+    return resolved, tuple(loops)
