@@ -3,7 +3,10 @@
 The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
 ``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
 :data:`BACKENDS` maps backend names to factories; ``pinocchio`` is always
-available.
+available, ``bondgraph`` derives the model from config/models/dd2lm.yaml. A
+backend whose ``friction`` attribute names the law in use and that offers
+``inverse_torque_viscous``/``forward_voltage`` (the bond graph holds the
+motors and R:b) is used whole for that friction law.
 """
 from __future__ import annotations
 
@@ -21,7 +24,13 @@ def _pinocchio(params: Params):
     return PinocchioArm(params)
 
 
-BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio}
+def _bondgraph(params: Params):
+    from .bondgraph.backend import BondGraphArm
+    return BondGraphArm(params)
+
+
+BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio,
+                                                   "bondgraph": _bondgraph}
 
 
 def rigid_backend(name: str, params: Params):
@@ -44,8 +53,14 @@ class ArmModel:
         self.k2 = np.asarray(params.motor.k2)
         self.ra = np.asarray(params.motor.ra)
 
+    @property
+    def _whole(self) -> bool:
+        return getattr(self.rigid, "friction", None) == self.friction
+
     def inverse_torque(self, q, v, a) -> np.ndarray:
         """Motor torques [N·m] that give accelerations a, friction included."""
+        if self._whole:
+            return self.rigid.inverse_torque_viscous(q, v, a)
         return self.rigid.inverse(q, v, a) + friction_torque(self.friction, v, self.params)
 
     def inverse_voltage(self, q, v, a) -> np.ndarray:
@@ -59,4 +74,6 @@ class ArmModel:
 
     def forward_from_voltage(self, q, v, u) -> np.ndarray:
         """Accelerations [rad/s²] for motor voltages u [V]."""
+        if self._whole:
+            return self.rigid.forward_voltage(q, v, u)
         return self.forward_from_torque(q, v, torque_from_voltage(u, v, self.k2, self.ra))

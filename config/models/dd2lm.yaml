@@ -2,11 +2,11 @@
 #
 # Two links as rotating bodies: I:h1, I:h2 hold the angular momenta about the
 # centres of mass (uniform rods, J = m l^2/12) on the absolute angular-velocity
-# junctions w1 (= vtr1, link 1 is pivoted at the base) and w2. Modulated
+# junctions vtr1 (link 1 is pivoted at the base, so absolute = relative) and vta2. Modulated
 # transformers give the centre-of-mass velocities (eq 2.23-2.28) and the
 # velocity of the tip of link 1 (eq 2.29-2.30), where the second motor's mass
 # sits; those masses are in derivative causality (z, eq 2.31). The 0 junction
-# et2 forms the relative velocity vtr2 = w2 - w1. The relative angles th1, th2
+# et2 forms the relative velocity vtr2 = vta2 - vtr1. The relative angles th1, th2
 # are unit C elements fed by active bonds. Each joint is driven by a
 # voltage-sourced d.c. motor (figure 2.19): Se:v, R:ra, GY:k2, with viscous
 # friction R:b on the relative joint velocity.
@@ -44,15 +44,15 @@ elements:
   vty1: {type: "1"}
   mmx:  {type: I, inertia: mm}
   mmy:  {type: I, inertia: mm}
-  # link 2: absolute angular velocity w2, COM velocity = tip of link 1 + own part
-  w2:   {type: "1"}
+  # link 2: absolute angular velocity vta2, COM velocity = tip of link 1 + own part
+  vta2:   {type: "1"}
   tx2:  {type: MTF, modulus: -l2/2*sin(th1 + th2)}
   ty2:  {type: MTF, modulus: l2/2*cos(th1 + th2)}
   sx2:  {type: "0"}
   sy2:  {type: "0"}
   mx2:  {type: I, inertia: m2}
   my2:  {type: I, inertia: m2}
-  # relative velocity of joint 2: w2 = w1 + vtr2
+  # relative velocity of joint 2: vta2 = w1 + vtr2
   et2:  {type: "0"}
   vtr2: {type: "1"}
   # motors (voltage driven, no inductance) and joint friction
@@ -88,19 +88,19 @@ bonds:
   - [tyt1, vty1]
   - [vty1, mmy]
   # link 2 body
-  - [w2, h2]
-  - [w2, tx2]
+  - [vta2, h2]
+  - [vta2, tx2]
   - [tx2, sx2]
   - [vtx1, sx2]
   - [sx2, mx2]
-  - [w2, ty2]
+  - [vta2, ty2]
   - [ty2, sy2]
   - [vty1, sy2]
   - [sy2, my2]
   # joint 2: relative velocity, motor 2 and friction
   - [vtr1, et2]
   - [vtr2, et2]
-  - [et2, w2]
+  - [et2, vta2]
   - [v2, i2]
   - [i2, ra2]
   - [i2, gy2]
@@ -111,7 +111,7 @@ outputs:          # appendix B order: relative velocities, absolute velocities, 
   dth1: vtr1
   dth2: vtr2
   wa1: vtr1
-  wa2: w2
+  wa2: vta2
   th1: th1
   th2: th2
 joints:

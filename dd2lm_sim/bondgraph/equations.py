@@ -43,9 +43,10 @@ class Dae:
         if F.free_symbols & set(self.dz):
             raise ModelError("state derivatives are nonlinear in the constrained-state "
                              "derivatives ż; no constrained-state form exists")
-        if self.z.free_symbols & set(self.inputs):
-            raise ModelError("a derivative-causality element depends on an input; the "
-                             "constrained-state form needs z = Z(x)")
+        if self.z.free_symbols & set(self.inputs) and not (
+                F * self.z.jacobian(self.inputs)).is_zero_matrix:
+            raise ModelError("a derivative-causality element depends on an input and feeds "
+                             "back into the states; this needs input derivatives")
         G = self.z.jacobian(self.states)
         rhs = self.dae.xreplace({d: 0 for d in self.dz})
         return sp.eye(n) - F * G, rhs, F, G
@@ -60,8 +61,12 @@ def _solve_law(law: sp.Eq, target: sp.Symbol, given: dict, where: str) -> sp.Exp
     return sols[0]
 
 
-def derive(model: BondGraph, causality: Causality | None = None) -> Dae:
-    """Derive the DAE of ``model`` (causality from SCAP unless given)."""
+def derive(model: BondGraph, causality: Causality | None = None,
+           bond_outputs: dict[str, tuple[str, int]] | None = None) -> Dae:
+    """Derive the DAE of ``model`` (causality from SCAP unless given).
+
+    ``bond_outputs`` adds outputs ``name: ('e' | 'f', bond index)``.
+    """
     cz = causality or assign_causality(model)
     cause = cz.effort_from
     nb = len(model.bonds)
@@ -170,11 +175,13 @@ def derive(model: BondGraph, causality: Causality | None = None) -> Dae:
             common[sp.Symbol(name)] = resolved[f[b.index]] if el.kind == "1" else \
                 resolved[e[b.index]]
     y = [sub(expr).xreplace(common) for expr in model.outputs.values()]
+    extra = bond_outputs or {}
+    y += [resolved[(e if kind == "e" else f)[i]] for kind, i in extra.values()]
     return Dae(tuple(states), tuple(nonstates), tuple(dzs[n] for n in cz.derivative),
                tuple(inputs),
                sp.Matrix([sub(xdot[s.name]) for s in states]),
                sp.Matrix([sub(zexpr[s.name]) for s in nonstates]),
-               tuple(model.outputs), sp.Matrix(y), loops, cz)
+               tuple(model.outputs) + tuple(extra), sp.Matrix(y), loops, cz)
 
 
 def _resolve(defs: dict[sp.Symbol, sp.Expr]):

@@ -1,0 +1,187 @@
+"""The models a controller needs, as plain sympy: forward, torque, observer, inverse.
+
+A :class:`Form` is the interface to code generation: named symbols for
+states, inputs and parameters, the constrained-state form E(x)·ẋ = rhs(x, u)
+and the outputs y(x, u) with no ż left in them. ``lambdify()`` gives numpy
+functions for tests and the backend until generated modules replace them.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from .equations import derive
+from .model import BondGraph, ModelError, load_model
+from .transform import add_observer_inputs, replace_actuators
+
+
+@dataclass(frozen=True)
+class Form:
+    """One derived model. Shapes: E (n, n), rhs (n, 1), y (len(outputs), 1)."""
+    name: str                                  # forward | torque | observer | inverse
+    states: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    parameters: tuple[sp.Symbol, ...]          # sorted by name
+    outputs: tuple[str, ...]
+    E: sp.Matrix
+    rhs: sp.Matrix
+    y: sp.Matrix
+    nonstates: tuple[sp.Symbol, ...] = ()
+    z: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 1))
+    F: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 0))
+    G: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 0))
+    dae: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 1))
+    observer_inputs: tuple[sp.Symbol, ...] = ()
+    joint_angles: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 1))      # q(x)
+    joint_velocities: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 1))  # v(x)
+
+    def lambdify(self) -> "CompiledForm":
+        return CompiledForm(self)
+
+
+class CompiledForm:
+    """Numpy evaluation of a :class:`Form`; ``p`` is ordered as ``form.parameters``."""
+
+    def __init__(self, form: Form):
+        self.form = form
+        args = (list(form.states), list(form.inputs), list(form.parameters))
+        xs = list(form.states)
+
+        def fn(expr, a=args):
+            return sp.lambdify(a, expr, modules="numpy", cse=True)
+        self._E = fn(form.E, (xs, list(form.parameters)))
+        self._rhs = fn(form.rhs)
+        self._y = fn(form.y)
+        self._v = fn(form.joint_velocities, (xs, list(form.parameters)))
+        self._Jv = fn(form.joint_velocities.jacobian(form.states), (xs, list(form.parameters)))
+
+    def params(self, values: dict[str, float]) -> np.ndarray:
+        try:
+            return np.array([values[s.name] for s in self.form.parameters], float)
+        except KeyError as exc:
+            raise ModelError(f"no value for model parameter {exc.args[0]}") from None
+
+    def E(self, x, p) -> np.ndarray:
+        return np.asarray(self._E(x, p), float).reshape(len(x), len(x))
+
+    def rhs(self, x, u, p) -> np.ndarray:
+        return np.asarray(self._rhs(x, u, p), float).reshape(-1)
+
+    def y(self, x, u, p) -> np.ndarray:
+        return np.asarray(self._y(x, u, p), float).reshape(-1)
+
+    def xdot(self, x, u, p) -> np.ndarray:
+        """State derivative ẋ = E⁻¹·rhs."""
+        return np.linalg.solve(self.E(x, p), self.rhs(x, u, p))
+
+    def joint_velocity(self, x, p) -> np.ndarray:
+        return np.asarray(self._v(x, p), float).reshape(-1)
+
+    def joint_acceleration(self, x, u, p) -> np.ndarray:
+        """d/dt of the joint velocities along the solution [rad/s²]."""
+        J = np.asarray(self._Jv(x, p), float).reshape(-1, len(x))
+        return J @ self.xdot(x, u, p)
+
+
+def _joint_outputs(model: BondGraph) -> BondGraph:
+    outs = dict(model.outputs)
+    for i, j in enumerate(model.joints, start=1):
+        outs[f"_q{i}"] = sp.Symbol(j.angle)
+        outs[f"_v{i}"] = sp.Symbol(j.velocity)
+    return model.replace(outputs=outs)
+
+
+def state_space_form(model: BondGraph, name: str, observer_inputs=()) -> Form:
+    """Constrained-state form of ``model`` with its outputs and joint maps."""
+    dae = derive(_joint_outputs(model))
+    E, rhs, F, G = dae.constrained()
+    if dae.y.free_symbols & set(dae.dz):
+        raise ModelError(f"{model.source}: outputs depend on ż; use the inverse form")
+    n_out = len(model.outputs)
+    nj = len(model.joints)
+    ys = dae.y
+    q = ys[n_out:n_out + 2 * nj:2, :] if nj else sp.zeros(0, 1)
+    v = ys[n_out + 1:n_out + 2 * nj:2, :] if nj else sp.zeros(0, 1)
+    return Form(name, dae.states, dae.inputs, model.parameter_symbols(),
+                tuple(model.outputs), E, rhs, ys[:n_out, :], dae.nonstates, dae.z, F, G,
+                dae.dae, tuple(sp.Symbol(s) for s in observer_inputs), q, v)
+
+
+def forward_form(model: BondGraph) -> Form:
+    """The model as given (for the DD2lm: motor voltages in, eq 2.46-2.55)."""
+    return state_space_form(model, "forward")
+
+
+def torque_form(model: BondGraph, friction: bool = True) -> Form:
+    """Joint torques ``tau1..`` in place of the actuators (rigid body, optional friction)."""
+    names = [f"tau{i}" for i in range(1, len(model.joints) + 1)]
+    cut, _ = replace_actuators(model, "Se", names, friction)
+    return state_space_form(cut, "torque")
+
+
+def observer_form(model: BondGraph) -> Form:
+    """Karnopp observer (§5.2.1, figure 5.3): one input ``l_<state>`` per state."""
+    obs, names = add_observer_inputs(model)
+    return state_space_form(obs, "observer", names)
+
+
+def inverse_form(model: BondGraph, friction: bool = True) -> Form:
+    """Joint accelerations ``a1..`` in, actuator torques ``tau1..`` out (§6.3, figure 6.2).
+
+    Each actuator is replaced by a flow source w_i (the joint velocity,
+    promoted to a state whose derivative is the input a_i, the unit I of
+    figure 6.2); every link inertia falls into derivative causality and the
+    torque is the effort on the source bond. ż is eliminated by
+    differentiating z (appendix F): ż = ∂z/∂x·ẋ.
+    """
+    nj = len(model.joints)
+    ws = [f"w{i}" for i in range(1, nj + 1)]
+    cut, bonds = replace_actuators(model, "Sf", ws, friction)
+    cut = cut.replace(outputs={})
+    dae = derive(cut, bond_outputs={f"tau{i + 1}": ("e", b) for i, b in enumerate(bonds)})
+    wsyms = [sp.Symbol(w) for w in ws]
+    if set(dae.inputs) != set(wsyms):
+        raise ModelError(f"{model.source}: the inverse form allows no inputs besides the "
+                         f"joints' actuators, found {', '.join(map(str, dae.inputs))}")
+    if dae.dae.free_symbols & set(dae.dz):
+        raise ModelError(f"{model.source}: joint angles depend on ż; no inverse form")
+    acc = [sp.Symbol(f"a{i}") for i in range(1, nj + 1)]
+    X = list(dae.states) + wsyms
+    Xdot = sp.Matrix(list(dae.dae) + acc)
+    G = dae.z.jacobian(X)
+    zdot = G * Xdot
+    y = dae.y.xreplace(dict(zip(dae.dz, zdot)))
+    angles = sp.Matrix([sp.Symbol(j.angle) for j in model.joints])
+    return Form("inverse", tuple(X), tuple(acc), model.parameter_symbols(), dae.outputs,
+                sp.eye(len(X)), Xdot, y, dae.nonstates, dae.z, sp.zeros(len(X), len(dae.dz)),
+                G, Xdot, (), angles, sp.Matrix(wsyms))
+
+
+def model_hash(model_path: str | Path | None) -> str:
+    from .model import DEFAULT_MODEL_FILE
+    path = Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@lru_cache(maxsize=8)
+def _forms_cached(path: str, digest: str) -> dict[str, Form]:
+    model = load_model(path)
+    return {"forward": forward_form(model), "observer": observer_form(model),
+            "inverse": inverse_form(model), "torque": torque_form(model, friction=False),
+            "rigid_inverse": inverse_form(model, friction=False)}
+
+
+def dd2lm_forms(model_path: str | Path | None = None) -> dict[str, Form]:
+    """All forms of a model file (default: the DD2lm), cached by the file's hash.
+
+    Keys: forward, observer, inverse (with the file's friction), torque and
+    rigid_inverse (actuators and friction cut: the rigid body alone).
+    """
+    from .model import DEFAULT_MODEL_FILE
+    path = str(Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE)
+    return _forms_cached(path, model_hash(path))
