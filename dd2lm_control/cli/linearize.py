@@ -1,0 +1,75 @@
+"""``dd2lm linearize``: the bond-graph model linearised at an operating point (eq 5.16-5.20)."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from .common import add_param_args, params_from_args
+
+POINT_KEYS = ("q1", "q2", "v1", "v2")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    doc = ("Linearise a bond-graph model (default: config/models/dd2lm.yaml) at joint angles "
+           "q [rad] and velocities v [rad/s]; prints A, B, C, D, E and the eigenvalues of E^-1 A.")
+    p = sub.add_parser("linearize", help="linearised bond-graph model at an operating point",
+                       description=doc)
+    p.add_argument("model", nargs="?", default=None, metavar="MODEL",
+                   help="bond-graph model file (default: the shipped DD2lm)")
+    p.add_argument("--at", required=True, metavar="q1=..,q2=..,v1=..,v2=..",
+                   help="operating point: joint angles [rad] and velocities [rad/s]")
+    p.add_argument("--inputs", default="", metavar="v1=..,v2=..",
+                   help="inputs at the operating point (default 0; motor volts for the DD2lm)")
+    p.add_argument("--json", action="store_true", help="print JSON (default: readable text)")
+    add_param_args(p)
+    p.set_defaults(func=run)
+
+
+def _point(text: str, keys, what: str) -> dict[str, float]:
+    out = {}
+    for item in filter(None, (s.strip() for s in text.split(","))):
+        key, sep, val = item.partition("=")
+        key = key.strip()
+        if not sep or key not in keys:
+            raise ValueError(f"{what}: '{item}' must be one of {', '.join(keys)} = number")
+        try:
+            out[key] = float(val)
+        except ValueError:
+            raise ValueError(f"{what}: {key} = {val!r} is not a number") from None
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from dd2lm_sim.bondgraph.backend import JointMap
+    from dd2lm_sim.bondgraph.forms import dd2lm_forms
+    from dd2lm_sim.bondgraph.linearise import eigenvalues, linearise
+    from dd2lm_sim.bondgraph.model import bind_parameters, load_model
+
+    params = params_from_args(args)
+    model = load_model(args.model)
+    form = dd2lm_forms(args.model)["forward"]
+    point = _point(args.at, POINT_KEYS, "--at")
+    missing = [k for k in POINT_KEYS if k not in point]
+    if missing:
+        raise ValueError(f"--at: missing {', '.join(missing)} (give q1,q2 [rad] and v1,v2 [rad/s])")
+    names = [s.name for s in form.inputs]
+    given = _point(args.inputs, names, "--inputs")
+    u0 = np.array([given.get(n, 0.0) for n in names])
+    compiled = form.lambdify()
+    p = compiled.params(bind_parameters(model, params))
+    x0 = JointMap(compiled, p).state([point["q1"], point["q2"]], [point["v1"], point["v2"]])
+    lin = linearise(form, x0, u0, p)
+    ev = eigenvalues(lin)
+    out = {k: lin[k].tolist() for k in "ABCDE"}
+    out["eigenvalues"] = [[float(e.real), float(e.imag)] for e in ev]
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"states {', '.join(s.name for s in form.states)}; inputs {', '.join(names)}; "
+          f"outputs {', '.join(form.outputs)}")
+    for k in "ABCDE":
+        print(f"{k} =\n{np.array2string(lin[k], precision=6, suppress_small=True)}")
+    print("eigenvalues of E^-1 A:", ", ".join(f"{e.real:.6g}{e.imag:+.6g}j" for e in ev))
+    return 0
