@@ -35,7 +35,8 @@ def replace_actuators(model: BondGraph, kind: str, names: list[str],
                       friction: bool = True) -> tuple[BondGraph, list[int]]:
     """Replace each joint's actuator sub-graph by a source ``kind`` (Se or Sf).
 
-    Source ``names[i]`` drives joint i's velocity junction; with
+    Source ``<kind>_<names[i]>`` with input ``names[i]`` drives joint i's
+    velocity junction; with
     ``friction=False`` the joint's friction elements go too. Returns the new
     model and the indices of the new source bonds.
     """
@@ -50,11 +51,12 @@ def replace_actuators(model: BondGraph, kind: str, names: list[str],
     pairs = [p for p in _pairs(model) if p[0] not in drop and p[1] not in drop]
     bonds = []
     for j, name in zip(model.joints, names):
-        if name in elements:
-            raise ModelError(f"{model.source}: element name '{name}' is taken")
-        elements[name] = Element(name, kind, input=name)
+        element = f"{kind}_{name}"            # the input keeps the plain name
+        if element in elements:
+            raise ModelError(f"{model.source}: element name '{element}' is taken")
+        elements[element] = Element(element, kind, input=name)
         bonds.append(len(pairs))
-        pairs.append((name, j.velocity, False, None))
+        pairs.append((element, j.velocity, False, None))
     return _rebuild(model, elements, pairs), bonds
 
 
