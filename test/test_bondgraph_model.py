@@ -144,3 +144,14 @@ def test_shipped_dd2lm_causality_report():
     assert cz.arbitrary == ()
     report = cz.report(model)
     assert "4 states (h1, h2, th1, th2)" in report and "algebraic loops: none" in report
+
+
+def test_stiction_law_as_a_constitutive_relation():
+    """Eq 2.16 style: R:b with a Coulomb term; fine in resistance causality (flow in)."""
+    data = rlc()
+    data["parameters"]["ks"] = 0.1
+    data["elements"]["R"] = {"type": "R", "law": "e = r*f + ks*sign(f)"}
+    dae = derive(model_from_dict(data))
+    p, L, r, ks = sp.symbols("Lq L r ks")
+    assert sp.simplify(dae.dae[0] - (sp.Symbol("V") - r * p / L - ks * sp.sign(p / L)
+                                     - sp.Symbol("Cq") / sp.Symbol("c"))) == 0

@@ -6,9 +6,6 @@ import json
 
 from .common import add_param_args, params_from_args
 
-POINT_KEYS = ("q1", "q2", "v1", "v2")
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     doc = ("Linearise a bond-graph model (default: config/models/dd2lm.yaml) at joint angles "
            "q [rad] and velocities v [rad/s]; prints A, B, C, D, E and the eigenvalues of E^-1 A.")
@@ -17,7 +14,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("model", nargs="?", default=None, metavar="MODEL",
                    help="bond-graph model file (default: the shipped DD2lm)")
     p.add_argument("--at", required=True, metavar="q1=..,q2=..,v1=..,v2=..",
-                   help="operating point: joint angles [rad] and velocities [rad/s]")
+                   help="operating point: joint angles [rad] and velocities [rad/s], "
+                        "one q and v per joint of the model")
     p.add_argument("--inputs", default="", metavar="v1=..,v2=..",
                    help="inputs at the operating point (default 0; motor volts for the DD2lm)")
     p.add_argument("--json", action="store_true", help="print JSON (default: readable text)")
@@ -43,23 +41,28 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from dd2lm_sim.bondgraph.backend import JointMap
-    from dd2lm_sim.bondgraph.forms import dd2lm_forms
+    from dd2lm_sim.bondgraph.forms import dd2lm_forms, forward_form
     from dd2lm_sim.bondgraph.linearise import eigenvalues, linearise
     from dd2lm_sim.bondgraph.model import bind_parameters, load_model
 
     params = params_from_args(args)
     model = load_model(args.model)
-    form = dd2lm_forms(args.model)["forward"]
-    point = _point(args.at, POINT_KEYS, "--at")
-    missing = [k for k in POINT_KEYS if k not in point]
+    form = dd2lm_forms()["forward"] if args.model is None else forward_form(model)
+    nj = len(model.joints)
+    if nj == 0:
+        raise ValueError(f"{model.source}: the model has no 'joints' to set the operating point")
+    keys = [f"q{i}" for i in range(1, nj + 1)] + [f"v{i}" for i in range(1, nj + 1)]
+    point = _point(args.at, keys, "--at")
+    missing = [k for k in keys if k not in point]
     if missing:
-        raise ValueError(f"--at: missing {', '.join(missing)} (give q1,q2 [rad] and v1,v2 [rad/s])")
+        raise ValueError(f"--at: missing {', '.join(missing)} (joint angles q [rad] and "
+                         "velocities v [rad/s])")
     names = [s.name for s in form.inputs]
     given = _point(args.inputs, names, "--inputs")
     u0 = np.array([given.get(n, 0.0) for n in names])
     compiled = form.lambdify()
     p = compiled.params(bind_parameters(model, params))
-    x0 = JointMap(compiled, p).state([point["q1"], point["q2"]], [point["v1"], point["v2"]])
+    x0 = JointMap(compiled, p).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
     lin = linearise(form, x0, u0, p)
     ev = eigenvalues(lin)
     out = {k: lin[k].tolist() for k in "ABCDE"}
