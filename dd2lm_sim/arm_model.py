@@ -3,8 +3,11 @@
 The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
 ``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
 :data:`BACKENDS` maps backend names to factories; ``pinocchio`` is always
-available, and ``closed_form`` (the hand derivation in plain scalar
-Python, :mod:`dd2lm_sim.closed_form`).
+available, ``closed_form`` (the hand derivation in plain scalar
+Python, :mod:`dd2lm_sim.closed_form`), and ``bondgraph`` derives the model
+from config/models/dd2lm.yaml. A backend whose ``friction`` attribute names
+the law in use and that offers ``inverse_torque_viscous``/``forward_voltage``
+(the bond graph holds the motors and R:b) is used whole for that friction law.
 """
 from __future__ import annotations
 
@@ -27,8 +30,14 @@ def _closed_form(params: Params):
     return ClosedFormArm(params)
 
 
-BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio}
-BACKENDS["closed_form"] = _closed_form
+def _bondgraph(params: Params):
+    from .bondgraph.backend import BondGraphArm
+    return BondGraphArm(params)
+
+
+BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio,
+                                                   "closed_form": _closed_form,
+                                                   "bondgraph": _bondgraph}
 
 
 def rigid_backend(name: str, params: Params):
@@ -51,8 +60,14 @@ class ArmModel:
         self.k2 = np.asarray(params.motor.k2)
         self.ra = np.asarray(params.motor.ra)
 
+    @property
+    def _whole(self) -> bool:
+        return getattr(self.rigid, "friction", None) == self.friction
+
     def inverse_torque(self, q, v, a) -> np.ndarray:
         """Motor torques [N·m] that give accelerations a, friction included."""
+        if self._whole:
+            return self.rigid.inverse_torque_viscous(q, v, a)
         return self.rigid.inverse(q, v, a) + friction_torque(self.friction, v, self.params)
 
     def inverse_voltage(self, q, v, a) -> np.ndarray:
@@ -66,4 +81,6 @@ class ArmModel:
 
     def forward_from_voltage(self, q, v, u) -> np.ndarray:
         """Accelerations [rad/s²] for motor voltages u [V]."""
+        if self._whole:
+            return self.rigid.forward_voltage(q, v, u)
         return self.forward_from_torque(q, v, torque_from_voltage(u, v, self.k2, self.ra))

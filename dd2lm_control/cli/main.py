@@ -16,6 +16,8 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.demo",
     "dd2lm_control.cli.simulate",
     "dd2lm_control.cli.observer_gains",
+    "dd2lm_control.cli.linearize",
+    "dd2lm_control.cli.bondgraph",
 )
 
 
