@@ -103,6 +103,7 @@ class _ModelBased(Controller):
         super().__init__(params, backend, kp, kv, v_max)
         self.model = ArmModel(params, backend, friction)
         self.friction = friction
+        self.inverse_voltage = _inverse_voltage(self.model)
 
     def describe(self) -> dict:
         return {**super().describe(), "friction": self.friction}
@@ -115,7 +116,7 @@ class FeedForward(_ModelBased):
     defaults = G.TABLE_6_1_INDEPENDENT
 
     def law(self, t, state, ref):
-        u = self.model.inverse_voltage(ref.q, ref.v, ref.a)
+        u = self.inverse_voltage(ref.q, ref.v, ref.a)
         q, v = state.q, state.v
         kp, kv = self.kp, self.kv
         u[0] += kp[0] * (ref.q[0] - q[0]) + kv[0] * (ref.v[0] - v[0])
@@ -138,7 +139,26 @@ class ComputedTorque(_ModelBased):
         kp, kv, a = self.kp, self.kv, self._a
         a[0] = ref.a[0] + kv[0] * (ref.v[0] - v[0]) + kp[0] * (ref.q[0] - q[0])
         a[1] = ref.a[1] + kv[1] * (ref.v[1] - v[1]) + kp[1] * (ref.q[1] - q[1])
-        return self.model.inverse_voltage(q, v, a)
+        return self.inverse_voltage(q, v, a)
+
+
+def _inverse_voltage(model):
+    """``model.inverse_voltage`` (eq 6.34-6.36), in scalar arithmetic for viscous friction.
+
+    For a rigid-body backend with viscous friction v = ra/k2·(τ + b·θ̇) + k2·θ̇
+    is computed per joint without the generic array path, which costs more
+    than the rigid-body model itself at 1 kHz.
+    """
+    if model.friction != "viscous" or getattr(model.rigid, "friction", None) == model.friction:
+        return model.inverse_voltage
+    inverse = model.rigid.inverse
+    (b1, b2), (k1, k2) = model.params.friction.b, model.params.motor.k2
+    g1, g2 = model.params.motor.ra_1 / k1, model.params.motor.ra_2 / k2
+
+    def inverse_voltage(q, v, a):
+        tau = inverse(q, v, a)
+        return np.array((g1 * (tau[0] + b1 * v[0]) + k1 * v[0], g2 * (tau[1] + b2 * v[1]) + k2 * v[1]))
+    return inverse_voltage
 
 
 #: name -> (one-line description, class)

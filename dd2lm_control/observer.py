@@ -27,17 +27,20 @@ from scipy.signal import place_poles
 
 from .signals import JointState
 
-DEFAULT_OUTPUTS = ("th1", "th2", "w1")
+DEFAULT_OUTPUTS = ("th1", "th2", "dth1")
 DEFAULT_POLES = (-10.0, -10.0, -10.0, -10.0)
 INTEGRATORS = ("euler", "rk4")
 FORMS = ("bondgraph", "appendix-b")
 
-#: How each observer output is read from a measured JointState (q [rad], v [rad/s]).
+#: How each observer output is read from a measured JointState (q [rad], v [rad/s]):
+#: joint angles th1, th2, joint velocities dth1, dth2, absolute velocities wa1, wa2.
 _MEASURED = {
     "th1": lambda q, v: q[0], "th2": lambda q, v: q[1],
-    "w1": lambda q, v: v[0], "w2": lambda q, v: v[1],
+    "dth1": lambda q, v: v[0], "dth2": lambda q, v: v[1],
     "wa1": lambda q, v: v[0], "wa2": lambda q, v: v[0] + v[1],
 }
+#: Short names accepted for the joint velocities (ω1, ω2 of §5.3.2).
+ALIASES = {"w1": "dth1", "w2": "dth2"}
 
 
 def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
@@ -47,7 +50,7 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
         return AppendixBObserverForm(params, friction)
     if form == "bondgraph":
         try:
-            from dd2lm_sim.bondgraph import observer_model
+            from dd2lm_sim.bondgraph.observer import observer_model
         except ImportError as exc:
             raise ValueError("observer form 'bondgraph' needs dd2lm_sim.bondgraph.observer_model, "
                              f"which is not available ({exc}); use form 'appendix-b'") from None
@@ -57,9 +60,11 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
 
 def parse_outputs(outputs: str | Sequence[str]) -> tuple[str, ...]:
     names = tuple(o.strip() for o in (outputs.split(",") if isinstance(outputs, str) else outputs))
+    names = tuple(ALIASES.get(n, n) for n in names)
     bad = [n for n in names if n not in _MEASURED]
     if not names or bad:
-        raise ValueError(f"outputs {list(names)}: each must be one of {', '.join(_MEASURED)}")
+        raise ValueError(f"outputs {list(names)}: each must be one of {', '.join(_MEASURED)} "
+                         f"(w1, w2 for dth1, dth2)")
     if len(set(names)) != len(names):
         raise ValueError(f"outputs {list(names)} repeat a name")
     return names
@@ -149,16 +154,18 @@ class Observer:
         self._read = [_MEASURED[o] for o in self.gain.outputs]
         self._y = np.zeros(len(self._index))
         self.x = np.zeros(len(self.form.state_names))
+        solve = getattr(self.form, "xdot", None)
+        self._xdot = solve if solve is not None else (
+            lambda x, u, l: np.linalg.solve(self.form.E(x), self.form.rhs(x, u, l)))
 
     def reset(self, q, v) -> None:
         """Start the estimate at joint angles q [rad] and velocities v [rad/s]."""
         self.x = np.asarray(self.form.state_from_joint(np.asarray(q, float), np.asarray(v, float)), float)
 
     def derivative(self, x: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """dx̂/dt from E(x̂)·dx̂/dt = χ̇(x̂, u) + T·(y − ŷ)."""
-        form = self.form
-        error = y - form.outputs(x, u)[self._index]
-        return np.linalg.solve(form.E(x), form.rhs(x, u, self._T @ error))
+        """dx̂/dt from E(x̂)·dx̂/dt = χ̇(x̂, u) + T·(y − ŷ) (the form's ``xdot`` if it has one)."""
+        error = y - self.form.outputs(x, u)[self._index]
+        return self._xdot(x, u, self._T @ error)
 
     def update(self, dt: float, measured: JointState, applied_volts) -> JointState:
         if not (math.isfinite(dt) and dt > 0):

@@ -19,9 +19,9 @@ import math
 
 import numpy as np
 
-#: Outputs of eq B.22-B.27: relative velocities w1, w2, absolute velocities
-#: wa1, wa2 [rad/s] and joint angles th1, th2 [rad].
-OUTPUT_NAMES = ("w1", "w2", "wa1", "wa2", "th1", "th2")
+#: Outputs of eq B.22-B.27: joint (relative) velocities dth1, dth2, absolute
+#: velocities wa1, wa2 [rad/s] and joint angles th1, th2 [rad].
+OUTPUT_NAMES = ("dth1", "dth2", "wa1", "wa2", "th1", "th2")
 STATE_NAMES = ("h1", "h2", "th1", "th2")
 
 
@@ -70,8 +70,17 @@ class AppendixBObserverForm:
         tau2 = self.g[1] * u[1] - self.d[1] * w2
         return np.array((tau1 - tau2 + l[0], tau2 + l[1], w1 + l[2], w2 + l[3]))
 
+    def xdot(self, x, u, l) -> np.ndarray:
+        """ẋ solving E(x)·ẋ = χ̇ + l by its structure (rows 3-4 of E are the identity)."""
+        e = self.E(x)
+        r = self.rhs(x, u, l)
+        b1 = r[0] - e[0, 2] * r[2] - e[0, 3] * r[3]
+        b2 = r[1] - e[1, 2] * r[2]
+        det = e[0, 0] * e[1, 1] - e[0, 1] * e[1, 0]
+        return np.array(((e[1, 1] * b1 - e[0, 1] * b2) / det, (e[0, 0] * b2 - e[1, 0] * b1) / det, r[2], r[3]))
+
     def outputs(self, x, u) -> np.ndarray:
-        """(w1, w2, wa1, wa2, th1, th2) of eq B.22-B.27."""
+        """(dth1, dth2, wa1, wa2, th1, th2) of eq B.22-B.27."""
         w1, w2, wa2 = self._velocities(x)
         return np.array((w1, w2, w1, wa2, x[2], x[3]))
 

@@ -12,7 +12,7 @@ from dd2lm_sim.arm_model import ArmModel
 from dd2lm_sim.params import load_params
 
 try:
-    import dd2lm_sim.bondgraph  # noqa: F401
+    import dd2lm_sim.bondgraph.observer  # noqa: F401
     HAVE_BONDGRAPH = True
 except ImportError:
     HAVE_BONDGRAPH = False
@@ -129,8 +129,9 @@ def test_euler_and_rk4_agree_at_1khz(params):
 def test_bondgraph_form_matches_appendix_b(params, rng):
     generated, hand = observer_form(params, "bondgraph"), AppendixBObserverForm(params)
     assert tuple(generated.state_names) == hand.state_names
-    idx = [list(generated.output_names).index(n) for n in ("th1", "th2", "w1", "w2")]
-    hidx = [hand.output_names.index(n) for n in ("th1", "th2", "w1", "w2")]
+    names = ("th1", "th2", "dth1", "dth2", "wa1", "wa2")
+    idx = [list(generated.output_names).index(n) for n in names]
+    hidx = [hand.output_names.index(n) for n in names]
     for _ in range(20):
         x, u, l = rng.uniform(-0.05, 0.05, 4), rng.uniform(-24, 24, 2), rng.uniform(-1, 1, 4)
         x[2:] = rng.uniform(-3, 3, 2)
@@ -149,3 +150,12 @@ def test_observer_on_the_bondgraph_form_converges(params):
     for r in results:
         t_c = _implied_time(r.observer_gain.requested)
         assert np.abs(r.q_obs - r.q)[r.t >= t_c].max() < 0.02
+
+
+def test_structured_solve_equals_the_generic_one(params, rng):
+    form = AppendixBObserverForm(params)
+    for _ in range(10):
+        x, u, l = rng.uniform(-0.05, 0.05, 4), rng.uniform(-24, 24, 2), rng.uniform(-1, 1, 4)
+        x[2:] = rng.uniform(-3, 3, 2)
+        np.testing.assert_allclose(form.xdot(x, u, l), np.linalg.solve(form.E(x), form.rhs(x, u, l)),
+                                   rtol=1e-12, atol=1e-12)

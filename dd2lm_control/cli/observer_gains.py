@@ -14,7 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "print T = E·L and the achieved poles.")
     p.add_argument("--poles", default="-10,-10,-10,-10", help="four poles [1/s] (default -10,-10,-10,-10)")
     p.add_argument("--outputs", default="th1,th2,w1",
-                   help="fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default th1,th2,w1, §5.3.2)")
+                   help="fed-back outputs from th1,th2,w1 (=dth1),w2 (=dth2),wa1,wa2 (default th1,th2,w1, §5.3.2)")
     p.add_argument("--at", default="0,0,0,0", metavar="H1,H2,TH1,TH2",
                    help="state to linearise at: momenta [N·m·s], angles [rad] (default: at rest, 0)")
     p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",

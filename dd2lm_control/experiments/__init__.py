@@ -31,7 +31,7 @@ def run_scenario(name: str, params, options: ScenarioOptions | None = None,
 
     options = options or ScenarioOptions()
     specs = build_runs(name, params, options)
-    results = [run(spec, params, options.backend) for spec in specs]
+    results = [run(spec, params) for spec in specs]
     report = {"scenario": name, "description": SCENARIOS[name][0], "runs": []}
     root = Path(out_dir) / name if out_dir is not None else None
     if root is not None:

@@ -1,12 +1,13 @@
 """The arm an offline experiment closes its loop around.
 
 ``ModelArm`` is the thesis's SIMULAB configuration (figures 5.4 and 6.3):
-the forward model itself, integrated by RK4 with the voltage held over each
-sample, the amplifier's ±v_max applied, and white noise optionally added to
-the measurements from a given time. ``DaqArm`` is the simulated hardware
-(``dd2lm_sim.plant.Plant`` behind ``dd2lm_sim.daq.SimulatedDaq``, read
-through ``dd2lm_hw.calibration.Calibration``): quantised potentiometers and
-tachometers with ripple, amplifier current limits, stiction.
+the simulated plant (``dd2lm_sim.plant.Plant``: links, motors, amplifier
+limits, friction; RK4 with the voltage held over each sample) read without
+instruments, with white noise optionally added to the measurements from a
+given time. ``DaqArm`` is the same plant behind its instruments
+(``dd2lm_sim.daq.SimulatedDaq``, read through
+``dd2lm_hw.calibration.Calibration``): quantised potentiometers and
+tachometers with ripple.
 
 Both have ``reset(q, v)``, ``measure() -> JointState``, ``step(dt, volts)
 -> applied volts``, ``true_state() -> JointState`` and ``close()``.
@@ -46,55 +47,35 @@ QUIET = MeasurementNoise(q=(0.0, 0.0), v=(0.0, 0.0))
 
 
 class ModelArm:
-    """Forward model (eq 6.34-6.36 inverted) integrated by RK4; see module doc."""
+    """The simulated plant measured ideally, plus optional white noise; see module doc."""
 
-    def __init__(self, params, backend: str = "pinocchio", friction: str = "viscous",
+    def __init__(self, params, backend: str = "closed_form", friction: str = "viscous",
                  noise: MeasurementNoise = QUIET, seed: int = 0, substeps: int = 1):
-        from dd2lm_sim.arm_model import ArmModel
+        from dd2lm_sim.plant import Plant
 
-        if int(substeps) < 1:
-            raise ValueError(f"substeps = {substeps} must be >= 1")
-        self.model = ArmModel(params, backend, friction)
-        self.v_max = params.amplifier.v_max
+        self.plant = Plant(params, friction=friction, backend=backend, integrator="rk4",
+                           substeps=int(substeps))
         self.noise = noise
-        self.substeps = int(substeps)
         self.rng = np.random.default_rng(seed)
         self._nq, self._nv = np.asarray(noise.q, float), np.asarray(noise.v, float)
-        self.t = 0.0
-        self.q, self.v = np.zeros(2), np.zeros(2)
+        self._noisy = bool(np.any(self._nq > 0) or np.any(self._nv > 0))
 
     def reset(self, q, v) -> None:
-        self.t = 0.0
-        self.q, self.v = np.array(q, float), np.array(v, float)
+        self.plant.reset(np.asarray(q, float), np.asarray(v, float))
 
     def true_state(self) -> JointState:
-        return JointState(self.q.copy(), self.v.copy())
+        return JointState(self.plant.q, self.plant.v)
 
     def measure(self) -> JointState:
-        q, v = self.q.copy(), self.v.copy()
-        if self.t >= self.noise.start - 1e-12:
+        q, v = self.plant.q, self.plant.v
+        if self._noisy and self.plant.t >= self.noise.start - 1e-12:
             q += self._nq * self.rng.standard_normal(2)
             v += self._nv * self.rng.standard_normal(2)
         return JointState(q, v)
 
     def step(self, dt: float, volts) -> np.ndarray:
-        u = np.clip(np.asarray(volts, float), -self.v_max, self.v_max)
-        acc = self.model.forward_from_voltage
-        h = dt / self.substeps
-        q, v = self.q, self.v
-        for _ in range(self.substeps):
-            a1 = acc(q, v, u)
-            q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
-            a2 = acc(q2, v2, u)
-            q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
-            a3 = acc(q3, v3, u)
-            q4, v4 = q + h * v3, v + h * a3
-            a4 = acc(q4, v4, u)
-            q = q + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        self.q, self.v = q, v
-        self.t += dt
-        return u
+        self.plant.step(dt, volts)
+        return self.plant.applied_voltage
 
     def close(self) -> None:
         pass
@@ -103,7 +84,7 @@ class ModelArm:
 class DaqArm:
     """The simulated hardware behind its DAQ (contract in docs/architecture.md)."""
 
-    def __init__(self, params, backend: str = "pinocchio", friction: str = "stiction",
+    def __init__(self, params, backend: str = "closed_form", friction: str = "stiction",
                  noise: bool = True, seed: int = 0, substeps: int = 1):
         try:
             from dd2lm_hw.calibration import Calibration
@@ -136,17 +117,18 @@ class DaqArm:
 
 @dataclass(frozen=True)
 class ArmSpec:
-    """Which arm a run uses and how: kind 'model' or 'daq', friction, noise."""
+    """Which arm a run uses and how: kind 'model' or 'daq', friction, noise, plant backend."""
     kind: str = "model"
     friction: str = "viscous"
+    backend: str = "closed_form"
     noise: MeasurementNoise = field(default_factory=lambda: QUIET)
     substeps: int = 1
 
 
-def build_arm(spec: ArmSpec, params, backend: str = "pinocchio", seed: int = 0):
+def build_arm(spec: ArmSpec, params, seed: int = 0):
     if spec.kind == "model":
-        return ModelArm(params, backend, spec.friction, spec.noise, seed, spec.substeps)
+        return ModelArm(params, spec.backend, spec.friction, spec.noise, seed, spec.substeps)
     if spec.kind == "daq":
         noisy = any(x > 0 for x in (*spec.noise.q, *spec.noise.v))
-        return DaqArm(params, backend, spec.friction, noisy, seed, spec.substeps)
+        return DaqArm(params, spec.backend, spec.friction, noisy, seed, spec.substeps)
     raise ValueError(f"arm '{spec.kind}' is not one of {', '.join(ARMS)}")

@@ -64,14 +64,14 @@ class RunResult:
     observer_gain: object = None
 
 
-def run(spec: RunSpec, params, backend: str = "pinocchio") -> RunResult:
+def run(spec: RunSpec, params) -> RunResult:
     """Simulate ``spec`` and return its time series."""
     from ..observer import Observer
 
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
     n = int(round(duration / dt)) + 1
-    arm = build_arm(spec.arm, params, backend, spec.seed)
+    arm = build_arm(spec.arm, params, spec.seed)
     observer = Observer(params, **spec.observer) if spec.observer is not None else None
     controller = spec.controller
     controller.reset()
