@@ -30,8 +30,13 @@ from .signals import JointState, Reference
 
 
 def clamp(u: np.ndarray, v_max: float) -> np.ndarray:
-    """Limit voltages to ±v_max [V] in place and return them."""
-    return np.clip(u, -v_max, v_max, out=u)
+    """Limit the two voltages to ±v_max [V] in place and return them."""
+    for j in (0, 1):
+        if u[j] > v_max:
+            u[j] = v_max
+        elif u[j] < -v_max:
+            u[j] = -v_max
+    return u
 
 
 class Controller:

@@ -71,13 +71,27 @@ class AppendixBObserverForm:
         return np.array((tau1 - tau2 + l[0], tau2 + l[1], w1 + l[2], w2 + l[3]))
 
     def xdot(self, x, u, l) -> np.ndarray:
-        """ẋ solving E(x)·ẋ = χ̇ + l by its structure (rows 3-4 of E are the identity)."""
-        e = self.E(x)
-        r = self.rhs(x, u, l)
-        b1 = r[0] - e[0, 2] * r[2] - e[0, 3] * r[3]
-        b2 = r[1] - e[1, 2] * r[2]
-        det = e[0, 0] * e[1, 1] - e[0, 1] * e[1, 0]
-        return np.array(((e[1, 1] * b1 - e[0, 1] * b2) / det, (e[0, 0] * b2 - e[1, 0] * b1) / det, r[2], r[3]))
+        """ẋ solving E(x)·ẋ = χ̇ + l by its structure, in scalar arithmetic.
+
+        Rows 3-4 of E are the identity, so ẋ3, ẋ4 are χ̇3 + l3, χ̇4 + l4 and
+        ẋ1, ẋ2 solve the 2×2 inertia block with the velocity-product terms
+        moved to the right.
+        """
+        h1, h2, th2 = float(x[0]), float(x[1]), float(x[3])
+        l1, l2, m1, m2 = self.l1, self.l2, self.m1, self.m2
+        w1 = h1 / self.I1
+        w2 = h2 / self.I2 - w1
+        tau1 = self.g[0] * u[0] - self.d[0] * w1
+        tau2 = self.g[1] * u[1] - self.d[1] * w2
+        r3, r4 = w1 + l[2], w2 + l[3]
+        c, s = math.cos(th2), math.sin(th2)
+        e11 = 4.0 * (3.0 * m2 + m1 + 3.0 * self.mm) / m1
+        e12 = 6.0 * c * l1 / l2
+        e21 = 6.0 * c * l2 * m2 / (l1 * m1)
+        b1 = tau1 - tau2 + l[0] + 6.0 * s * l1 * h2 / l2 * (r3 + r4)
+        b2 = tau2 + l[1] - 6.0 * s * l2 * m2 * h1 / (l1 * m1) * r3
+        det = e11 * 4.0 - e12 * e21
+        return np.array(((4.0 * b1 - e12 * b2) / det, (e11 * b2 - e21 * b1) / det, r3, r4))
 
     def outputs(self, x, u) -> np.ndarray:
         """(dth1, dth2, wa1, wa2, th1, th2) of eq B.22-B.27."""

@@ -9,8 +9,9 @@ given time. ``DaqArm`` is the same plant behind its instruments
 ``dd2lm_hw.calibration.Calibration``): quantised potentiometers and
 tachometers with ripple.
 
-Both have ``reset(q, v)``, ``measure() -> JointState``, ``step(dt, volts)
--> applied volts``, ``true_state() -> JointState`` and ``close()``.
+Both have ``reset(q, v)``, ``measure() -> JointState``, ``true_state()
+-> JointState``, ``read() -> (true, measured)``, ``step(dt, volts) ->
+applied volts`` and ``close()``.
 """
 from __future__ import annotations
 
@@ -67,11 +68,16 @@ class ModelArm:
         return JointState(self.plant.q, self.plant.v)
 
     def measure(self) -> JointState:
+        return self.read()[1]
+
+    def read(self) -> tuple[JointState, JointState]:
+        """(true state, measured state) now."""
         q, v = self.plant.q, self.plant.v
+        true = JointState(q, v)
         if self._noisy and self.plant.t >= self.noise.start - 1e-12:
-            q += self._nq * self.rng.standard_normal(2)
-            v += self._nv * self.rng.standard_normal(2)
-        return JointState(q, v)
+            return true, JointState(q + self._nq * self.rng.standard_normal(2),
+                                    v + self._nv * self.rng.standard_normal(2))
+        return true, true
 
     def step(self, dt: float, volts) -> np.ndarray:
         self.plant.step(dt, volts)
@@ -105,6 +111,10 @@ class DaqArm:
 
     def measure(self) -> JointState:
         return self.calibration.to_joint_state(self.daq.read_inputs())
+
+    def read(self) -> tuple[JointState, JointState]:
+        """(true state, measured state) now."""
+        return self.true_state(), self.measure()
 
     def step(self, dt: float, volts) -> np.ndarray:
         self.daq.write_outputs(self.calibration.motor_to_dac(np.asarray(volts, float)))

@@ -81,14 +81,13 @@ def run(spec: RunSpec, params) -> RunResult:
                        spec.v0 if spec.observer_v0 is None else spec.observer_v0)
     rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua")}
     t_axis = np.arange(n) * dt
+    est = observer.estimate() if observer is not None else None
     try:
         for k in range(n):
-            t = t_axis[k]
-            true = arm.true_state()
-            meas = arm.measure()
+            t = float(t_axis[k])
+            true, meas = arm.read()
             ref = spec.profile.sample(t)
             if observer is not None:
-                est = observer.estimate()
                 rec["qo"][k], rec["vo"][k] = est.q, est.v
             if spec.feedback == "true":
                 fb = true
@@ -99,7 +98,7 @@ def run(spec: RunSpec, params) -> RunResult:
             u = controller.update(t, fb, ref)
             applied = arm.step(dt, u)
             if observer is not None:
-                observer.update(dt, meas, applied)
+                est = observer.update(dt, meas, applied)
             rec["q"][k], rec["v"][k] = true.q, true.v
             rec["qm"][k], rec["vm"][k] = meas.q, meas.v
             rec["qr"][k], rec["vr"][k], rec["ar"][k] = ref.q, ref.v, ref.a
