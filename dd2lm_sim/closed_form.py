@@ -76,6 +76,9 @@ def scalar_mass_bias(backend):
     own = getattr(backend, "mass_bias", None)
     if callable(own):
         return own
+    from .rigid_body import PinocchioArm
+    if isinstance(backend, PinocchioArm):
+        return _pinocchio_mass_bias(backend)
     if hasattr(backend, "mass_matrix") and hasattr(backend, "bias"):
         def via_matrices(q1, q2, v1, v2):
             q = np.array([q1, q2])
@@ -92,3 +95,17 @@ def scalar_mass_bias(backend):
         c = backend.inverse(q, np.array([v1, v2]), zero)
         return (float(col1[0]), float(col2[0]), float(col2[1]), float(c[0]), float(c[1]))
     return via_inverse
+
+
+def _pinocchio_mass_bias(arm):
+    """CRBA (upper triangle) and the nonlinear effects straight from Pinocchio."""
+    import pinocchio as pin
+    model, data = arm.model, arm.data
+    q, v = np.zeros(2), np.zeros(2)
+
+    def via_pinocchio(q1, q2, v1, v2):
+        q[0], q[1], v[0], v[1] = q1, q2, v1, v2
+        m = pin.crba(model, data, q)
+        c = pin.nonLinearEffects(model, data, q, v)
+        return (float(m[0, 0]), float(m[0, 1]), float(m[1, 1]), float(c[0]), float(c[1]))
+    return via_pinocchio

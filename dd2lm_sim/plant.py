@@ -22,7 +22,7 @@ from .amplifier import CurrentReserve
 from .arm_model import rigid_backend
 from .closed_form import ClosedFormArm, scalar_mass_bias
 from .friction import joint_frictions
-from .integrators import FIXED_STEP, check_integrator, ivp_segment
+from .integrators import check_integrator, fixed_step, ivp_segment
 from .params import Params
 from .plant_equations import Layout, make_equations
 
@@ -60,7 +60,10 @@ class Plant:
                   if isinstance(self.rigid, ClosedFormArm) else None)
         self._rhs, self._electrical, self._holding = make_equations(
             params, self.frictions, self._mass_bias, self.layout, inline)
-        self._step = FIXED_STEP.get(integrator)
+        self._last_dt, self._n = None, 1
+        self._step = (fixed_step(integrator, self.layout.size)
+                      if integrator != "solve_ivp" else None)
+        self._sticky = tuple(j for j in (0, 1) if self.frictions[j].sticks)
         m = params.motor
         # the electrical time constants la/ra (0.26 ms for motor 2) are stiff for
         # explicit steps: keep h ≤ τe/4 (RK4 error per step ~ (h/τe)⁵/120)
@@ -166,9 +169,11 @@ class Plant:
         if self.integrator == "solve_ivp":
             self._advance_ivp(dt)
         else:
-            n = max(self.substeps, math.ceil(dt / self._h_max - 1e-9))
-            h = dt / n
-            for _ in range(n):
+            if dt != self._last_dt:
+                self._last_dt = dt
+                self._n = max(self.substeps, math.ceil(dt / self._h_max - 1e-9))
+            h = dt / self._n
+            for _ in range(self._n):
                 self._advance_fixed(h)
         self._t = t_end
 
@@ -222,11 +227,10 @@ class Plant:
         self._dir[j] = 0
         self._update_mode()
 
-    def _crossing(self, x0: list, x1: list) -> int | None:
+    def _crossing(self, x1: list) -> int | None:
         """The sliding stiction joint whose velocity reached zero over the step."""
-        for j in (0, 1):
-            if (self.frictions[j].sticks and not self._stuck[j]
-                    and self._dir[j] * x1[2 + j] <= 0.0):
+        for j in self._sticky:
+            if not self._stuck[j] and self._dir[j] * x1[2 + j] <= 0.0:
                 return j
         return None
 
@@ -239,7 +243,7 @@ class Plant:
                     pass
             x0 = self._x
             x1 = self._step(self._rhs, x0, remaining, self._m)
-            j = self._crossing(x0, x1)
+            j = self._crossing(x1) if self._sticky else None
             if j is None:
                 self._settle(x1)
                 return

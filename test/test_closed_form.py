@@ -30,7 +30,11 @@ def test_registered_and_adapters_agree(params, rng):
     class InverseOnly:  # a backend with nothing but inverse(), like a generated model
         inverse = staticmethod(pin_arm.inverse)
 
-    fns = [scalar_mass_bias(cf), scalar_mass_bias(pin_arm), scalar_mass_bias(InverseOnly())]
+    class MatricesOnly:
+        mass_matrix = staticmethod(pin_arm.mass_matrix)
+        bias = staticmethod(pin_arm.bias)
+
+    fns = [scalar_mass_bias(b) for b in (cf, pin_arm, InverseOnly(), MatricesOnly())]
     for _ in range(10):
         x = rng.uniform(-3, 3, 4)
         ref = fns[0](*x)
