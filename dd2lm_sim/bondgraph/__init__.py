@@ -1,0 +1,1 @@
+"""Bond-graph engine: model files, causality, derived forms and their generated code."""
