@@ -24,7 +24,8 @@ from .exprset import ExpressionSet
 #: Bumped whenever the generated text changes for the same input (part of the cache key).
 GENERATOR_VERSION = 1
 
-_MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM",
+_MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM", "LABELS",
+                 "PARAMETER_SOURCES",
                  "GENERATOR_VERSION", "CACHE_KEY", "namedtuple", "isfinite", "math"}
 
 
@@ -62,6 +63,8 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "") -> str:
         f"VECTORS = {vectors!r}",
         f"FUNCTIONS = {dict((fn.name, fn.args) for fn in exprs.functions)!r}",
         f"SHAPES = {dict((fn.name, fn.shape) for fn in exprs.functions)!r}",
+        f"LABELS = {dict((fn.name, fn.labels) for fn in exprs.functions if fn.labels)!r}",
+        f"PARAMETER_SOURCES = {dict(exprs.parameter_sources)!r}",
         "",
         f"Bound = namedtuple('Bound', {fn_names!r})",
         "",
@@ -117,6 +120,8 @@ def _docstring(exprs: ExpressionSet) -> str:
     for fn in exprs.functions:
         shape = "float" if not fn.shape else "x".join(map(str, fn.shape))
         lines.append(f"    {fn.name}({', '.join(fn.args)}) -> {shape}" + (f": {fn.doc}" if fn.doc else ""))
+        if fn.labels:
+            lines.append(f"        ({', '.join(fn.labels)})")
     documented = [s.name for s in exprs.symbols if s.name in exprs.symbol_docs]
     if documented:
         lines += ["", "Symbols:"]

@@ -25,12 +25,16 @@ class Function:
     """One output of a form: ``name(*args) -> expr``.
 
     ``expr`` is a sympy expression (returns a float), a column or row vector
-    (returns a flat tuple) or a matrix (returns a tuple of rows).
+    (returns a flat tuple) or a matrix (returns a tuple of rows). ``labels``
+    may name a vector's entries (e.g. the output names); ``latex`` is the
+    function's symbol in LaTeX (default: its name).
     """
     name: str
     args: tuple[str, ...]
     expr: sp.Basic
     doc: str = ""
+    labels: tuple[str, ...] = ()
+    latex: str = ""
 
     @property
     def matrix(self) -> sp.Matrix:
@@ -60,7 +64,10 @@ class ExpressionSet:
 
     ``symbol_docs`` may give a meaning and unit per symbol name (used in the
     generated docstrings and the JSON); ``latex_names`` may override a
-    symbol's LaTeX rendering (e.g. ``{'th1': r'\\theta_1'}``).
+    symbol's LaTeX rendering (e.g. ``{'th1': r'\\theta_1'}``);
+    ``parameter_sources`` records where each parameter's value comes from
+    (``'arm.l1'`` names a field of :class:`dd2lm_sim.params.Params`, a number
+    is a fixed value), so generated code can be bound without the model file.
     """
     name: str
     vectors: Mapping[str, tuple[sp.Symbol, ...]]
@@ -69,6 +76,7 @@ class ExpressionSet:
     doc: str = ""
     symbol_docs: Mapping[str, str] = field(default_factory=dict)
     latex_names: Mapping[str, str] = field(default_factory=dict)
+    parameter_sources: Mapping[str, str | float] = field(default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "vectors", {k: tuple(v) for k, v in self.vectors.items()})
@@ -90,6 +98,8 @@ class ExpressionSet:
             if fn.name in seen:
                 raise ExpressionSetError(f"function {fn.name!r} is defined twice")
             seen.add(fn.name)
+            if fn.labels and (fn.kind != "vector" or len(fn.labels) != fn.shape[0]):
+                raise ExpressionSetError(f"function {fn.name!r}: {len(fn.labels)} labels for shape {fn.shape}")
             allowed = set(self.parameters)
             for arg in fn.args:
                 if arg not in self.vectors:
@@ -102,6 +112,10 @@ class ExpressionSet:
                 raise ExpressionSetError(
                     f"function {fn.name!r}({', '.join(fn.args)}) uses {names}, which is neither in its "
                     f"input vectors nor a parameter")
+
+        unknown = set(self.parameter_sources) - {s.name for s in self.parameters}
+        if unknown:
+            raise ExpressionSetError(f"parameter_sources names unknown parameter(s) {', '.join(sorted(unknown))}")
 
     @property
     def symbols(self) -> tuple[sp.Symbol, ...]:

@@ -1,0 +1,48 @@
+"""Turn a derived :class:`~dd2lm_sim.bondgraph.forms.Form` into an :class:`ExpressionSet`.
+
+Every form becomes the same functions over the state ``x`` and input ``u``:
+``E(x)`` and ``rhs(x, u)`` with E(x)·ẋ = rhs(x, u) (constrained-state form),
+``y(x, u)`` the outputs in ``form.outputs`` order, and, when the model has
+joints, ``joint_angles(x)`` and ``joint_velocities(x)``.
+"""
+from __future__ import annotations
+
+from typing import Mapping
+
+from .exprset import ExpressionSet, Function
+
+#: what each form's input vector holds (for documentation)
+INPUT_DOCS = {
+    "forward": "motor voltages [V]",
+    "torque": "joint torques [N*m]",
+    "observer": "motor voltages [V], then one observer input per state",
+    "inverse": "joint accelerations [rad/s^2]",
+    "rigid_inverse": "joint accelerations [rad/s^2]",
+}
+
+
+def expression_set(form, parameter_sources: Mapping[str, str | float] | None = None,
+                   model_name: str = "") -> ExpressionSet:
+    """The functions of ``form``; ``parameter_sources`` is the model file's ``parameters:`` map."""
+    state_args = ("x", "u") if form.E.free_symbols & set(form.inputs) else ("x",)
+    functions = [
+        Function("E", state_args, form.E, "E(x) of the constrained-state form E(x)*xdot = rhs(x, u)",
+                 latex="E"),
+        Function("rhs", ("x", "u"), form.rhs, "right-hand side rhs(x, u) of E(x)*xdot = rhs",
+                 latex=r"\left(E\dot{x}\right)"),
+        Function("y", ("x", "u"), form.y, "outputs " + ", ".join(form.outputs),
+                 labels=tuple(form.outputs), latex="y"),
+    ]
+    if form.joint_angles.rows:
+        functions.append(Function("joint_angles", ("x",), form.joint_angles,
+                                  "joint angles q(x) [rad]", latex="q"))
+    if form.joint_velocities.rows:
+        functions.append(Function("joint_velocities", ("x",), form.joint_velocities,
+                                  "joint velocities v(x) [rad/s]", latex=r"\dot{q}"))
+    title = f"{model_name} {form.name} form".strip()
+    doc = (f"States x = ({', '.join(s.name for s in form.states)}); "
+           f"inputs u = ({', '.join(s.name for s in form.inputs)}): {INPUT_DOCS.get(form.name, 'inputs')}.")
+    sources = {k: v for k, v in (parameter_sources or {}).items()
+               if k in {s.name for s in form.parameters}}
+    return ExpressionSet(title, {"x": form.states, "u": form.inputs}, form.parameters,
+                         tuple(functions), doc=doc, parameter_sources=sources)
