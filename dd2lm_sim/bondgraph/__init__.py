@@ -1,8 +1,23 @@
-"""Bond-graph engine: model files → causality → equations → forms."""
-from .causality import Causality, assign_causality
-from .equations import Dae, derive
-from .model import (DEFAULT_MODEL_FILE, BondGraph, ModelError, bind_parameters, load_model,
-                    model_from_dict)
+"""Bond-graph engine: model files → causality → equations → forms.
 
-__all__ = ["BondGraph", "Causality", "Dae", "DEFAULT_MODEL_FILE", "ModelError",
-           "assign_causality", "bind_parameters", "derive", "load_model", "model_from_dict"]
+Names are imported on first use (PEP 562), so loading cached generated code
+(:mod:`dd2lm_sim.bondgraph.generated`) does not import sympy.
+"""
+import importlib
+
+_EXPORTS = {
+    "Causality": "causality", "assign_causality": "causality",
+    "Dae": "equations", "derive": "equations",
+    "DEFAULT_MODEL_FILE": "model", "BondGraph": "model", "ModelError": "model",
+    "bind_parameters": "model", "load_model": "model", "model_from_dict": "model",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    globals()[name] = value
+    return value

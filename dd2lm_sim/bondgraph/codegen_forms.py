@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from .exprset import ExpressionSet, Function
+from .trig_reduce import reduce_trig
 
 #: what each form's input vector holds (for documentation)
 INPUT_DOCS = {
@@ -22,22 +23,27 @@ INPUT_DOCS = {
 
 
 def expression_set(form, parameter_sources: Mapping[str, str | float] | None = None,
-                   model_name: str = "") -> ExpressionSet:
-    """The functions of ``form``; ``parameter_sources`` is the model file's ``parameters:`` map."""
+                   model_name: str = "", simplify: bool = True) -> ExpressionSet:
+    """The functions of ``form``; ``parameter_sources`` is the model file's ``parameters:`` map.
+
+    ``simplify`` applies :func:`reduce_trig` to every entry (exact; keeps an
+    entry as derived unless the reduced one is shorter).
+    """
+    tidy = (lambda m: m.applyfunc(reduce_trig)) if simplify else (lambda m: m)
     state_args = ("x", "u") if form.E.free_symbols & set(form.inputs) else ("x",)
     functions = [
-        Function("E", state_args, form.E, "E(x) of the constrained-state form E(x)*xdot = rhs(x, u)",
+        Function("E", state_args, tidy(form.E), "E(x) of the constrained-state form E(x)*xdot = rhs(x, u)",
                  latex="E"),
-        Function("rhs", ("x", "u"), form.rhs, "right-hand side rhs(x, u) of E(x)*xdot = rhs",
+        Function("rhs", ("x", "u"), tidy(form.rhs), "right-hand side rhs(x, u) of E(x)*xdot = rhs",
                  latex=r"\left(E\dot{x}\right)"),
-        Function("y", ("x", "u"), form.y, "outputs " + ", ".join(form.outputs),
+        Function("y", ("x", "u"), tidy(form.y), "outputs " + ", ".join(form.outputs),
                  labels=tuple(form.outputs), latex="y"),
     ]
     if form.joint_angles.rows:
-        functions.append(Function("joint_angles", ("x",), form.joint_angles,
+        functions.append(Function("joint_angles", ("x",), tidy(form.joint_angles),
                                   "joint angles q(x) [rad]", latex="q"))
     if form.joint_velocities.rows:
-        functions.append(Function("joint_velocities", ("x",), form.joint_velocities,
+        functions.append(Function("joint_velocities", ("x",), tidy(form.joint_velocities),
                                   "joint velocities v(x) [rad/s]", latex=r"\dot{q}"))
     title = f"{model_name} {form.name} form".strip()
     doc = (f"States x = ({', '.join(s.name for s in form.states)}); "

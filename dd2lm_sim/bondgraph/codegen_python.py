@@ -220,14 +220,16 @@ def _hoist_parameter_terms(exprs: ExpressionSet):
     Returns ``(constants, matrices)``: the list of ``(symbol, expression over
     parameters)`` evaluated once in ``bind``, and each function's matrix over
     inputs and those constants. Factors and summands of a product or sum are
-    grouped, so ``3*l1*l2*cos(q)`` becomes ``_k0*cos(q)`` with ``_k0 = 3*l1*l2``.
+    grouped, so ``3*l1*l2*cos(q)`` becomes ``_k0*cos(q)`` with ``_k0 = 3*l1*l2``, and
+    ``l1*a + l2*a`` becomes ``_k1*a`` with ``_k1 = l1 + l2``.
     """
     params = set(exprs.parameters)
+    inputs = [s for v in exprs.vectors.values() for s in v]
     table: dict = {}
     registry = _NameRegistry("_k", {})
 
     def constant(e):
-        if e.is_Atom:
+        if e.is_Atom or (e.is_Mul and len(e.args) == 2 and e.args[0] == -1 and e.args[1].is_Atom):
             return e
         if e not in table:
             table[e] = next(registry)
@@ -242,13 +244,15 @@ def _hoist_parameter_terms(exprs: ExpressionSet):
             return e
         if param_only(e):
             return e if e.is_Number else constant(e)
-        if isinstance(e, (sp.Add, sp.Mul)):
-            fixed = [a for a in e.args if param_only(a)]
-            varying = [visit(a) for a in e.args if not param_only(a)]
-            if fixed:
-                group = e.func(*fixed)
-                varying.append(group if group.is_Atom else constant(group))
-            return e.func(*varying)
+        if isinstance(e, sp.Add):
+            groups: dict = {}
+            for term in e.args:
+                coeff, rest = term.as_independent(*inputs, as_Add=False)
+                groups.setdefault(rest, []).append(coeff)
+            return sp.Add(*(constant(sp.Add(*cs)) * visit(rest) for rest, cs in groups.items()))
+        if isinstance(e, sp.Mul):
+            coeff, rest = e.as_independent(*inputs, as_Add=False)
+            return constant(coeff) * sp.Mul(*(visit(a) for a in sp.Mul.make_args(rest)))
         return e.func(*[visit(a) for a in e.args])
 
     matrices = [fn.matrix.applyfunc(visit) for fn in exprs.functions]
