@@ -7,6 +7,7 @@ labels and its expressions as a nested list (matrices row by row).
 from __future__ import annotations
 
 import json
+from typing import Mapping
 
 from .codegen_python import GENERATOR_VERSION
 from .exprset import ExpressionSet
@@ -14,8 +15,8 @@ from .exprset import ExpressionSet
 SCHEMA = "dd2lm.expressions/1"
 
 
-def expression_set_dict(exprs: ExpressionSet) -> dict:
-    """The JSON-ready dictionary of ``exprs``."""
+def expression_set_dict(exprs: ExpressionSet, values: Mapping[str, float] | None = None) -> dict:
+    """The JSON-ready dictionary of ``exprs``; ``values`` are parameter values to record."""
     functions = {}
     for fn in exprs.functions:
         m = fn.matrix
@@ -36,11 +37,12 @@ def expression_set_dict(exprs: ExpressionSet) -> dict:
         "vectors": {v: [s.name for s in syms] for v, syms in exprs.vectors.items()},
         "parameters": [s.name for s in exprs.parameters],
         "parameter_sources": dict(exprs.parameter_sources),
+        "parameter_values": {s.name: float(values[s.name]) for s in exprs.parameters if s.name in (values or {})},
         "symbol_docs": dict(exprs.symbol_docs),
         "functions": functions,
     }
 
 
-def generate_json(exprs: ExpressionSet) -> str:
+def generate_json(exprs: ExpressionSet, values: Mapping[str, float] | None = None) -> str:
     """JSON text of ``exprs`` (indented, keys in a stable order)."""
-    return json.dumps(expression_set_dict(exprs), indent=2) + "\n"
+    return json.dumps(expression_set_dict(exprs, values), indent=2) + "\n"

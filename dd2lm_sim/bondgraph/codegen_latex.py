@@ -9,6 +9,7 @@ denominator (``sympy.together``) when that is cheap, so it reads as
 from __future__ import annotations
 
 import re
+from typing import Mapping
 
 import sympy as sp
 
@@ -50,8 +51,11 @@ def _word(text: str, subscripted: bool = False) -> str:
     return f"\\mathit{{{text}}}"
 
 
-def generate_latex(exprs: ExpressionSet, standalone: bool = True) -> str:
-    """LaTeX of every function of ``exprs``; ``standalone`` wraps it in a document."""
+def generate_latex(exprs: ExpressionSet, standalone: bool = True, values: Mapping[str, float] | None = None) -> str:
+    """LaTeX of every function of ``exprs``; ``standalone`` wraps it in a document.
+
+    ``values`` (parameter name -> value) adds a table of the parameter values.
+    """
     names = {s: latex_name(s.name, exprs.latex_names) for s in exprs.symbols}
     body = [f"\\section*{{{_escape(exprs.name)}}}"]
     if exprs.doc:
@@ -60,6 +64,10 @@ def generate_latex(exprs: ExpressionSet, standalone: bool = True) -> str:
     body.append(";\\quad ".join(f"{v} = {_column([names[s] for s in syms])}"
                                 for v, syms in exprs.vectors.items()))
     body.append("\\end{equation}")
+    if values:
+        body += ["", "\\subsection*{Parameters}", "\\begin{tabular}{ll}"]
+        body += [f"${names[s]}$ & {values[s.name]:.6g} \\\\" for s in exprs.parameters if s.name in values]
+        body.append("\\end{tabular}")
     for fn in exprs.functions:
         body += ["", f"\\subsection*{{${fn.latex or _tt(fn.name)}$: {_escape(fn.doc or fn.name)}}}"]
         body += _equations(fn, names, exprs.latex_names)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import builtins
 import keyword
 import re
+from typing import Mapping
 
 import sympy as sp
 from sympy.printing.precedence import PRECEDENCE, precedence
@@ -26,14 +27,15 @@ GENERATOR_VERSION = 1
 
 _MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM", "LABELS",
                  "PARAMETER_SOURCES",
-                 "GENERATOR_VERSION", "CACHE_KEY", "namedtuple", "isfinite", "math"}
+                 "GENERATOR_VERSION", "CACHE_KEY", "namedtuple", "isfinite", "math", "DEFAULT_PARAMETERS"}
 
 
-def generate_module(exprs: ExpressionSet, cache_key: str = "") -> str:
+def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping[str, float] | None = None) -> str:
     """Return the source of a Python module that evaluates ``exprs``.
 
     ``cache_key`` is recorded as ``CACHE_KEY`` so a cache can tell a stale
-    file from a current one.
+    file from a current one. ``defaults`` (parameter name -> value) become
+    ``DEFAULT_PARAMETERS``, used by ``bind()`` without arguments.
     """
     names = _python_names(exprs)
     constants, hot = _hoist_parameter_terms(exprs)
@@ -65,12 +67,14 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "") -> str:
         f"SHAPES = {dict((fn.name, fn.shape) for fn in exprs.functions)!r}",
         f"LABELS = {dict((fn.name, fn.labels) for fn in exprs.functions if fn.labels)!r}",
         f"PARAMETER_SOURCES = {dict(exprs.parameter_sources)!r}",
+        f"DEFAULT_PARAMETERS = {_defaults(exprs, defaults)!r}",
         "",
         f"Bound = namedtuple('Bound', {fn_names!r})",
         "",
         "",
-        "def bind(params):",
-        '    """Bind parameter values (mapping by name, or sequence in PARAMETERS order) -> Bound."""',
+        "def bind(params=None):",
+        '    """Bind parameter values (mapping by name, or sequence in PARAMETERS order;',
+        '    default DEFAULT_PARAMETERS) -> Bound."""',
     ]
     if params:
         out.append(f"    {_unpack_target([names[s] for s in exprs.parameters])} = _values(params)")
@@ -86,6 +90,8 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "") -> str:
 
 _VALUES_SOURCE = '''def _values(params):
     """Parameter values as floats in PARAMETERS order; errors name the parameter."""
+    if params is None:
+        params = DEFAULT_PARAMETERS
     if hasattr(params, "keys"):
         missing = [n for n in PARAMETERS if n not in params]
         if missing:
@@ -106,6 +112,16 @@ _VALUES_SOURCE = '''def _values(params):
             raise ValueError(f"{FORM}: parameter {name} = {value} is not finite")
         out.append(value)
     return out'''
+
+
+def _defaults(exprs: ExpressionSet, defaults) -> dict:
+    if not defaults:
+        return {}
+    names = [s.name for s in exprs.parameters]
+    missing = [n for n in names if n not in defaults]
+    if missing:
+        raise ValueError(f"{exprs.name}: no default value for parameter(s) {', '.join(missing)}")
+    return {n: float(defaults[n]) for n in names}
 
 
 def _docstring(exprs: ExpressionSet) -> str:
