@@ -111,6 +111,8 @@ def _column(entries: list[str]) -> str:
 
 
 def _tt(name: str) -> str:
+    if len(name) == 1:
+        return name
     escaped = name.replace("_", r"\_")
     return f"\\mathrm{{{escaped}}}"
 

@@ -12,6 +12,7 @@ drawn without strokes and the error is its caption.
 from __future__ import annotations
 
 import html
+import warnings
 from pathlib import Path
 
 #: output file suffixes and the Graphviz format each is rendered in
@@ -69,6 +70,7 @@ def draw_model(model, out: str | Path) -> Path:
         causality, problem = assign_causality(model), ""
     except ModelError as exc:
         causality, problem = None, f"causality not assigned: {exc}"
+        warnings.warn(f"drawing {model.name} without causal strokes: {exc}", stacklevel=2)
     graph = bond_graph_dot(model, causality, problem)
     fmt = FORMATS[out.suffix.lower()]
     if fmt is None:
