@@ -1,0 +1,80 @@
+"""Generated DD2lm inverse model per call against pinocchio.rnea, and code-generation time.
+
+Run: ``python -m bench.codegen_inverse``. Prints
+
+- the time to derive the forward, observer and inverse forms from
+  config/models/dd2lm.yaml and generate and cache their modules (cold cache,
+  target < 5 s), and to load them again from the cache in a fresh process;
+- the generated inverse model ``y(x, u)`` per call (tuple and numpy inputs)
+  against ``pinocchio.rnea`` per call from Python, and the ratio (target <= 2).
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+FORMS = ("forward", "observer", "inverse")
+
+
+def per_call(fn, number=20000, repeat=7) -> float:
+    """Best time per call [s] over ``repeat`` runs of ``number`` calls."""
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def generation_times(directory: Path) -> tuple[float, float]:
+    """(cold derive + generate + cache of FORMS [s], warm load of FORMS in a fresh process [s])."""
+    from dd2lm_sim.bondgraph.generated import generated_module
+
+    start = time.perf_counter()
+    for form in FORMS:
+        generated_module(form, directory=directory)
+    cold = time.perf_counter() - start
+    script = (f"import time; t = time.perf_counter()\n"
+              f"from dd2lm_sim.bondgraph.generated import generated_module\n"
+              f"from pathlib import Path\n"
+              f"for f in {FORMS!r}: generated_module(f, directory=Path({str(directory)!r}))\n"
+              f"import sys; assert 'sympy' not in sys.modules\n"
+              f"print(time.perf_counter() - t)")
+    warm = float(subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                                check=True).stdout)
+    return cold, warm
+
+
+def main() -> None:
+    import pinocchio as pin
+
+    from dd2lm_sim.bondgraph.generated import bind_generated
+    from dd2lm_sim.params import load_params
+    from dd2lm_sim.rigid_body import PinocchioArm
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cold, warm = generation_times(Path(tmp))
+        params = load_params()
+        inverse = bind_generated("inverse", params, directory=Path(tmp)).y
+    print(f"derive + generate + cache forward/observer/inverse: {cold:.2f} s (target < 5 s)")
+    print(f"load the three cached modules in a fresh process:   {warm * 1e3:.1f} ms (no sympy imported)")
+
+    arm = PinocchioArm(params)
+    model, data = arm.model, arm.data
+    q, v, a = np.array([0.3, -0.7]), np.array([1.2, -0.4]), np.array([3.0, -2.0])
+    x_tuple, a_tuple = tuple(q.tolist() + v.tolist()), tuple(a.tolist())
+    x_array = np.concatenate([q, v])
+    np.testing.assert_allclose(inverse(x_tuple, a_tuple)[0] - params.friction.b1 * v[0],
+                               pin.rnea(model, data, q, v, a)[0], rtol=1e-9)
+    t_rnea = per_call(lambda: pin.rnea(model, data, q, v, a))
+    t_tuple = per_call(lambda: inverse(x_tuple, a_tuple))
+    t_array = per_call(lambda: inverse(x_array, a))
+    print(f"pinocchio.rnea per call:                    {t_rnea * 1e6:.3f} us")
+    print(f"generated inverse y(x, u), tuple inputs:    {t_tuple * 1e6:.3f} us  ratio {t_tuple / t_rnea:.2f}")
+    print(f"generated inverse y(x, u), numpy inputs:    {t_array * 1e6:.3f} us  ratio {t_array / t_rnea:.2f}"
+          f" (target <= 2)")
+
+
+if __name__ == "__main__":
+    main()
