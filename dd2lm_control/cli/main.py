@@ -16,6 +16,8 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.demo",
     "dd2lm_control.cli.linearize",
     "dd2lm_control.cli.bondgraph",
+    "dd2lm_control.cli.derive",
+    "dd2lm_control.cli.draw",
 )
 
 
