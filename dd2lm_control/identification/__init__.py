@@ -1,0 +1,42 @@
+"""Least-squares identification of one joint's inertia and friction (§4.2).
+
+:func:`identify` takes a :class:`JointRecord` (from arrays with
+:func:`make_record` or from a bag with :func:`record_from_bag`) and returns
+an :class:`IdentificationResult` in SI units. Methods: ``svf`` (state
+variable filter, eq 4.9), ``svd`` (integrated eq 4.10, pseudo-inverse) and
+``linear`` (the state variable filter without the stiction terms).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from .prepare import prepare
+from .record import IdentificationError, JointRecord, make_record, record_from_bag, uniform_segments
+from .result import IdentificationResult, MotorConstants, motor_constants
+from .svd import identify_svd
+from .svf import DEFAULT_POLE, identify_svf
+
+METHODS = ("svf", "svd", "linear")
+
+__all__ = ["METHODS", "IdentificationError", "IdentificationResult", "JointRecord", "MotorConstants",
+           "identify", "make_record", "motor_constants", "record_from_bag"]
+
+
+def identify(record: JointRecord, motor: MotorConstants, method: str = "svf", cutoff: float = 20.0,
+             rate: float | None = None, svf_pole: float = DEFAULT_POLE,
+             threshold: float | None = None) -> IdentificationResult:
+    """Identify I, B, f1, f2 of ``record``'s joint.
+
+    ``cutoff`` [Hz] is the zero-phase pre-filter, ``rate`` [Hz] the resampling
+    rate (default: the motion topic's median rate), ``svf_pole`` [rad/s] the
+    state variable filter pole, ``threshold`` [rad/s] the speed below which
+    the link counts as held by stiction (default: from the noise level).
+    """
+    if method not in METHODS:
+        raise IdentificationError(f"method '{method}' is not one of {', '.join(METHODS)}")
+    data, thr = prepare(uniform_segments(record, rate), cutoff, threshold)
+    if method == "svd":
+        result = identify_svd(data, motor, threshold=thr)
+    else:
+        result = identify_svf(data, motor, pole=svf_pole, stiction=method == "svf", threshold=thr)
+    return dataclasses.replace(result, joint=record.joint)

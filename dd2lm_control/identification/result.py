@@ -1,0 +1,70 @@
+"""The identified joint and the motor constants the identification needs."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .record import IdentificationError
+
+
+@dataclass(frozen=True)
+class MotorConstants:
+    """Known motor constants of one joint: k2 torque constant [N·m/A], k3 back-emf
+    constant [V·s/rad] (= k2 in SI), ra armature resistance [Ω]."""
+    k2: float
+    k3: float
+    ra: float
+
+
+def motor_constants(params, joint: int) -> MotorConstants:
+    """k2, k3 = k2 and ra of joint ``joint`` (1-based) from :class:`dd2lm_sim.params.Params`."""
+    if joint not in (1, 2):
+        raise IdentificationError(f"joint {joint} is out of range: must be 1 or 2")
+    k2 = params.motor.k2[joint - 1]
+    return MotorConstants(k2=k2, k3=k2, ra=params.motor.ra[joint - 1])
+
+
+@dataclass(frozen=True)
+class IdentificationResult:
+    """Identified inertia I [kg·m²], viscous slope B [N·m·s/rad] and Coulomb levels
+    f1 (ω > 0), f2 (ω < 0) [N·m] of eq 4.3 (None for the linear method).
+
+    ``condition_number`` is the 2-norm condition number of the regressor
+    matrix (physical columns), ``residual`` the equation error relative to
+    the fitted quantity (‖Ax − b‖/‖b‖), ``residual_rms`` its RMS in the
+    units of b, ``theta`` the fitted vector (Q of eq 4.9 or x of eq 4.10).
+    """
+    method: str
+    joint: int
+    I: float
+    B: float
+    f1: float | None
+    f2: float | None
+    condition_number: float
+    residual: float
+    residual_rms: float
+    samples: int
+    stationary_samples: int
+    segments: int
+    stationary_threshold: float
+    theta: tuple[float, ...]
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def least_squares(A: np.ndarray, b: np.ndarray, physical: int, solver: str = "lstsq"):
+    """Solve min ‖Ax − b‖ with ``lstsq`` or the SVD pseudo-inverse (``pinv``).
+
+    Returns x, the condition number of the first ``physical`` columns, the
+    relative and the RMS residual.
+    """
+    if A.shape[0] < 3 * A.shape[1]:
+        raise IdentificationError(f"too few samples: {A.shape[0]} usable samples for "
+                                  f"{A.shape[1]} unknowns, need at least {3 * A.shape[1]}")
+    x = np.linalg.pinv(A) @ b if solver == "pinv" else np.linalg.lstsq(A, b, rcond=None)[0]
+    e = A @ x - b
+    cond = float(np.linalg.cond(A[:, :physical]))
+    norm = float(np.linalg.norm(b))
+    return x, cond, float(np.linalg.norm(e) / norm) if norm > 0 else float("inf"), float(np.sqrt(np.mean(e ** 2)))
