@@ -19,7 +19,27 @@ from .svf import DEFAULT_POLE, identify_svf
 METHODS = ("svf", "svd", "linear")
 
 __all__ = ["METHODS", "IdentificationError", "IdentificationResult", "JointRecord", "MotorConstants",
-           "identify", "make_record", "motor_constants", "record_from_bag"]
+           "fit", "identify", "make_record", "prepare_record", "motor_constants", "record_from_bag"]
+
+
+def prepare_record(record: JointRecord, cutoff: float = 20.0, rate: float | None = None,
+                   threshold: float | None = None):
+    """Resample, split and pre-filter a record: (segments, prepared, stationary threshold)."""
+    segments = uniform_segments(record, rate)
+    prepared, thr = prepare(segments, cutoff, threshold)
+    return segments, prepared, thr
+
+
+def fit(prepared, motor: MotorConstants, method: str, joint: int, threshold: float,
+        svf_pole: float = DEFAULT_POLE) -> IdentificationResult:
+    """Run one method on prepared segments."""
+    if method not in METHODS:
+        raise IdentificationError(f"method '{method}' is not one of {', '.join(METHODS)}")
+    if method == "svd":
+        result = identify_svd(prepared, motor, threshold=threshold)
+    else:
+        result = identify_svf(prepared, motor, pole=svf_pole, stiction=method == "svf", threshold=threshold)
+    return dataclasses.replace(result, joint=joint)
 
 
 def identify(record: JointRecord, motor: MotorConstants, method: str = "svf", cutoff: float = 20.0,
@@ -34,9 +54,5 @@ def identify(record: JointRecord, motor: MotorConstants, method: str = "svf", cu
     """
     if method not in METHODS:
         raise IdentificationError(f"method '{method}' is not one of {', '.join(METHODS)}")
-    data, thr = prepare(uniform_segments(record, rate), cutoff, threshold)
-    if method == "svd":
-        result = identify_svd(data, motor, threshold=thr)
-    else:
-        result = identify_svf(data, motor, pole=svf_pole, stiction=method == "svf", threshold=thr)
-    return dataclasses.replace(result, joint=record.joint)
+    _, prepared, thr = prepare_record(record, cutoff, rate, threshold)
+    return fit(prepared, motor, method, record.joint, thr, svf_pole)
