@@ -158,7 +158,8 @@ def uniform_segments(rec: JointRecord, rate: float | None = None, gap_factor: fl
         t = a + dt * np.arange(int(np.floor((b - a) / dt + 1e-9)) + 1)
         if len(t) < min_samples:
             continue
-        held = np.clip(np.searchsorted(rec.t_u, t, side="right") - 1, 0, len(rec.u) - 1)
+        # a voltage stamped within 0.1 % of a sample interval of a grid point counts as applied at it
+        held = np.clip(np.searchsorted(rec.t_u, t + 1e-3 * dt, side="right") - 1, 0, len(rec.u) - 1)
         v = None if rec.v is None else np.interp(t, rec.t, rec.v)
         segments.append(Segment(t, rec.u[held], np.interp(t, rec.t, rec.q), v))
     if not segments:

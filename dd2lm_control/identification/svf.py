@@ -4,9 +4,11 @@ With C(s) = (s + λ)² the filtered motor equation is
 
     s/C·ω = b0·u/C − a1·ω/C − (f1/I)·[ω>0]/C − (f2/I)·(−[ω<0])/C + ω(0)/C
 
-b0 = k2/(I·ra), a1 = (B·ra + k3·k2)/(I·ra). The last term is the response
-to the initial velocity of each segment, fitted as one extra unknown per
-segment so no data is thrown away while the filters settle. The filters run
+b0 = k2/(I·ra), a1 = (B·ra + k3·k2)/(I·ra). The filters restart at the
+beginning of every stretch of motion (stretches where stiction holds the
+link are left out); the last term is the response to the stretch's initial
+velocity, fitted as one extra unknown per stretch, so the equation is exact
+from the first sample and no data is thrown away while the filters settle. The filters run
 on the uniform grid (bilinear discretisation, scipy.signal).
 """
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import cont2discrete, lfilter
 
-from .prepare import Prepared
+from .prepare import MIN_STRETCH, Prepared, moving_stretches
 from .record import IdentificationError
 from .result import IdentificationResult, MotorConstants, least_squares
 
@@ -36,14 +38,17 @@ def identify_svf(data: list[Prepared], motor: MotorConstants, pole: float = DEFA
     den = np.polymul([1.0, pole], [1.0, pole])
     d_b, d_a = _discrete([1.0, 0.0], den, dt)   # s/C
     i_b, i_a = _discrete([1.0], den, dt)          # 1/C
+    stretches = [(seg, a, b) for seg in data for a, b in moving_stretches(seg.stuck)]
+    if not stretches:
+        raise IdentificationError(f"too few samples: the joint never moves for {MIN_STRETCH} samples")
     rows, lhs = [], []
-    for k, seg in enumerate(data):
+    for k, (seg, a, b) in enumerate(stretches):
         inputs = [seg.u, seg.v] + ([seg.pos, seg.neg] if stiction else [])
-        cols = [lfilter(i_b, i_a, x) for x in inputs]
-        ic = np.zeros((len(seg.t), len(data)))
-        ic[:, k] = lfilter(d_b, d_a, np.ones(len(seg.t)))
+        cols = [lfilter(i_b, i_a, x[a:b]) for x in inputs]
+        ic = np.zeros((b - a, len(stretches)))
+        ic[:, k] = lfilter(d_b, d_a, np.ones(b - a))
         rows.append(np.column_stack(cols + [ic]))
-        lhs.append(lfilter(d_b, d_a, seg.v))
+        lhs.append(lfilter(d_b, d_a, seg.v[a:b]))
     A, b = np.vstack(rows), np.concatenate(lhs)
     n = 4 if stiction else 2
     Q, cond, rel, rms = least_squares(A, b, n)
