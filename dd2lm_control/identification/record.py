@@ -3,7 +3,8 @@
 Real recordings have unequal sample times, gaps and two topics on different
 clocks. :func:`uniform_segments` puts voltage and motion on one uniform time
 base per gap-free stretch: angle and velocity interpolated linearly, the
-voltage held from its last sample (the amplifier holds each command).
+voltage as its mean over each sample interval with every voltage sample held
+until the next (the amplifier holds each command).
 """
 from __future__ import annotations
 
@@ -112,6 +113,19 @@ def record_from_bag(path: str | Path, joint: int, motion_topic: str = "joint_sta
     return make_record(joint, motion.t, pos[:, j], v, volts.t, u[:, j], source=str(path))
 
 
+def interval_mean(t_u: np.ndarray, u: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Mean over [t[k], t[k+1]) of the voltage held from each sample (t_u, u); the last
+    grid point gets the voltage held at it. Exact for any voltage rate or latency."""
+    # ∫u dt of the held signal is piecewise linear between the voltage samples
+    U = np.concatenate([[0.0], np.cumsum(u[:-1] * np.diff(t_u))])
+    held = np.clip(np.searchsorted(t_u, t, side="right") - 1, 0, len(u) - 1)
+    area = U[held] + u[held] * (t - t_u[held])
+    out = np.empty(len(t))
+    out[:-1] = np.diff(area) / np.diff(t)
+    out[-1] = u[held[-1]]
+    return out
+
+
 def _gaps(t: np.ndarray, limit: float) -> np.ndarray:
     """Indices i where t[i+1] - t[i] exceeds ``limit``."""
     return np.flatnonzero(np.diff(t) > limit)
@@ -158,10 +172,9 @@ def uniform_segments(rec: JointRecord, rate: float | None = None, gap_factor: fl
         t = a + dt * np.arange(int(np.floor((b - a) / dt + 1e-9)) + 1)
         if len(t) < min_samples:
             continue
-        # a voltage stamped within 0.1 % of a sample interval of a grid point counts as applied at it
-        held = np.clip(np.searchsorted(rec.t_u, t + 1e-3 * dt, side="right") - 1, 0, len(rec.u) - 1)
+        u = interval_mean(rec.t_u, rec.u, t)
         v = None if rec.v is None else np.interp(t, rec.t, rec.v)
-        segments.append(Segment(t, rec.u[held], np.interp(t, rec.t, rec.q), v))
+        segments.append(Segment(t, u, np.interp(t, rec.t, rec.q), v))
     if not segments:
         raise IdentificationError(f"{rec.source}: too few samples: no gap-free stretch of at least "
                                   f"{min_samples} samples at {1 / dt:.4g} Hz")
