@@ -15,6 +15,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.urdf",
     "dd2lm_control.cli.demo",
     "dd2lm_control.cli.identify",
+    "dd2lm_control.cli.validate",
 )
 
 

@@ -1,0 +1,25 @@
+"""Model validation against recorded runs (§4.3): open-loop and closed-loop simulations of a
+bag with the arm model, their RMS error and variance accounted for per joint."""
+from .arm_sim import ArmSimulator
+from .record import ArmRecord, arm_record_from_bag
+from .runs import Simulation, agreement, closed_loop, open_loop
+
+__all__ = ["ArmRecord", "ArmSimulator", "Simulation", "agreement", "arm_record_from_bag",
+           "closed_loop", "open_loop", "validate"]
+
+
+def validate(rec: ArmRecord, sim: ArmSimulator, mode: str = "open-loop", controller=None):
+    """Simulate ``rec`` open or closed loop; returns (Simulation, metrics dict).
+
+    Metrics: ``position`` and ``velocity``, each with per-joint ``rms``
+    (rad, rad/s) and ``vaf`` (%).
+    """
+    if mode == "open-loop":
+        s = open_loop(rec, sim)
+    elif mode == "closed-loop":
+        if controller is None:
+            raise ValueError("closed-loop validation needs a controller")
+        s = closed_loop(rec, sim, controller)
+    else:
+        raise ValueError(f"mode '{mode}' is not one of open-loop, closed-loop")
+    return s, {"position": agreement(rec.q, s.q), "velocity": agreement(rec.v, s.v)}

@@ -1,0 +1,78 @@
+"""Open- and closed-loop simulations of a recorded run (§4.3.1) and their agreement with it."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..signals import JointState, Reference
+from .arm_sim import ArmSimulator
+from .record import ArmRecord
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Simulated angles q (N, 2) [rad], velocities v (N, 2) [rad/s] at the record's
+    joint_states times t [s], and the voltages u (N, 2) [V] applied from each t."""
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+
+
+def _check_gaps(t: np.ndarray, source: str, factor: float = 5.0) -> None:
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    big = np.flatnonzero(dt > factor * med)
+    if len(big):
+        k = big[0]
+        raise ValueError(f"{source}: joint_states has a gap of {dt[k]:.4g} s at t = {t[k]:.4g} s "
+                         f"(median sample interval {med:.4g} s); validation needs a gap-free run")
+
+
+def open_loop(rec: ArmRecord, sim: ArmSimulator) -> Simulation:
+    """Drive the model with the recorded voltages from the first measured state.
+
+    Integration runs through every voltage sample (held until the next) and
+    the state is taken at the joint_states times.
+    """
+    _check_gaps(rec.t, rec.source)
+    t_end = rec.t[-1]
+    breaks = np.union1d(rec.t, rec.t_u[(rec.t_u > rec.t[0]) & (rec.t_u < t_end)])
+    held = np.clip(np.searchsorted(rec.t_u, breaks, side="right") - 1, 0, len(rec.t_u) - 1)
+    want = np.searchsorted(breaks, rec.t)
+    q, v = rec.q[0].copy(), rec.v[0].copy()
+    qs, vs = np.empty((len(breaks), 2)), np.empty((len(breaks), 2))
+    qs[0], vs[0] = q, v
+    for k in range(len(breaks) - 1):
+        q, v = sim.step(q, v, rec.u[held[k]], breaks[k + 1] - breaks[k])
+        qs[k + 1], vs[k + 1] = q, v
+    return Simulation(rec.t, qs[want], vs[want], rec.u[held[want]])
+
+
+def closed_loop(rec: ArmRecord, sim: ArmSimulator, controller) -> Simulation:
+    """Feed the recorded reference through ``controller`` (``reset()``,
+    ``update(t, JointState, Reference) -> volts``) and the model, one controller
+    update per joint_states sample, voltages held in between (figure 4.14)."""
+    _check_gaps(rec.t, rec.source)
+    qd, vd, ad = rec.reference_at(rec.t)
+    controller.reset()
+    q, v = rec.q[0].copy(), rec.v[0].copy()
+    n = len(rec.t)
+    qs, vs, us = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    for k in range(n):
+        qs[k], vs[k] = q, v
+        us[k] = controller.update(float(rec.t[k]), JointState(q.copy(), v.copy()),
+                                  Reference(qd[k], vd[k], ad[k]))
+        if k + 1 < n:
+            q, v = sim.step(q, v, us[k], rec.t[k + 1] - rec.t[k])
+    return Simulation(rec.t, qs, vs, us)
+
+
+def agreement(measured: np.ndarray, simulated: np.ndarray) -> dict:
+    """Per joint: RMS error and variance accounted for, VAF = (1 − var(y − ŷ)/var(y))·100 %."""
+    err = measured - simulated
+    rms = np.sqrt(np.mean(err ** 2, axis=0))
+    var = np.var(measured, axis=0)
+    vaf = np.where(var > 0, 100.0 * (1.0 - np.var(err, axis=0) / np.where(var > 0, var, 1.0)), np.nan)
+    return {"rms": rms.tolist(), "vaf": vaf.tolist()}
