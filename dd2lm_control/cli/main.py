@@ -16,6 +16,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.demo",
     "dd2lm_control.cli.identify",
     "dd2lm_control.cli.validate",
+    "dd2lm_control.cli.report",
 )
 
 
