@@ -18,6 +18,9 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.bondgraph",
     "dd2lm_control.cli.derive",
     "dd2lm_control.cli.draw",
+    "dd2lm_control.cli.identify",
+    "dd2lm_control.cli.validate",
+    "dd2lm_control.cli.report",
 )
 
 
