@@ -1,0 +1,77 @@
+"""Running one stack node as a process: init, spin, clean stop on SIGINT/SIGTERM.
+
+rclpy's own signal handlers are disabled: SIGINT and SIGTERM only set a flag,
+so the node's :meth:`StackNode.close` still runs with the ROS context alive
+(the hardware node outputs 0 V and publishes that it did, the recorder closes
+its bag). The executor is rclpy's EventsExecutor: at 1 kHz the default
+executor's per-callback overhead saturates a core on this machine.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Callable, Sequence
+
+#: How often the spin loop returns to Python to look at the stop flag [s].
+POLL = 0.02
+
+
+class NodeExit(Exception):
+    """Raised by a node that cannot run; the message is printed, exit status ``code``."""
+
+    def __init__(self, message: str, code: int = 2):
+        super().__init__(message)
+        self.code = code
+
+
+def stack_node_base():
+    """The rclpy ``Node`` subclass every stack node derives from (imported lazily)."""
+    from rclpy.node import Node
+
+    class StackNode(Node):
+        """A node that can ask to stop (``finished``) and cleans up in :meth:`close`."""
+        finished = False
+        exit_code = 0
+
+        def close(self) -> None:
+            """Called once, after the spin loop and before the context shuts down."""
+
+    return StackNode
+
+
+def run(make_node: Callable[[Sequence[str]], object], name: str,
+        argv: Sequence[str] | None = None) -> int:
+    """Create the node with ``make_node(argv)``, spin it until stopped, return the exit code."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from .parameters import ParameterFileError
+
+    argv = list(sys.argv if argv is None else argv)
+    stop: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: stop.append(signum))
+    signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        node = make_node(argv)
+    except (ParameterFileError, NodeExit) as exc:
+        print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        return getattr(exc, "code", 2)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        while not stop and not node.finished:
+            executor.spin_once(timeout_sec=POLL)
+    except NodeExit as exc:
+        print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        node.exit_code = exc.code
+    finally:
+        node.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return node.exit_code
+

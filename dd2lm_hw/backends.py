@@ -1,0 +1,68 @@
+"""DAQ backends of the hardware node: the simulated arm or a Comedi board.
+
+A backend is an object with the DAQ protocol below; the hardware node
+converts between its volts and SI with :class:`dd2lm_hw.calibration.Calibration`
+and never knows which one it drives.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, Sequence
+
+
+class Daq(Protocol):
+    """Analogue I/O in volts, as a DAQ driver gives it."""
+    input_channels: Sequence[str]    # pot1, tach1, pot2, tach2, vmon1, vmon2
+    output_channels: Sequence[str]   # ao1, ao2 (amplifier inputs)
+
+    def read_inputs(self) -> Sequence[float]: ...
+    def write_outputs(self, volts: Sequence[float]) -> None: ...
+    def advance(self, dt: float) -> None: ...
+    def close(self) -> None: ...
+
+
+class BackendError(RuntimeError):
+    """The chosen backend cannot be opened."""
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """The simulated arm: initial state [rad, rad/s], noise seed, models, integrator."""
+    q0: Sequence[float] = (0.0, 0.0)
+    v0: Sequence[float] = (0.0, 0.0)
+    seed: int = 0
+    noise: bool = True
+    friction: str = "stiction"
+    backend: str = "pinocchio"
+    integrator: str = "rk4"
+    substeps: int = 1
+
+
+@dataclass(frozen=True)
+class ComediOptions:
+    device: str = "/dev/comedi0"
+    ai_subdevice: int = 0
+    ao_subdevice: int = 1
+    aref: str = "ground"
+
+
+def open_sim(params, options: SimOptions) -> Daq:
+    """The simulated arm (``dd2lm_sim``) behind its simulated DAQ."""
+    from dd2lm_sim.daq import SimulatedDaq
+    from dd2lm_sim.plant import Plant
+
+    plant = Plant(params, friction=options.friction, backend=options.backend,
+                  integrator=options.integrator, substeps=options.substeps)
+    plant.reset(list(options.q0), list(options.v0))
+    return SimulatedDaq(plant, params, seed=options.seed, noise=options.noise)
+
+
+def open_comedi(options: ComediOptions) -> Daq:
+    """A Comedi board; raises :class:`BackendError` with the reason if it is not there."""
+    from .comedi import ComediDaq, ComediError
+
+    try:
+        return ComediDaq(options.device, options.ai_subdevice, options.ao_subdevice,
+                         aref=options.aref)
+    except ComediError as exc:
+        raise BackendError(str(exc)) from exc

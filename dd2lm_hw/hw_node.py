@@ -1,0 +1,337 @@
+"""``dd2lm_hw_node``: the sample clock, the DAQ and the fail-safes.
+
+Each tick (``rate_hz``) it reads the DAQ's analogue inputs, converts them to
+SI with :class:`dd2lm_hw.calibration.Calibration`, lets the
+:class:`dd2lm_hw.failsafe.CommandGuard` choose the output (the latest valid
+command, or 0 V), writes it to the analogue outputs and publishes
+``applied_voltage`` then ``joint_states`` stamped at sampling. The command a
+tick applies was computed from an earlier state; at best from the previous
+tick's (the loop has one sample period of delay, as a sampled-data loop with
+a zero-order hold does).
+
+Real time: a timer drives the ticks and the simulated plant advances by the
+wall time elapsed between them. Lockstep (simulated arm only): the plant
+steps one period only when the command for the last published state has
+arrived (or ``lockstep_wait`` of wall time passed), and the node publishes
+``/clock`` so the other nodes run on sim time and a run is deterministic.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dd2lm_control.nodes.parameters import Spec, arm_params, arm_specs, declare, on_set_validator
+from dd2lm_control.nodes.runtime import NodeExit, run, stack_node_base
+from dd2lm_control.stack.provenance import format_label, parse_label, stamp_field
+
+from .failsafe import CommandGuard
+
+NAME = "dd2lm_hw"
+
+SPECS = [
+    Spec("backend", "sim", "DAQ backend: sim (the simulated arm) or comedi (a Linux DAQ board)",
+         choices=("sim", "comedi"), read_only=True),
+    Spec("rate_hz", 1000.0, "sample rate of the clock", "Hz", 1.0, 10000.0, read_only=True),
+    Spec("duration", 0.0, "stop after this long (sim time in lockstep); 0 runs until stopped",
+         "s", 0.0, 1e6, read_only=True),
+    Spec("command_timeout", 0.0, "output 0 V when no valid command arrived for this long; "
+         "0 means 3 sample periods", "s", 0.0, 10.0),
+    Spec("reject_above", 100.0, "commands larger than this in magnitude are rejected, never "
+         "applied (smaller ones are clamped to the amplifier's ±v_max)", "V", 0.0, 1e6),
+    Spec("joint_limits", False, "output 0 V while a joint is outside [joint_min, joint_max]"),
+    Spec("joint_min", [-math.pi, -2.8], "lower joint angles of the range stop", "rad",
+         -100.0, 100.0, length=2),
+    Spec("joint_max", [math.pi, 2.8], "upper joint angles of the range stop", "rad",
+         -100.0, 100.0, length=2),
+    Spec("lockstep", False, "step the simulated plant only when the command for the last "
+         "state has arrived, and publish /clock", read_only=True),
+    Spec("lockstep_wait", 1.0, "lockstep: wall time to wait for that command before stepping "
+         "without it (the fail-safe then counts the step as commandless)", "s", 0.001, 600.0),
+    Spec("wait_for_subscribers", 0, "hold the clock until joint_states has this many matched "
+         "subscriptions and voltage_command a publisher", "", 0, 100, read_only=True),
+    Spec("wait_for_applied_subscribers", 0, "and applied_voltage this many", "", 0, 100,
+         read_only=True),
+    Spec("ready_file", "", "write this file when the clock starts (the launcher waits for it)",
+         read_only=True),
+    Spec("diagnostics_period", 1.0, "period of /diagnostics", "s", 0.01, 3600.0, read_only=True),
+    Spec("initial_position", [0.0, 0.0], "sim: initial joint angles", "rad", -100.0, 100.0,
+         length=2, read_only=True),
+    Spec("initial_velocity", [0.0, 0.0], "sim: initial joint velocities", "rad/s", -1e3, 1e3,
+         length=2, read_only=True),
+    Spec("sim_seed", 0, "sim: seed of every sensor noise source", "", 0, 2**31 - 1, read_only=True),
+    Spec("sim_noise", True, "sim: sensor noise and tachometer ripple on", read_only=True),
+    Spec("sim_friction", "stiction", "sim: joint friction law",
+         choices=("none", "viscous", "stiction"), read_only=True),
+    Spec("sim_backend", "pinocchio", "sim: rigid-body model of the plant",
+         choices=("pinocchio", "bondgraph"), read_only=True),
+    Spec("sim_integrator", "rk4", "sim: fixed-step integrator", choices=("rk4", "euler"),
+         read_only=True),
+    Spec("sim_substeps", 1, "sim: integrator steps per sample period", "", 1, 1000, read_only=True),
+    Spec("comedi_device", "/dev/comedi0", "comedi: device file", read_only=True),
+    Spec("comedi_ai_subdevice", 0, "comedi: analogue-input subdevice", "", 0, 64, read_only=True),
+    Spec("comedi_ao_subdevice", 1, "comedi: analogue-output subdevice", "", 0, 64, read_only=True),
+    Spec("comedi_aref", "ground", "comedi: analogue reference", choices=("ground", "common", "diff"),
+         read_only=True),
+]
+
+
+class TickStats:
+    """Counters of the sample clock for /diagnostics (whole run and current window)."""
+
+    def __init__(self, period_ns: int):
+        self.period_ns = period_ns
+        self.t0: int | None = None
+        self.ticks = 0
+        self.skipped = 0
+        self.deadline_misses = 0
+        self.window_ticks = 0
+        self.window_start: int | None = None
+        self.window_late_max = 0
+        self._slot = -1
+
+    def tick(self, now: int, on_time: bool) -> int:
+        """Record a tick at ``now`` [ns]; returns its lateness against the ideal grid [ns]."""
+        if self.t0 is None:
+            self.t0 = self.window_start = now
+        slot = round((now - self.t0) / self.period_ns)
+        if self._slot >= 0 and slot > self._slot + 1:
+            self.skipped += slot - self._slot - 1
+        self._slot = max(slot, self._slot + 1)
+        late = now - (self.t0 + slot * self.period_ns)
+        self.ticks += 1
+        self.window_ticks += 1
+        self.deadline_misses += not on_time
+        self.window_late_max = max(self.window_late_max, late)
+        return late
+
+    def window(self, now: int) -> tuple[float, float]:
+        """(achieved rate [Hz], max lateness [µs]) since the last call."""
+        span = (now - self.window_start) * 1e-9 if self.window_start is not None else 0.0
+        rate = self.window_ticks / span if span > 0 else 0.0
+        late = self.window_late_max * 1e-3
+        self.window_ticks, self.window_start, self.window_late_max = 0, now, 0
+        return rate, late
+
+
+class HwNode(stack_node_base()):
+    """The hardware-interface node; see the module docstring."""
+
+    def __init__(self, argv):
+        super().__init__(NAME, namespace="/dd2lm")
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray, String
+
+        from dd2lm_control.nodes import qos
+
+        self.p = p = declare(self, SPECS + arm_specs(), argv)
+        self.params = arm_params(p, self.get_fully_qualified_name())
+        self.period_ns = int(round(1e9 / p["rate_hz"]))
+        self.period = self.period_ns * 1e-9
+        timeout = p["command_timeout"] or 3 * self.period
+        self.guard = CommandGuard(timeout, v_max=self.params.amplifier.v_max,
+                                  reject_above=p["reject_above"],
+                                  joint_min=p["joint_min"] if p["joint_limits"] else None,
+                                  joint_max=p["joint_max"] if p["joint_limits"] else None)
+        on_set_validator(self, SPECS, self._set)
+        self.lockstep = p["lockstep"]
+        if self.lockstep and p["backend"] != "sim":
+            raise NodeExit("lockstep needs the sim backend: a real arm cannot wait for commands")
+        self.daq = self._open_backend()
+        from .calibration import Calibration
+        self.calibration = Calibration(self.params)
+
+        self.pub_state = self.create_publisher(JointState, "joint_states", qos.publisher())
+        self.pub_applied = self.create_publisher(Float64MultiArray, "applied_voltage", qos.publisher())
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.diagnostics())
+        self.pub_clock = self.create_publisher(Clock, "/clock", qos.publisher()) if self.lockstep else None
+        self.pub_config = self.create_publisher(String, "config", qos.config())
+        self.pub_config.publish(String(data=json.dumps({"node": self.get_fully_qualified_name(),
+                                                        "parameters": p})))
+        self.sub_cmd = self.create_subscription(Float64MultiArray, "voltage_command", self._on_command,
+                                                qos.control_subscriber(self.lockstep))
+        self.stats = TickStats(self.period_ns)
+        self.mode = "no_command"
+        self.saturated = False
+        self._now = 0                 # stamp of the last tick [ns]
+        self._last_state_stamp = None  # stamp of the last published state [ns]
+        self._last_msgs = ()
+        self._clock_started = False
+        self._timer = None
+        self._waiting_since = time.monotonic()
+        self._sim_t = 0
+        self._start_watch = self.create_timer(0.02, self._maybe_start, clock=self._steady())
+
+    # --- set-up -------------------------------------------------------------------------------
+    def _steady(self):
+        from rclpy.clock import Clock, ClockType
+        return Clock(clock_type=ClockType.STEADY_TIME)
+
+    def _open_backend(self):
+        from .backends import BackendError, ComediOptions, SimOptions, open_comedi, open_sim
+        p = self.p
+        try:
+            if p["backend"] == "comedi":
+                return open_comedi(ComediOptions(p["comedi_device"], p["comedi_ai_subdevice"],
+                                                 p["comedi_ao_subdevice"], p["comedi_aref"]))
+            return open_sim(self.params, SimOptions(
+                p["initial_position"], p["initial_velocity"], p["sim_seed"], p["sim_noise"],
+                p["sim_friction"], p["sim_backend"], p["sim_integrator"], p["sim_substeps"]))
+        except BackendError as exc:
+            raise NodeExit(f"backend {p['backend']}: {exc}") from exc
+
+    def _set(self, name, value):
+        if name == "command_timeout":
+            self.guard.command_timeout = value or 3 * self.period
+        elif name == "reject_above":
+            self.guard.reject_above = value
+        elif name in ("joint_limits", "joint_min", "joint_max"):
+            p = dict(self.p, **{name: value})
+            self.guard.joint_min = p["joint_min"] if p["joint_limits"] else None
+            self.guard.joint_max = p["joint_max"] if p["joint_limits"] else None
+        self.p[name] = value
+
+    def _maybe_start(self):
+        p = self.p
+        if (self.pub_state.get_subscription_count() < p["wait_for_subscribers"]
+                or self.pub_applied.get_subscription_count() < p["wait_for_applied_subscribers"]
+                or (p["wait_for_subscribers"] and self.sub_cmd.get_publisher_count() < 1)):
+            return
+        self._start_watch.cancel()
+        self.destroy_timer(self._start_watch)
+        self._clock_started = True
+        self.create_timer(p["diagnostics_period"], self._publish_diagnostics, clock=self._steady())
+        if self.lockstep:
+            self._publish_clock()
+            self._sample(0)
+            self._timer = self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
+        else:
+            self._timer = self.create_timer(self.period, self._tick)
+        if p["ready_file"]:
+            Path(p["ready_file"]).write_text(json.dumps({"started": time.time()}))
+        self.get_logger().info(f"clock started: {p['rate_hz']:g} Hz, "
+                               f"{'lockstep' if self.lockstep else 'real time'}, backend {p['backend']}")
+
+    # --- the loop -----------------------------------------------------------------------------
+    def _tick(self):
+        now = self.get_clock().now().nanoseconds
+        if self._last_state_stamp is not None:
+            self._advance((now - self._now) * 1e-9)
+        self._sample(now)
+        if self.p["duration"] and (now - self.stats.t0) * 1e-9 >= self.p["duration"] - 0.5 * self.period:
+            self.finished = True
+
+    def _advance(self, dt: float):
+        """Let the arm move for ``dt`` [s] under the held outputs (in steps ≤ one period)."""
+        n = max(1, math.ceil(dt / self.period - 1e-6))
+        for _ in range(n):
+            self.daq.advance(dt / n)
+
+    def _sample(self, now: int):
+        from dd2lm_control.nodes.messages import joint_state_msg, volts_msg
+
+        ai = self.daq.read_inputs()
+        state = self.calibration.to_joint_state(ai)
+        decision = self.guard.decide(now * 1e-9, state.q)
+        ao = self.calibration.motor_to_dac(decision.volts)
+        self.daq.write_outputs(ao)
+        applied = self.calibration.dac_to_motor(ao)
+        on_time = (decision.state_stamp_ns is not None
+                   and decision.state_stamp_ns == self._last_state_stamp)
+        self.stats.tick(now, on_time or self._last_state_stamp is None)
+        self.mode, self.saturated = decision.mode, decision.saturated
+        label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns, mode=decision.mode)
+        msgs = (volts_msg(applied, label), joint_state_msg(now, state.q, state.v))
+        self.pub_applied.publish(msgs[0])
+        self.pub_state.publish(msgs[1])
+        self._last_msgs = msgs
+        self._now = now
+        self._last_state_stamp = now
+        self._waiting_since = time.monotonic()
+
+    def _on_command(self, msg):
+        from dd2lm_control.nodes.messages import label_of
+
+        stamp = stamp_field(parse_label(label_of(msg)))
+        now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
+        self.guard.submit(msg.data, now * 1e-9, stamp)
+        if self.lockstep and self._clock_started and stamp == self._last_state_stamp:
+            self._step()
+
+    def _step(self):
+        """Lockstep: one period of the plant, then the next sample at the new sim time."""
+        if self.finished:
+            return
+        self._advance(self.period)
+        self._sim_t += self.period_ns
+        self._publish_clock()
+        self._sample(self._sim_t)
+        if self.p["duration"] and self._sim_t * 1e-9 >= self.p["duration"] - 0.5 * self.period:
+            self.finished = True
+
+    def _lockstep_watch(self):
+        waited = time.monotonic() - self._waiting_since
+        if self.guard.stats.accepted == 0 and waited > 0.1:
+            # Start-up: the first state may have gone out before every reader matched.
+            for pub, msg in zip((self.pub_applied, self.pub_state), self._last_msgs):
+                pub.publish(msg)
+            self._waiting_since = time.monotonic()
+        elif self.guard.stats.accepted and waited > self.p["lockstep_wait"]:
+            self._step()
+
+    def _publish_clock(self):
+        from rosgraph_msgs.msg import Clock
+
+        from dd2lm_control.nodes.messages import time_msg
+        self.pub_clock.publish(Clock(clock=time_msg(self._sim_t)))
+
+    # --- reporting and shutdown ---------------------------------------------------------------
+    def _publish_diagnostics(self, final: bool = False):
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        from dd2lm_control.nodes.messages import time_msg
+        rate, late_us = self.stats.window(self._now)
+        g, s = self.guard.stats, self.stats
+        level = DiagnosticStatus.OK if self.mode == "command" else DiagnosticStatus.WARN
+        values = {
+            "rate_hz": f"{rate:.1f}", "nominal_rate_hz": f"{self.p['rate_hz']:g}",
+            "ticks": s.ticks, "skipped_ticks": s.skipped, "deadline_misses": s.deadline_misses,
+            "max_lateness_us": f"{late_us:.0f}", "rejected_commands": g.rejected,
+            "last_rejection": g.last_rejection, "accepted_commands": g.accepted,
+            "saturated_ticks": g.saturated_ticks, "timeout_ticks": g.timeout_ticks,
+            "joint_limit_ticks": g.limit_ticks, "mode": self.mode, "final": final,
+        }
+        status = DiagnosticStatus(level=level, name=f"{NAME}: sample clock", hardware_id=self.p["backend"],
+                                  message=f"output: {self.mode}",
+                                  values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = time_msg(self._now)
+        self.pub_diag.publish(arr)
+
+    def close(self):
+        """0 V out, say so, close the DAQ (on shutdown, SIGINT and SIGTERM)."""
+        from dd2lm_control.nodes.messages import volts_msg
+
+        self.guard.shutdown()
+        self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))
+        self.mode = "shutdown"
+        if self._clock_started:
+            now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
+            label = format_label(tick_ns=now, state_stamp_ns=None, mode="shutdown")
+            self.pub_applied.publish(volts_msg(np.zeros(2), label))
+            self._publish_diagnostics(final=True)
+        self.daq.close()
+
+
+def main() -> int:
+    return run(HwNode, "dd2lm_hw_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
