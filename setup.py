@@ -28,6 +28,11 @@ setup(
     entry_points={
         "console_scripts": [
             "dd2lm = dd2lm_control.cli.main:main",
+            "dd2lm_hw_node = dd2lm_hw.hw_node:main",
+            "dd2lm_observer_node = dd2lm_control.nodes.observer_node:main",
+            "dd2lm_controller_node = dd2lm_control.nodes.controller_node:main",
+            "dd2lm_trajectory_node = dd2lm_control.nodes.trajectory_node:main",
+            "dd2lm_recorder_node = dd2lm_control.nodes.recorder_node:main",
         ],
     },
 )

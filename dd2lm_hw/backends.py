@@ -33,7 +33,7 @@ class SimOptions:
     seed: int = 0
     noise: bool = True
     friction: str = "stiction"
-    backend: str = "pinocchio"
+    backend: str = "closed_form"
     integrator: str = "rk4"
     substeps: int = 1
 

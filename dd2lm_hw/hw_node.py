@@ -32,6 +32,7 @@ from dd2lm_control.stack.provenance import format_label, parse_label, stamp_fiel
 from .failsafe import CommandGuard
 
 NAME = "dd2lm_hw"
+SETTLE = 0.5  # s between our endpoints matching and the clock starting
 
 SPECS = [
     Spec("backend", "sim", "DAQ backend: sim (the simulated arm) or comedi (a Linux DAQ board)",
@@ -67,8 +68,8 @@ SPECS = [
     Spec("sim_noise", True, "sim: sensor noise and tachometer ripple on", read_only=True),
     Spec("sim_friction", "stiction", "sim: joint friction law",
          choices=("none", "viscous", "stiction"), read_only=True),
-    Spec("sim_backend", "pinocchio", "sim: rigid-body model of the plant",
-         choices=("pinocchio", "bondgraph"), read_only=True),
+    Spec("sim_backend", "closed_form", "sim: rigid-body model of the plant",
+         choices=("closed_form", "pinocchio", "bondgraph"), read_only=True),
     Spec("sim_integrator", "rk4", "sim: fixed-step integrator", choices=("rk4", "euler"),
          read_only=True),
     Spec("sim_substeps", 1, "sim: integrator steps per sample period", "", 1, 1000, read_only=True),
@@ -126,7 +127,7 @@ class HwNode(stack_node_base()):
         from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64MultiArray, String
+        from std_msgs.msg import Float64MultiArray
 
         from dd2lm_control.nodes import qos
 
@@ -151,9 +152,7 @@ class HwNode(stack_node_base()):
         self.pub_applied = self.create_publisher(Float64MultiArray, "applied_voltage", qos.publisher())
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.diagnostics())
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.publisher()) if self.lockstep else None
-        self.pub_config = self.create_publisher(String, "config", qos.config())
-        self.pub_config.publish(String(data=json.dumps({"node": self.get_fully_qualified_name(),
-                                                        "parameters": p})))
+        self.publish_config(p)
         self.sub_cmd = self.create_subscription(Float64MultiArray, "voltage_command", self._on_command,
                                                 qos.control_subscriber(self.lockstep))
         self.stats = TickStats(self.period_ns)
@@ -166,6 +165,7 @@ class HwNode(stack_node_base()):
         self._timer = None
         self._waiting_since = time.monotonic()
         self._sim_t = 0
+        self._matched_at = None
         self._start_watch = self.create_timer(0.02, self._maybe_start, clock=self._steady())
 
     # --- set-up -------------------------------------------------------------------------------
@@ -196,12 +196,18 @@ class HwNode(stack_node_base()):
             self.guard.joint_min = p["joint_min"] if p["joint_limits"] else None
             self.guard.joint_max = p["joint_max"] if p["joint_limits"] else None
         self.p[name] = value
+        self.publish_config(self.p)
 
     def _maybe_start(self):
         p = self.p
         if (self.pub_state.get_subscription_count() < p["wait_for_subscribers"]
                 or self.pub_applied.get_subscription_count() < p["wait_for_applied_subscribers"]
                 or (p["wait_for_subscribers"] and self.sub_cmd.get_publisher_count() < 1)):
+            return
+        if p["wait_for_subscribers"] and self._matched_at is None:
+            # Our own endpoints matched; give the other nodes' pairs a moment too.
+            self._matched_at = time.monotonic()
+        if self._matched_at is not None and time.monotonic() - self._matched_at < SETTLE:
             return
         self._start_watch.cancel()
         self.destroy_timer(self._start_watch)

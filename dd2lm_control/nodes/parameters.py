@@ -152,8 +152,8 @@ def arm_params(values: dict[str, Any], where: str):
 
     data: dict[str, dict[str, Any]] = {}
     for name, value in values.items():
-        group, _, key = name.partition(".")
-        if group in P.GROUPS:
+        group, dot, key = name.partition(".")
+        if dot and group in P.GROUPS:
             data.setdefault(group, {})[key] = value
     try:
         return P.params_from_mapping(data, where)
@@ -196,10 +196,11 @@ def unknown_in_files(files: Iterable[Path], fqn: str, known: set[str]) -> list[t
             if not isinstance(params, dict):
                 raise ParameterFileError(f"{path}: node entry '{node}' has no ros__parameters mapping")
             mine = str(node).lstrip("/") == fqn.lstrip("/")
+            declares_arm = any(k.split(".")[0] in GROUPS for k in known if "." in k)
             for key in _flatten(params):
                 if key in known or key in STANDARD or key.startswith("qos_overrides."):
                     continue
-                if mine or (str(node) == "/**" and key.split(".")[0] in GROUPS):
+                if mine or (str(node) == "/**" and declares_arm and key.split(".")[0] in GROUPS):
                     unknown.append((path, key))
     return unknown
 

@@ -36,6 +36,18 @@ def stack_node_base():
         def close(self) -> None:
             """Called once, after the spin loop and before the context shuts down."""
 
+        def publish_config(self, values: dict) -> None:
+            """Publish this node's full parameter set as JSON on ``config`` (latched)."""
+            import json
+
+            from std_msgs.msg import String
+
+            from . import qos
+            if not hasattr(self, "_config_pub"):
+                self._config_pub = self.create_publisher(String, "config", qos.config())
+            self._config_pub.publish(String(data=json.dumps(
+                {"node": self.get_fully_qualified_name(), "parameters": values})))
+
     return StackNode
 
 

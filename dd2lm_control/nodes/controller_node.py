@@ -1,0 +1,173 @@
+"""``dd2lm_controller_node``: the control law, one command per state.
+
+It pairs, by stamp, the measured ``joint_states`` sample, the ``reference``
+for it and (``velocity_source: observed``) the observer's estimate for it,
+and publishes ``voltage_command`` as soon as all have arrived, labelled with
+the state's stamp (:mod:`dd2lm_control.stack.provenance`). Feedback state:
+
+- ``measured``: potentiometer angles and tachometer velocities;
+- ``observed``: measured angles, observed velocities (§5.4.1, as the offline loop);
+- ``differentiated``: measured angles, their backward difference.
+
+``velocity_filter_hz`` > 0 runs the velocities through a second-order
+Butterworth low-pass (§3.3). All four laws run inside one
+:class:`dd2lm_control.controllers.BumplessSwitch`; setting ``controller`` on
+the running node changes law without a voltage step, and an unknown name is
+rejected by the parameter callback. If the reference or the estimate for a
+state never comes, that state gets no command (the hardware node's
+timeout then outputs 0 V).
+"""
+from __future__ import annotations
+
+import sys
+from collections import OrderedDict
+
+import numpy as np
+
+from .parameters import Spec, arm_params, arm_specs, declare, on_set_validator
+from .runtime import NodeExit, run, stack_node_base
+
+NAME = "dd2lm_controller"
+KEEP = 32  # samples of each stream kept while waiting for the others
+VELOCITY_SOURCES = ("observed", "measured", "differentiated")
+
+
+def specs() -> list[Spec]:
+    from ..controllers import CONTROLLERS
+    out = [
+        Spec("controller", "independent_joint", "control law; may be changed while running "
+             "(bumpless)", choices=tuple(CONTROLLERS)),
+        Spec("model_backend", "pinocchio", "inverse model of the model-based laws",
+             choices=("bondgraph", "pinocchio", "closed_form"), read_only=True),
+        Spec("velocity_source", "measured", "where the feedback velocity comes from",
+             choices=VELOCITY_SOURCES, read_only=True),
+        Spec("velocity_filter_hz", 0.0, "Butterworth low-pass cut-off on the feedback "
+             "velocity; 0 is no filter", "Hz", 0.0, 5000.0, read_only=True),
+        Spec("rate_hz", 1000.0, "sample rate the velocity filter is designed for", "Hz",
+             1.0, 10000.0, read_only=True),
+        Spec("model_friction", "viscous", "friction law in the inverse model",
+             choices=("none", "viscous", "stiction"), read_only=True),
+        Spec("blend", 0.2, "time constant of the bumpless switch's decaying offset", "s",
+             1e-4, 100.0, read_only=True),
+        Spec("v_max", 24.0, "controller output clamp", "V", 0.1, 1000.0, read_only=True),
+        Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
+    ]
+    for name, (doc, cls) in CONTROLLERS.items():
+        unit = ("1/s^2", "1/s") if name == "computed_torque" else ("V/rad", "V*s/rad")
+        out.append(Spec(f"{name}.kp", [float(x) for x in cls.defaults["kp"]],
+                        f"{name}: position gains (joint1, joint2)", unit[0], 0.0, 1e6, length=2,
+                        read_only=True))
+        out.append(Spec(f"{name}.kv", [float(x) for x in cls.defaults["kv"]],
+                        f"{name}: velocity gains (joint1, joint2)", unit[1], 0.0, 1e6, length=2,
+                        read_only=True))
+    return out
+
+
+def build_switch(p: dict, params):
+    """All four laws behind a BumplessSwitch, the active one named by ``controller``."""
+    from ..controllers import CONTROLLERS, BumplessSwitch, make_controller
+
+    laws = {}
+    for name in CONTROLLERS:
+        extra = {"friction": p["model_friction"]} if name in ("feedforward", "computed_torque") else {}
+        laws[name] = make_controller(name, params, p["model_backend"], kp=p[f"{name}.kp"],
+                                     kv=p[f"{name}.kv"], v_max=p["v_max"], **extra)
+    return BumplessSwitch(laws, p["controller"], blend=p["blend"])
+
+
+class ControllerNode(stack_node_base()):
+    def __init__(self, argv):
+        super().__init__(NAME, namespace="/dd2lm")
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+        from trajectory_msgs.msg import JointTrajectory
+
+        from ..filters import ButterworthLowPass
+        from . import qos
+
+        own = specs()
+        self.p = p = declare(self, own + arm_specs(), argv)
+        params = arm_params(p, self.get_fully_qualified_name())
+        try:
+            self.switch = build_switch(p, params)
+            self.filter = (ButterworthLowPass(p["velocity_filter_hz"], p["rate_hz"])
+                           if p["velocity_filter_hz"] > 0 else None)
+        except ValueError as exc:
+            raise NodeExit(f"{self.get_fully_qualified_name()}: {exc}") from exc
+        on_set_validator(self, own, self._set)
+        self.publish_config(p)
+        self.source = p["velocity_source"]
+        self.streams = ("state", "ref") + (("observed",) if self.source == "observed" else ())
+        self.pending: dict[str, OrderedDict] = {s: OrderedDict() for s in self.streams}
+        self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
+        sub_qos = qos.control_subscriber(p["lockstep"])
+        self.create_subscription(JointState, "joint_states",
+                                 lambda m: self._arrive("state", m), sub_qos)
+        self.create_subscription(JointTrajectory, "reference", lambda m: self._arrive("ref", m), sub_qos)
+        if self.source == "observed":
+            self.create_subscription(JointState, "observed_joint_states",
+                                     lambda m: self._arrive("observed", m), sub_qos)
+        self._t0: int | None = None
+        self._last_stamp = -1
+        self._last_msg = None
+        self._prev_q = None  # (stamp, q) for the differentiated velocity
+
+    def _set(self, name, value):
+        if name == "controller":
+            self.switch.switch(value)
+            self.p[name] = value
+            self.publish_config(self.p)
+            self.get_logger().info(f"controller switched to {value}")
+
+    def _arrive(self, stream: str, msg):
+        from .messages import joint_state_from, reference_from, stamp_ns
+
+        stamp = stamp_ns(msg)
+        if stamp <= self._last_stamp:
+            if stamp == self._last_stamp and stream == "state" and self._last_msg is not None:
+                self.pub.publish(self._last_msg)  # a repeated sample: answer again
+            return
+        value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
+        if value is None:
+            return
+        queue = self.pending[stream]
+        queue[stamp] = value
+        while len(queue) > KEEP:
+            queue.popitem(last=False)
+        if all(stamp in self.pending[s] for s in self.streams):
+            self._command(stamp, *(self.pending[s].pop(stamp) for s in self.streams))
+
+    def _command(self, stamp: int, state, ref, observed=None):
+        from ..signals import JointState
+        from ..stack.provenance import format_label
+        from .messages import volts_msg
+
+        for queue in self.pending.values():  # older samples will never be commanded now
+            while queue and next(iter(queue)) < stamp:
+                queue.popitem(last=False)
+        if self._t0 is None:
+            self._t0 = stamp
+        v = self._velocity(stamp, state, observed)
+        u = self.switch.update((stamp - self._t0) * 1e-9, JointState(state.q, v), ref)
+        self._last_stamp = stamp
+        self._last_msg = volts_msg(u, format_label(state_stamp_ns=stamp))
+        self.pub.publish(self._last_msg)
+
+    def _velocity(self, stamp: int, state, observed) -> np.ndarray:
+        if self.source == "observed":
+            v = observed.v
+        elif self.source == "measured":
+            v = state.v
+        else:
+            prev = self._prev_q
+            v = np.zeros(2) if prev is None else (state.q - prev[1]) / ((stamp - prev[0]) * 1e-9)
+            self._prev_q = (stamp, state.q)
+        return self.filter.step(v) if self.filter is not None else v
+
+
+def main() -> int:
+    return run(ControllerNode, "dd2lm_controller_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

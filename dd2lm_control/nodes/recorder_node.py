@@ -1,0 +1,85 @@
+"""``dd2lm_recorder_node``: every stack topic into a rosbag2 bag (MCAP, ``rosbags``).
+
+Subscriptions are raw (the CDR bytes as they came off the wire), written with
+:meth:`dd2lm_control.bag.BagWriter.write_raw`, so recording costs no
+deserialisation. Topics: the stack's (:data:`dd2lm_control.bag.TOPICS`),
+``/diagnostics``, and ``config``, on which every node publishes its full
+parameter set as JSON (latched, so nodes that started first are recorded
+too). Bag time is the recorder's clock at reception (sim time in lockstep);
+header stamps carry the sampling times. The bag is closed cleanly on
+SIGINT/SIGTERM.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .parameters import Spec, declare, on_set_validator
+from .runtime import NodeExit, run, stack_node_base
+
+NAME = "dd2lm_recorder"
+DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
+
+
+def specs() -> list[Spec]:
+    return [
+        Spec("bag", "", "directory of the bag to write (must not exist yet)", read_only=True),
+        Spec("lockstep", False, "lockstep run (recorded QoS is the same; kept for symmetry)",
+             read_only=True),
+    ]
+
+
+def _ros_type(msgtype: str):
+    """The rclpy message class for 'pkg/msg/Name'."""
+    import importlib
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+class RecorderNode(stack_node_base()):
+    def __init__(self, argv):
+        super().__init__(NAME, namespace="/dd2lm")
+        from ..bag import NAMESPACE, TOPICS, BagWriter, topic_name
+        from . import qos
+
+        self.p = p = declare(self, specs(), argv)
+        on_set_validator(self, specs())
+        if not p["bag"]:
+            raise NodeExit("parameter 'bag' is empty: give the directory to write the bag to")
+        if Path(p["bag"]).exists():
+            raise NodeExit(f"parameter 'bag' = {p['bag']!r}: the directory exists; a bag is "
+                           "never overwritten")
+        self.publish_config(p)
+        ns = self.get_namespace() if self.get_namespace() != "/" else NAMESPACE
+        self.writer = BagWriter(p["bag"], namespace=ns)
+        self.writer.__enter__()
+        self.counts: dict[str, int] = {}
+        self._open = True
+        for name, msgtype in list(TOPICS.items()) + [("/diagnostics", DIAGNOSTICS)]:
+            profile = qos.config() if name == "config" else qos.recorder()
+            self.create_subscription(_ros_type(msgtype), topic_name(name, ns),
+                                     self._writer_for(name, msgtype), profile, raw=True)
+
+    def _writer_for(self, name: str, msgtype: str):
+        clock = self.get_clock()
+
+        def write(data: bytes):
+            if self._open:
+                self.writer.write_raw(name, clock.now().nanoseconds * 1e-9, msgtype, data)
+                self.counts[name] = self.counts.get(name, 0) + 1
+        return write
+
+    def close(self):
+        if self._open:
+            self._open = False
+            self.writer.__exit__(None, None, None)
+            self.get_logger().info("bag closed: " + ", ".join(
+                f"{k} {v}" for k, v in sorted(self.counts.items())))
+
+
+def main() -> int:
+    return run(RecorderNode, "dd2lm_recorder_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
