@@ -1,9 +1,12 @@
 """``dd2lm_controller_node``: the control law, one command per state.
 
-It pairs, by stamp, the measured ``joint_states`` sample, the ``reference``
-for it and (``velocity_source: observed``) the observer's estimate for it,
-and publishes ``voltage_command`` as soon as all have arrived, labelled with
-the state's stamp (:mod:`dd2lm_control.stack.provenance`). Feedback state:
+It pairs the measured ``joint_states`` sample with the ``reference`` and
+(``velocity_source: observed``) the observer's estimate for the same sample
+slot — those two are published a tick ahead, stamped t_k + T, so they are
+usually waiting when the sample comes — and publishes ``voltage_command`` at
+once, labelled with the state's stamp (:mod:`dd2lm_control.stack.provenance`).
+Slots are stamps rounded to the sample period from the first stamp seen.
+Feedback state:
 
 - ``measured``: potentiometer angles and tachometer velocities;
 - ``observed``: measured angles, observed velocities (§5.4.1, as the offline loop);
@@ -14,7 +17,7 @@ Butterworth low-pass (§3.3). All four laws run inside one
 :class:`dd2lm_control.controllers.BumplessSwitch`; setting ``controller`` on
 the running node changes law without a voltage step, and an unknown name is
 rejected by the parameter callback. If the reference or the estimate for a
-state never comes, that state gets no command (the hardware node's
+sample never comes, that sample gets no command (the hardware node's
 timeout then outputs 0 V).
 """
 from __future__ import annotations
@@ -43,7 +46,7 @@ def specs() -> list[Spec]:
              choices=VELOCITY_SOURCES, read_only=True),
         Spec("velocity_filter_hz", 0.0, "Butterworth low-pass cut-off on the feedback "
              "velocity; 0 is no filter", "Hz", 0.0, 5000.0, read_only=True),
-        Spec("rate_hz", 1000.0, "sample rate the velocity filter is designed for", "Hz",
+        Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock (slots, filter)", "Hz",
              1.0, 10000.0, read_only=True),
         Spec("model_friction", "viscous", "friction law in the inverse model",
              choices=("none", "viscous", "stiction"), read_only=True),
@@ -107,8 +110,10 @@ class ControllerNode(stack_node_base()):
         if self.source == "observed":
             self.create_subscription(JointState, "observed_joint_states",
                                      lambda m: self._arrive("observed", m), sub_qos)
+        self.period_ns = int(round(1e9 / p["rate_hz"]))
+        self._origin: int | None = None
         self._t0: int | None = None
-        self._last_stamp = -1
+        self._last_slot = -(2**62)
         self._last_msg = None
         self._prev_q = None  # (stamp, q) for the differentiated velocity
 
@@ -119,37 +124,44 @@ class ControllerNode(stack_node_base()):
             self.publish_config(self.p)
             self.get_logger().info(f"controller switched to {value}")
 
+    def _slot(self, stamp: int) -> int:
+        if self._origin is None:
+            self._origin = stamp
+        return round((stamp - self._origin) / self.period_ns)
+
     def _arrive(self, stream: str, msg):
         from .messages import joint_state_from, reference_from, stamp_ns
 
         stamp = stamp_ns(msg)
-        if stamp <= self._last_stamp:
-            if stamp == self._last_stamp and stream == "state" and self._last_msg is not None:
+        slot = self._slot(stamp)
+        if slot <= self._last_slot:
+            if slot == self._last_slot and stream == "state" and self._last_msg is not None:
                 self.pub.publish(self._last_msg)  # a repeated sample: answer again
             return
         value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
         if value is None:
             return
         queue = self.pending[stream]
-        queue[stamp] = value
+        queue[slot] = (stamp, value)
         while len(queue) > KEEP:
             queue.popitem(last=False)
-        if all(stamp in self.pending[s] for s in self.streams):
-            self._command(stamp, *(self.pending[s].pop(stamp) for s in self.streams))
+        if all(slot in self.pending[s] for s in self.streams):
+            self._command(slot, *(self.pending[s].pop(slot) for s in self.streams))
 
-    def _command(self, stamp: int, state, ref, observed=None):
+    def _command(self, slot: int, state, ref, observed=None):
         from ..signals import JointState
         from ..stack.provenance import format_label
         from .messages import volts_msg
 
         for queue in self.pending.values():  # older samples will never be commanded now
-            while queue and next(iter(queue)) < stamp:
+            while queue and next(iter(queue)) < slot:
                 queue.popitem(last=False)
+        stamp, state = state
         if self._t0 is None:
             self._t0 = stamp
-        v = self._velocity(stamp, state, observed)
-        u = self.switch.update((stamp - self._t0) * 1e-9, JointState(state.q, v), ref)
-        self._last_stamp = stamp
+        v = self._velocity(stamp, state, observed[1] if observed else None)
+        u = self.switch.update((stamp - self._t0) * 1e-9, JointState(state.q, v), ref[1])
+        self._last_slot = slot
         self._last_msg = volts_msg(u, format_label(state_stamp_ns=stamp))
         self.pub.publish(self._last_msg)
 

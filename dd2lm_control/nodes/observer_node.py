@@ -1,17 +1,18 @@
 """``dd2lm_observer_node``: the nonlinear observer on the measured state and applied volts.
 
 It wraps :class:`dd2lm_control.observer.Observer` exactly as the offline loop
-does: the estimate published for the sample at t_k comes from the data up to
-t_{k-1} (the observer advanced over [t_{k-1}, t_k] with the measurement at
-t_{k-1} and the voltage the DAQ applied over that interval), so the estimate
-is ready as soon as the sample arrives. Published on
-``observed_joint_states`` with the sample's stamp. The estimate starts at the
-first measured angles, at rest.
+does: the estimate used at sample k+1 is the observer advanced over one
+period T from sample k with the measurement at k and the voltage the DAQ
+applies from tick k on. Both are known at tick k, so the node computes that
+estimate as soon as ``joint_states`` and ``applied_voltage`` of tick k have
+arrived and publishes it on ``observed_joint_states`` stamped t_k + T: it is
+waiting for the controller when sample k+1 comes, off the loop's critical
+path. The estimate starts at the first measured angles, at rest, and is also
+published for the first sample itself.
 """
 from __future__ import annotations
 
 import sys
-from collections import OrderedDict
 
 import numpy as np
 
@@ -19,7 +20,6 @@ from .parameters import Spec, arm_params, arm_specs, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
 NAME = "dd2lm_observer"
-KEEP = 64  # applied voltages remembered, by tick
 
 
 def specs() -> list[Spec]:
@@ -34,6 +34,8 @@ def specs() -> list[Spec]:
         Spec("integrator", "euler", "integration per sample", choices=INTEGRATORS, read_only=True),
         Spec("model_friction", "viscous", "friction law in the observer model",
              choices=("none", "viscous", "stiction"), read_only=True),
+        Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
+             read_only=True),
         Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
     ]
 
@@ -58,56 +60,58 @@ class ObserverNode(stack_node_base()):
         except ValueError as exc:
             raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
         self.publish_config(p)
+        self.period_ns = int(round(1e9 / p["rate_hz"]))
         sub_qos = qos.control_subscriber(p["lockstep"])
         self.pub = self.create_publisher(JointState, "observed_joint_states", qos.publisher())
         self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos)
         self.create_subscription(JointState, "joint_states", self._on_state, sub_qos)
-        self.applied: OrderedDict[int, np.ndarray] = OrderedDict()
-        self.missing_applied = 0
-        self._prev = None  # (stamp, measured JointState)
-        self._last_msg = None
+        self._state = None     # (stamp, measured) waiting for its applied voltage
+        self._applied = None   # (tick, volts) waiting for its state
+        self._done = -1        # stamp of the last tick processed
+        self._last_msgs: list = []
 
     def _on_applied(self, msg):
         from ..stack.provenance import parse_label, stamp_field
         from .messages import label_of
 
         tick = stamp_field(parse_label(label_of(msg)), "tick_ns")
-        if tick is None or len(msg.data) != 2:
+        if tick is None or len(msg.data) != 2 or tick <= self._done:
             return
-        self.applied[tick] = np.array(msg.data, float)
-        while len(self.applied) > KEEP:
-            self.applied.popitem(last=False)
-
-    def _voltage_over(self, start: int) -> np.ndarray:
-        """The voltage applied from tick ``start`` on (the latest one not after it if it is missing)."""
-        u = self.applied.get(start)
-        if u is not None:
-            return u
-        self.missing_applied += 1
-        earlier = [t for t in self.applied if t <= start]
-        return self.applied[max(earlier)] if earlier else np.zeros(2)
+        self._applied = (tick, np.array(msg.data, float))
+        self._try()
 
     def _on_state(self, msg):
-        from .messages import joint_state_from, joint_state_msg, stamp_ns
+        from .messages import joint_state_from, stamp_ns
 
         stamp = stamp_ns(msg)
+        if stamp <= self._done:
+            if stamp == self._done:  # a repeated sample (lockstep start-up): answer again
+                for out in self._last_msgs:
+                    self.pub.publish(out)
+            return
         measured = joint_state_from(msg)
-        if measured is None:
+        if measured is not None:
+            self._state = (stamp, measured)
+            self._try()
+
+    def _try(self):
+        """Advance once the state and the applied voltage of the same tick are both in."""
+        from .messages import joint_state_msg
+
+        if self._state is None or self._applied is None or self._state[0] != self._applied[0]:
             return
-        if self._prev is not None and stamp <= self._prev[0]:
-            if stamp == self._prev[0] and self._last_msg is not None:
-                self.pub.publish(self._last_msg)  # a repeated sample: answer again
-            return
-        if self._prev is None:
+        (stamp, measured), (_, volts) = self._state, self._applied
+        self._state = self._applied = None
+        self._last_msgs = []
+        if self._done < 0:
             self.observer.reset(measured.q, np.zeros(2))
-            estimate = self.observer.estimate()
-        else:
-            t_prev, y_prev = self._prev
-            estimate = self.observer.update((stamp - t_prev) * 1e-9, y_prev,
-                                            self._voltage_over(t_prev))
-        self._prev = (stamp, measured)
-        self._last_msg = joint_state_msg(stamp, estimate.q, estimate.v)
-        self.pub.publish(self._last_msg)
+            first = self.observer.estimate()
+            self._last_msgs.append(joint_state_msg(stamp, first.q, first.v))
+        estimate = self.observer.update(self.period_ns * 1e-9, measured, volts)
+        self._last_msgs.append(joint_state_msg(stamp + self.period_ns, estimate.q, estimate.v))
+        self._done = stamp
+        for out in self._last_msgs:
+            self.pub.publish(out)
 
 
 def main() -> int:

@@ -1,9 +1,11 @@
-"""``dd2lm_trajectory_node``: the reference profile, one sample per tick.
+"""``dd2lm_trajectory_node``: the reference profile, one sample per tick, a tick ahead.
 
-On every ``joint_states`` sample it publishes ``reference`` stamped with that
-sample's stamp, holding θd, θ̇d, θ̈d of the profile (named by ``profile``,
-:func:`dd2lm_control.trajectories.make_profile`) at the time since the first
-sample. The controller pairs state and reference by stamp.
+On every ``joint_states`` sample at t_k it publishes ``reference`` for the
+next tick, stamped t_k + T (T = 1/``rate_hz``), holding θd, θ̇d, θ̈d of the
+profile (``profile``, :func:`dd2lm_control.trajectories.make_profile`) at
+that time since the first sample; on the first sample it also publishes the
+reference for that sample itself. The controller pairs state and reference
+by sample slot, so the reference is never on the loop's critical path.
 """
 from __future__ import annotations
 
@@ -26,6 +28,8 @@ def specs() -> list[Spec]:
         Spec("hold", 0.0, "hold between ramps; 0 keeps the profile's default", "s", 0.0, 100.0,
              read_only=True),
         Spec("time_offset", 0.0, "profile time at the first sample", "s", -1e6, 1e6, read_only=True),
+        Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
+             read_only=True),
         Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
     ]
 
@@ -54,23 +58,35 @@ class TrajectoryNode(stack_node_base()):
         self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
         self.create_subscription(JointState, "joint_states", self._on_state,
                                  qos.control_subscriber(p["lockstep"]))
+        self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._t0: int | None = None
         self._last: int | None = None
+        self._last_msgs: list = []
 
     def _on_state(self, msg):
-        from .messages import reference_msg, stamp_ns
+        from .messages import stamp_ns
 
         stamp = stamp_ns(msg)
         if self._last is not None and stamp <= self._last:
             if stamp == self._last:  # a repeated sample (lockstep start-up): answer again
-                self.pub.publish(self._last_msg)
+                for out in self._last_msgs:
+                    self.pub.publish(out)
             return
         if self._t0 is None:
             self._t0 = stamp
-        t = (stamp - self._t0) * 1e-9 + self.p["time_offset"]
-        self._last_msg = reference_msg(stamp, self.profile.sample(t))
+            self._last_msgs = [self._reference(stamp)]
+        else:
+            self._last_msgs = []
+        self._last_msgs.append(self._reference(stamp + self.period_ns))
         self._last = stamp
-        self.pub.publish(self._last_msg)
+        for out in self._last_msgs:
+            self.pub.publish(out)
+
+    def _reference(self, stamp: int):
+        from .messages import reference_msg
+
+        t = (stamp - self._t0) * 1e-9 + self.p["time_offset"]
+        return reference_msg(stamp, self.profile.sample(t))
 
 
 def main() -> int:

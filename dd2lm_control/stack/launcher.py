@@ -1,0 +1,291 @@
+"""Starting the stack as one process per node, running it, stopping it cleanly.
+
+This machine has no ``ros2 launch``; :func:`run_stack` does its job (and
+``launch/dd2lm.launch.py`` does the same on a real ROS install). A run is
+isolated: its own ``ROS_DOMAIN_ID`` unless one is given, discovery limited
+to localhost unless the environment says otherwise. Every node reads
+``config/dd2lm.yaml``, the stack file, and a file of the launcher's own
+settings (rate, lockstep, bag, how many subscribers the hardware node waits
+for), in that order.
+
+The hardware node holds its clock until its endpoints have matched the
+others', writes a ready file, runs for the duration and exits; the launcher
+then stops the other nodes with SIGINT, the recorder last, and summarises the
+bag. A node that exits during the run, or does not stop when asked, fails
+the run with its name and exit code.
+"""
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import yaml
+
+from dd2lm_sim.params import DEFAULT_PARAMS_FILE
+
+NAMESPACE = "/dd2lm"
+
+#: node name -> module run as ``python -m`` (the same code as the console scripts).
+MODULES = {
+    "dd2lm_recorder": "dd2lm_control.nodes.recorder_node",
+    "dd2lm_trajectory": "dd2lm_control.nodes.trajectory_node",
+    "dd2lm_observer": "dd2lm_control.nodes.observer_node",
+    "dd2lm_controller": "dd2lm_control.nodes.controller_node",
+    "dd2lm_hw": "dd2lm_hw.hw_node",
+}
+STOP_TIMEOUT = 15.0  # s a node gets to exit after SIGINT
+READY_TIMEOUT = 90.0  # s for the graph to connect
+
+
+class StackError(RuntimeError):
+    """The stack could not be planned or started."""
+
+
+@dataclass
+class Plan:
+    """What one run starts and with which settings."""
+    config: Path
+    duration: float
+    rate_hz: float = 1000.0
+    bag: Path | None = None
+    lockstep: bool = False
+    domain_id: int | None = None
+    run_dir: Path | None = None
+    nodes: list[str] = field(default_factory=list)
+    velocity_source: str = "measured"
+
+
+@dataclass
+class RunResult:
+    """Outcome of a run: the bag, per-node exit codes and CPU, failures (empty when fine)."""
+    plan: Plan
+    bag: Path
+    exit_codes: dict[str, int | None]
+    cpu: dict[str, float]
+    wall_s: float
+    failures: list[str]
+    logs: dict[str, Path]
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+
+def node_block(doc: dict, node: str) -> dict:
+    """The ros__parameters a stack file gives ``node`` (by full or plain name)."""
+    for key in (f"{NAMESPACE}/{node}", f"{NAMESPACE.lstrip('/')}/{node}", node):
+        block = (doc or {}).get(key)
+        if isinstance(block, dict):
+            return block.get("ros__parameters") or {}
+    return {}
+
+
+def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
+              bag: str | Path | None = None, lockstep: bool = False,
+              domain_id: int | None = None) -> Plan:
+    config = Path(config)
+    if not config.is_file():
+        raise StackError(f"stack config {config} does not exist")
+    if not duration > 0:
+        raise StackError(f"--duration = {duration} must be > 0 s")
+    if rate_hz is not None and not 1.0 <= rate_hz <= 10000.0:
+        raise StackError(f"--rate = {rate_hz} must be in [1, 10000] Hz")
+    if bag is not None and Path(bag).exists():
+        raise StackError(f"--bag {bag} exists; a bag is never overwritten")
+    if domain_id is not None and not 0 <= domain_id <= 232:
+        raise StackError(f"--domain-id = {domain_id} must be in [0, 232]")
+    try:
+        doc = yaml.safe_load(config.read_text())
+    except yaml.YAMLError as exc:
+        raise StackError(f"{config}: invalid YAML: {exc}") from exc
+    source = node_block(doc, "dd2lm_controller").get("velocity_source", "measured")
+    if rate_hz is None:
+        rate_hz = float(node_block(doc, "dd2lm_hw").get("rate_hz", 1000.0))
+    nodes = ["dd2lm_recorder", "dd2lm_trajectory"]
+    if source == "observed":
+        nodes.append("dd2lm_observer")
+    nodes += ["dd2lm_controller", "dd2lm_hw"]
+    return Plan(config, float(duration), rate_hz, Path(bag) if bag else None, lockstep,
+                domain_id, nodes=nodes, velocity_source=str(source))
+
+
+def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
+    """The launcher's own parameter file: it comes last, so it wins."""
+    observed = "dd2lm_observer" in plan.nodes
+    state_subs = 3 + observed  # recorder, trajectory, controller (+ observer)
+    common = {"lockstep": plan.lockstep}
+    if plan.lockstep:
+        common["use_sim_time"] = True
+    doc = {f"{NAMESPACE}/{n}": {"ros__parameters": dict(common)} for n in plan.nodes}
+    hw = doc[f"{NAMESPACE}/dd2lm_hw"]["ros__parameters"]
+    hw.update(duration=plan.duration, ready_file=str(ready), wait_for_subscribers=state_subs,
+              wait_for_applied_subscribers=1 + observed)
+    hw.pop("use_sim_time", None)  # the hardware node is the clock
+    for name in plan.nodes:
+        if name != "dd2lm_recorder":
+            doc[f"{NAMESPACE}/{name}"]["ros__parameters"]["rate_hz"] = float(plan.rate_hz)
+    doc[f"{NAMESPACE}/dd2lm_recorder"]["ros__parameters"]["bag"] = str(bag)
+    return doc
+
+
+def stack_env(domain_id: int | None) -> dict[str, str]:
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else random.SystemRandom().randint(100, 230))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env["PYTHONUNBUFFERED"] = "1"
+    env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
+    return env
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of a process so far [s] (works on zombies too)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _tail(path: Path, lines: int = 8) -> str:
+    try:
+        text = path.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return "\n    ".join(text[-lines:])
+
+
+class Stack:
+    """The processes of one run; see :func:`run_stack`."""
+
+    def __init__(self, plan: Plan):
+        self.plan = plan
+        self.run_dir = plan.run_dir or Path(tempfile.mkdtemp(prefix="dd2lm-stack-"))
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.bag = plan.bag or self.run_dir / "bag"
+        self.ready = self.run_dir / "ready.json"
+        self.env = stack_env(plan.domain_id)
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.logs: dict[str, Path] = {}
+        self.failures: list[str] = []
+        self.stopping: set[str] = set()
+        self.last_cpu: dict[str, float] = {}
+
+    def start(self) -> None:
+        settings = self.run_dir / "launcher.yaml"
+        settings.write_text(yaml.safe_dump(launcher_settings(self.plan, self.bag, self.ready)))
+        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), settings]
+        for name in self.plan.nodes:
+            cmd = [sys.executable, "-m", MODULES[name], "--ros-args"]
+            for f in files:
+                cmd += ["--params-file", str(f)]
+            log = self.logs[name] = self.run_dir / f"{name}.log"
+            with open(log, "wb") as out:
+                self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                                    env=self.env, start_new_session=True)
+
+    def dead(self) -> list[str]:
+        """Nodes that exited without being asked to; recorded as failures."""
+        out = []
+        for name, proc in self.procs.items():
+            if name not in self.stopping and proc.poll() is not None:
+                if name == "dd2lm_hw" and proc.returncode == 0:
+                    continue  # the hardware node ends the run itself
+                self.stopping.add(name)
+                self.failures.append(f"{name} exited with code {proc.returncode} during the run:\n    "
+                                     + _tail(self.logs[name]))
+                out.append(name)
+        return out
+
+    def wait_ready(self, timeout: float = READY_TIMEOUT) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.ready.exists():
+                return True
+            if self.dead():
+                return False
+            time.sleep(0.05)
+        self.failures.append(f"the graph did not connect within {timeout:g} s "
+                             f"(logs in {self.run_dir})")
+        return False
+
+    def cpu(self) -> dict[str, float | None]:
+        """CPU seconds per node; a node that has exited keeps its last reading."""
+        for name, p in self.procs.items():
+            value = cpu_seconds(p.pid) if p.returncode is None else None
+            if value is not None:
+                self.last_cpu[name] = value
+        return dict(self.last_cpu)
+
+    def wait_hw(self, timeout: float, during: Callable[["Stack"], None] | None) -> None:
+        end = time.monotonic() + timeout
+        hw = self.procs["dd2lm_hw"]
+        while True:
+            self.cpu()  # before poll() reaps a process that has just exited
+            if hw.poll() is not None:
+                break
+            if during is not None:
+                during(self)
+            self.dead()
+            if time.monotonic() > end:
+                self.failures.append(f"dd2lm_hw did not finish the run within {timeout:g} s")
+                return
+            time.sleep(0.02)
+
+    def stop(self) -> dict[str, int | None]:
+        """SIGINT every node still running (the hardware node first, the recorder last)."""
+        order = [n for n in ("dd2lm_hw", "dd2lm_controller", "dd2lm_observer", "dd2lm_trajectory")
+                 if n in self.procs] + ["dd2lm_recorder"]
+        for name in order:
+            proc = self.procs[name]
+            self.stopping.add(name)
+            if proc.poll() is None:
+                if name == "dd2lm_recorder":
+                    time.sleep(0.3)  # let the last messages arrive
+                proc.send_signal(signal.SIGINT)
+                try:
+                    proc.wait(STOP_TIMEOUT)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+                    self.failures.append(f"{name} did not stop within {STOP_TIMEOUT:g} s of SIGINT "
+                                         "and was killed")
+                    continue
+                if proc.returncode != 0:
+                    self.failures.append(f"{name} exited with code {proc.returncode} on SIGINT:\n    "
+                                         + _tail(self.logs[name]))
+        return {name: p.returncode for name, p in self.procs.items()}
+
+
+def run_stack(plan: Plan, during: Callable[[Stack], None] | None = None,
+              timeout: float | None = None) -> RunResult:
+    """Start, run and stop the stack of ``plan``; ``during(stack)`` is polled while it runs."""
+    stack = Stack(plan)
+    started = time.monotonic()
+    cpu0: dict = {}
+    t_ready = t_end = started
+    try:
+        stack.start()
+        if stack.wait_ready():
+            t_ready = time.monotonic()
+            cpu0 = stack.cpu()
+            limit = timeout or (plan.duration + 30.0 if not plan.lockstep
+                                else 60.0 + 50.0 * plan.duration)
+            stack.wait_hw(limit, during)
+        t_end = time.monotonic()
+        cpu1 = stack.cpu()
+    finally:
+        codes = stack.stop()
+    span = max(t_end - t_ready, 1e-9)
+    cpu = {n: round(100.0 * (cpu1[n] - cpu0[n]) / span, 1)
+           for n in stack.procs if cpu0.get(n) is not None and cpu1.get(n) is not None}
+    return RunResult(plan, stack.bag, codes, cpu, t_end - t_ready, stack.failures, stack.logs)
+
