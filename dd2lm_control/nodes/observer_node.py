@@ -1,0 +1,122 @@
+"""``dd2lm_observer_node``: the nonlinear observer on the measured state and applied volts.
+
+It wraps :class:`dd2lm_control.observer.Observer` exactly as the offline loop
+does: the estimate used at sample k+1 is the observer advanced over one
+period T from sample k with the measurement at k and the voltage the DAQ
+applies from tick k on. Both are known at tick k, so the node computes that
+estimate as soon as ``joint_states`` and ``applied_voltage`` of tick k have
+arrived and publishes it on ``observed_joint_states`` stamped t_k + T: it is
+waiting for the controller when sample k+1 comes, off the loop's critical
+path. The estimate starts at the first measured angles, at rest, and is also
+published for the first sample itself.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from .parameters import Spec, arm_params, arm_specs, declare, on_set_validator
+from .runtime import NodeExit, run, stack_node_base
+
+NAME = "dd2lm_observer"
+
+
+def specs() -> list[Spec]:
+    from ..observer import FORMS, INTEGRATORS
+    return [
+        Spec("form", "appendix-b", "observer model: the generated bond-graph form or the "
+             "thesis's appendix B transcription", choices=FORMS, read_only=True),
+        Spec("poles", [-10.0, -10.0, -10.0, -10.0], "observer error poles (eq 5.26)", "1/s",
+             -1e4, -1e-6, length=4, read_only=True),
+        Spec("outputs", "th1,th2,w1", "fed-back outputs, comma separated (th1, th2, w1, w2, "
+             "wa1, wa2)", read_only=True),
+        Spec("integrator", "euler", "integration per sample", choices=INTEGRATORS, read_only=True),
+        Spec("model_friction", "viscous", "friction law in the observer model",
+             choices=("none", "viscous", "stiction"), read_only=True),
+        Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
+             read_only=True),
+        Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
+    ]
+
+
+class ObserverNode(stack_node_base()):
+    def __init__(self, argv):
+        super().__init__(NAME, namespace="/dd2lm")
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        from ..observer import Observer
+        from . import qos
+
+        own = specs()
+        self.p = p = declare(self, own + arm_specs(), argv)
+        on_set_validator(self, own)
+        params = arm_params(p, self.get_fully_qualified_name())
+        try:
+            self.observer = Observer(params, poles=p["poles"], outputs=p["outputs"],
+                                     integrator=p["integrator"], form=p["form"],
+                                     friction=p["model_friction"])
+        except ValueError as exc:
+            raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
+        self.publish_config(p)
+        self.period_ns = int(round(1e9 / p["rate_hz"]))
+        sub_qos = qos.control_subscriber(p["lockstep"])
+        self.pub = self.create_publisher(JointState, "observed_joint_states", qos.publisher())
+        self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos)
+        self.create_subscription(JointState, "joint_states", self._on_state, sub_qos)
+        self._state = None     # (stamp, measured) waiting for its applied voltage
+        self._applied = None   # (tick, volts) waiting for its state
+        self._done = -1        # stamp of the last tick processed
+        self._last_msgs: list = []
+
+    def _on_applied(self, msg):
+        from ..stack.provenance import parse_label, stamp_field
+        from .messages import label_of
+
+        tick = stamp_field(parse_label(label_of(msg)), "tick_ns")
+        if tick is None or len(msg.data) != 2 or tick <= self._done:
+            return
+        self._applied = (tick, np.array(msg.data, float))
+        self._try()
+
+    def _on_state(self, msg):
+        from .messages import joint_state_from, stamp_ns
+
+        stamp = stamp_ns(msg)
+        if stamp <= self._done:
+            if stamp == self._done:  # a repeated sample (lockstep start-up): answer again
+                for out in self._last_msgs:
+                    self.pub.publish(out)
+            return
+        measured = joint_state_from(msg)
+        if measured is not None:
+            self._state = (stamp, measured)
+            self._try()
+
+    def _try(self):
+        """Advance once the state and the applied voltage of the same tick are both in."""
+        from .messages import joint_state_msg
+
+        if self._state is None or self._applied is None or self._state[0] != self._applied[0]:
+            return
+        (stamp, measured), (_, volts) = self._state, self._applied
+        self._state = self._applied = None
+        self._last_msgs = []
+        if self._done < 0:
+            self.observer.reset(measured.q, np.zeros(2))
+            first = self.observer.estimate()
+            self._last_msgs.append(joint_state_msg(stamp, first.q, first.v))
+        estimate = self.observer.update(self.period_ns * 1e-9, measured, volts)
+        self._last_msgs.append(joint_state_msg(stamp + self.period_ns, estimate.q, estimate.v))
+        self._done = stamp
+        for out in self._last_msgs:
+            self.pub.publish(out)
+
+
+def main() -> int:
+    return run(ObserverNode, "dd2lm_observer_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
