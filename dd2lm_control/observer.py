@@ -13,7 +13,7 @@ E⁻¹A − L·C with :func:`scipy.signal.place_poles`, then T = E·L, as
 θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use.
 
 The model is an "observer form" object (contract in docs/architecture.md):
-the generated bond-graph form (``dd2lm_sim.bondgraph.observer_model``) or
+the generated bond-graph form (``dd2lm_sim.bondgraph.observer.observer_model``) or
 the hand transcription of appendix B (:mod:`dd2lm_control.thesis_observer`).
 """
 from __future__ import annotations
@@ -46,11 +46,7 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
         from .thesis_observer import AppendixBObserverForm
         return AppendixBObserverForm(params, friction)
     if form == "bondgraph":
-        try:
-            from dd2lm_sim.bondgraph import observer_model
-        except ImportError as exc:
-            raise ValueError("observer form 'bondgraph' needs dd2lm_sim.bondgraph.observer_model, "
-                             f"which is not available ({exc}); use form 'appendix-b'") from None
+        from dd2lm_sim.bondgraph.observer import observer_model
         return observer_model(params)
     raise ValueError(f"unknown observer form '{form}'; choose one of {', '.join(FORMS)}")
 

@@ -185,7 +185,7 @@ def test_linearize_cli_json():
 
 
 def test_thesis_observer_gain_places_the_error_poles_near_minus_10(thesis):
-    ob = observer_model(thesis.replace(b1=0, b2=0), outputs=("dth1", "th1", "th2"))
+    ob = observer_model(thesis.replace(b1=0, b2=0), outputs=("w1", "th1", "th2"))
     assert ob.state_names == ("h1", "h2", "th1", "th2")
     lin = ob.linearize(np.zeros(4), np.zeros(2))
     poles = np.linalg.eigvals(np.linalg.solve(lin["E"], lin["A"] - T_OBFB @ lin["C"]))
@@ -194,7 +194,7 @@ def test_thesis_observer_gain_places_the_error_poles_near_minus_10(thesis):
 
 def test_observer_form_api(thesis, rng):
     ob = observer_model(thesis)
-    assert ob.output_names == ("dth1", "dth2", "wa1", "wa2", "th1", "th2")
+    assert ob.output_names == ("w1", "w2", "wa1", "wa2", "th1", "th2")
     arm = ArmModel(thesis, "pinocchio", "viscous")
     for q, v, _, u in zip(*random_states(rng, 10)):
         x = ob.state_from_joint(q, v)

@@ -26,8 +26,8 @@ def balanced(tex: str) -> bool:
 
 
 def test_latex_names_follow_the_thesis():
-    assert [latex_name(n) for n in ("th1", "dth2", "wa1", "h1", "ra_1", "l_th2")] == [
-        r"\theta_{1}", r"\dot{\theta}_{2}", r"\omega_{a1}", "h_{1}", r"\mathit{ra}_{1}", r"l_{\theta_{2}}"]
+    assert [latex_name(n) for n in ("th1", "w2", "wa1", "h1", "ra_1", "l_th2")] == [
+        r"\theta_{1}", r"\omega_{2}", r"\omega_{a1}", "h_{1}", r"\mathit{ra}_{1}", r"l_{\theta_{2}}"]
 
 
 def test_latex_of_a_set_is_well_formed_and_skips_zero_entries():

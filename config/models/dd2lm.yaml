@@ -108,8 +108,8 @@ bonds:
   - [vtr2, rb2]
   - [vtr2, th2, active]
 outputs:          # appendix B order: relative velocities, absolute velocities, angles
-  dth1: vtr1
-  dth2: vtr2
+  w1: vtr1
+  w2: vtr2
   wa1: vtr1
   wa2: vta2
   th1: th1
