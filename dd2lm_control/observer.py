@@ -13,7 +13,7 @@ E⁻¹A − L·C with :func:`scipy.signal.place_poles`, then T = E·L, as
 θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use.
 
 The model is an "observer form" object (contract in docs/architecture.md):
-the generated bond-graph form (``dd2lm_sim.bondgraph.observer_model``) or
+the generated bond-graph form (``dd2lm_sim.bondgraph.observer.observer_model``) or
 the hand transcription of appendix B (:mod:`dd2lm_control.thesis_observer`).
 """
 from __future__ import annotations
@@ -27,20 +27,20 @@ from scipy.signal import place_poles
 
 from .signals import JointState
 
-DEFAULT_OUTPUTS = ("th1", "th2", "dth1")
+DEFAULT_OUTPUTS = ("th1", "th2", "w1")
 DEFAULT_POLES = (-10.0, -10.0, -10.0, -10.0)
 INTEGRATORS = ("euler", "rk4")
 FORMS = ("bondgraph", "appendix-b")
 
 #: How each observer output is read from a measured JointState (q [rad], v [rad/s]):
-#: joint angles th1, th2, joint velocities dth1, dth2, absolute velocities wa1, wa2.
+#: joint angles th1, th2, joint velocities w1, w2, absolute velocities wa1, wa2.
 _MEASURED = {
     "th1": lambda q, v: q[0], "th2": lambda q, v: q[1],
-    "dth1": lambda q, v: v[0], "dth2": lambda q, v: v[1],
+    "w1": lambda q, v: v[0], "w2": lambda q, v: v[1],
     "wa1": lambda q, v: v[0], "wa2": lambda q, v: v[0] + v[1],
 }
-#: Short names accepted for the joint velocities (ω1, ω2 of §5.3.2).
-ALIASES = {"w1": "dth1", "w2": "dth2"}
+#: Other names accepted for the joint velocities (θ̇1, θ̇2).
+ALIASES = {"dth1": "w1", "dth2": "w2"}
 
 
 def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
@@ -49,11 +49,7 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
         from .thesis_observer import AppendixBObserverForm
         return AppendixBObserverForm(params, friction)
     if form == "bondgraph":
-        try:
-            from dd2lm_sim.bondgraph.observer import observer_model
-        except ImportError as exc:
-            raise ValueError("observer form 'bondgraph' needs dd2lm_sim.bondgraph.observer_model, "
-                             f"which is not available ({exc}); use form 'appendix-b'") from None
+        from dd2lm_sim.bondgraph.observer import observer_model
         return observer_model(params)
     raise ValueError(f"unknown observer form '{form}'; choose one of {', '.join(FORMS)}")
 
@@ -63,8 +59,7 @@ def parse_outputs(outputs: str | Sequence[str]) -> tuple[str, ...]:
     names = tuple(ALIASES.get(n, n) for n in names)
     bad = [n for n in names if n not in _MEASURED]
     if not names or bad:
-        raise ValueError(f"outputs {list(names)}: each must be one of {', '.join(_MEASURED)} "
-                         f"(w1, w2 for dth1, dth2)")
+        raise ValueError(f"outputs {list(names)}: each must be one of {', '.join(_MEASURED)}")
     if len(set(names)) != len(names):
         raise ValueError(f"outputs {list(names)} repeat a name")
     return names

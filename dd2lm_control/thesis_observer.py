@@ -19,9 +19,9 @@ import math
 
 import numpy as np
 
-#: Outputs of eq B.22-B.27: joint (relative) velocities dth1, dth2, absolute
+#: Outputs of eq B.22-B.27: joint (relative) velocities w1, w2, absolute
 #: velocities wa1, wa2 [rad/s] and joint angles th1, th2 [rad].
-OUTPUT_NAMES = ("dth1", "dth2", "wa1", "wa2", "th1", "th2")
+OUTPUT_NAMES = ("w1", "w2", "wa1", "wa2", "th1", "th2")
 STATE_NAMES = ("h1", "h2", "th1", "th2")
 
 
@@ -94,7 +94,7 @@ class AppendixBObserverForm:
         return np.array(((4.0 * b1 - e12 * b2) / det, (e11 * b2 - e21 * b1) / det, r3, r4))
 
     def outputs(self, x, u) -> np.ndarray:
-        """(dth1, dth2, wa1, wa2, th1, th2) of eq B.22-B.27."""
+        """(w1, w2, wa1, wa2, th1, th2) of eq B.22-B.27."""
         w1, w2, wa2 = self._velocities(x)
         return np.array((w1, w2, w1, wa2, x[2], x[3]))
 

@@ -129,7 +129,7 @@ def test_euler_and_rk4_agree_at_1khz(params):
 def test_bondgraph_form_matches_appendix_b(params, rng):
     generated, hand = observer_form(params, "bondgraph"), AppendixBObserverForm(params)
     assert tuple(generated.state_names) == hand.state_names
-    names = ("th1", "th2", "dth1", "dth2", "wa1", "wa2")
+    names = ("th1", "th2", "w1", "w2", "wa1", "wa2")
     idx = [list(generated.output_names).index(n) for n in names]
     hidx = [hand.output_names.index(n) for n in names]
     for _ in range(20):
