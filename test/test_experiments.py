@@ -112,3 +112,13 @@ def test_scenarios_run_on_the_simulated_hardware(params):
     m = report["runs"][0]["metrics"]
     assert max(m["max_position_error_rad"]) < 1.05
     assert max(m["saturated_fraction"]) < 0.05
+
+
+def test_tachometer_filter_quiets_the_measured_loop(params):
+    """The 10 Hz Butterworth (§3.3) takes the chatter out of PD on measured velocities."""
+    report, [r] = run_scenario("test2-filtered", params, ScenarioOptions(form="appendix-b", duration=4.0))
+    m = report["runs"][0]["metrics"]
+    raw = r.spec.arm.noise.v[1]
+    assert m["rms_measured_velocity_noise_rad_s"][1] < raw / 3   # what the controller saw
+    assert max(m["saturated_fraction"]) < 0.01
+    assert _reversals_per_second(r, 1) < 2

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"{report['scenario']}: {report['description']}")
     for entry in report["runs"]:
         m = entry["metrics"]
-        line = (f"  {entry['config']['label']:<28} rms error {_pair(m['rms_position_error_rad'])} rad, "
+        line = (f"  {entry['config']['label']:<32} rms error {_pair(m['rms_position_error_rad'])} rad, "
                 f"max {_pair(m['max_position_error_rad'])} rad, rms volts {_pair(m['rms_voltage_V'], 2)} V, "
                 f"saturated {_pair(m['saturated_fraction'], 3)}")
         if "rms_velocity_estimate_error_rad_s" in m:

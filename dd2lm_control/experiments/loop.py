@@ -4,7 +4,10 @@ Each sample k at t = k·dt: read the measurements y_k, take the observer's
 estimate x̂_k, compute the voltages from the feedback state, apply them for
 dt, then advance the observer with (y_k, applied volts). The feedback state
 is the ``true`` arm state, the ``measured`` one, or ``observed`` (measured
-positions, observed velocities, as in §5.4.1).
+positions, observed velocities, as in §5.4.1). With ``velocity_filter_hz``
+the measured velocities pass a second-order Butterworth low-pass first (the
+tachometer filter of §3.3, the anti-aliasing filters of appendix C) on
+their way to the controller and the observer.
 """
 from __future__ import annotations
 
@@ -34,6 +37,7 @@ class RunSpec:
     rate: float = 1000.0
     duration: float | None = None
     seed: int = 0
+    velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
 
     def __post_init__(self):
         if self.feedback not in FEEDBACK:
@@ -82,10 +86,17 @@ def run(spec: RunSpec, params) -> RunResult:
     rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua")}
     t_axis = np.arange(n) * dt
     est = observer.estimate() if observer is not None else None
+    lowpass = None
+    if spec.velocity_filter_hz:
+        from ..filters import ButterworthLowPass
+        lowpass = ButterworthLowPass(spec.velocity_filter_hz, spec.rate)
+        lowpass.reset(np.asarray(spec.v0, float))
     try:
         for k in range(n):
             t = float(t_axis[k])
             true, meas = arm.read()
+            if lowpass is not None:
+                meas = JointState(meas.q, lowpass.step(meas.v))
             ref = spec.profile.sample(t)
             if observer is not None:
                 rec["qo"][k], rec["vo"][k] = est.q, est.v

@@ -118,7 +118,8 @@ def summary(result) -> dict:
            "feedback": s.feedback, "arm": {"kind": s.arm.kind, "friction": s.arm.friction,
                                             "noise_q": list(s.arm.noise.q), "noise_v": list(s.arm.noise.v),
                                             "noise_start": s.arm.noise.start},
-           "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed}
+           "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed,
+           "velocity_filter_hz": s.velocity_filter_hz}
     if result.observer_gain is not None:
         g = result.observer_gain
         out["observer"] = {**{k: v for k, v in s.observer.items() if k != "form"},

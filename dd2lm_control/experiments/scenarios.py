@@ -12,6 +12,7 @@ from typing import Callable
 
 from .. import gains as G
 from ..controllers import make_controller
+from ..filters import TACHOMETER_CUTOFF_HZ
 from ..trajectories import make_profile
 from .arms import QUIET, ArmSpec, MeasurementNoise
 from .loop import RunSpec
@@ -58,10 +59,11 @@ def observer_convergence(params, opts: ScenarioOptions) -> list[RunSpec]:
     return runs
 
 
-def _chapter5_test(profile: str, feedback: str):
+def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
     def build(params, opts: ScenarioOptions) -> list[RunSpec]:
-        return [_run(opts, label=f"{feedback} velocities", profile=make_profile(profile),
-                     feedback=feedback,
+        label = f"{feedback} velocities" + (f" filtered at {filter_hz:g} Hz" if filter_hz else "")
+        return [_run(opts, label=label, profile=make_profile(profile),
+                     feedback=feedback, velocity_filter_hz=filter_hz,
                      controller=make_controller("independent_joint", params, opts.backend, **G.TABLE_5_1),
                      arm=_arm(opts, friction="stiction", noise=NOISY),
                      observer={"poles": G_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
@@ -104,6 +106,8 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
                               _chapter5_test("square", "observed")),
     "test4-square-measured": ("PD at table 5.1 gains, square set points, measured velocities (ch5 test 4)",
                               _chapter5_test("square", "measured")),
+    "test2-filtered": ("test 2 with the velocities through the 10 Hz tachometer filter (§3.3, app. C)",
+                       _chapter5_test("smooth", "measured", TACHOMETER_CUTOFF_HZ)),
     "ct-no-feedback": ("computed torque with zero gains from a (1, -1) rad error (fig 6.5)",
                        _computed_torque_sim(0.0, 0.0, QUIET, "true")),
     "ct-feedback": ("computed torque, kp=25 kv=10, from a (1, -1) rad error (figs 6.6-6.7)",
