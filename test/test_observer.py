@@ -159,3 +159,13 @@ def test_structured_solve_equals_the_generic_one(params, rng):
         x[2:] = rng.uniform(-3, 3, 2)
         np.testing.assert_allclose(form.xdot(x, u, l), np.linalg.solve(form.E(x), form.rhs(x, u, l)),
                                    rtol=1e-12, atol=1e-12)
+
+
+def test_faster_poles_reject_unmodelled_stiction_at_34hz(params):
+    """Figure 5.11: at the arm's 34 Hz with Euler, poles at −20 estimate the second
+    velocity better than at −10, whose slow correction lets stiction bias it."""
+    report, results = run_scenario("observer-poles-34hz", params, ScenarioOptions(form="appendix-b"))
+    assert all(r.spec.rate == 34.0 for r in results)
+    err = {r.spec.label: report["runs"][i]["metrics"]["rms_velocity_estimate_error_rad_s"][1]
+           for i, r in enumerate(results)}
+    assert err["poles -20"] < 0.7 * err["poles -10"]

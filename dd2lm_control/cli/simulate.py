@@ -30,7 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default: bondgraph)")
     p.add_argument("--backend", default="pinocchio",
                    help="inverse-model backend of the controllers: pinocchio or bondgraph")
-    p.add_argument("--rate", type=float, default=1000.0, help="sample rate [Hz] (default 1000)")
+    p.add_argument("--rate", type=float, default=None,
+                   help="sample rate [Hz] (default: the scenario's, 1000 unless it says)")
     p.add_argument("--duration", type=float, default=None, help="seconds to run (default: the profile's)")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--no-bag", action="store_true", help="with --out: skip the bag")

@@ -24,11 +24,12 @@ class ScenarioOptions:
     arm: str | None = None          # 'model' or 'daq'; None: the scenario's own choice
     form: object = "bondgraph"      # observer form: 'bondgraph', 'appendix-b' or a form object
     backend: str = "pinocchio"      # inverse-model backend of the controllers
-    rate: float = 1000.0            # sample rate [Hz]
+    rate: float | None = None       # sample rate [Hz]; None: the scenario's (1 kHz unless it says)
     seed: int = 0
     duration: float | None = None   # [s]; None: the profile's duration
 
 
+DEFAULT_RATE_HZ = 1000.0  # the ROS stack's loop rate
 NOISY = MeasurementNoise()  # defaults: the arm's measurement noise from t = 0
 
 
@@ -38,7 +39,7 @@ def _arm(opts: ScenarioOptions, kind: str = "model", friction: str = "viscous",
 
 
 def _run(opts: ScenarioOptions, **kw) -> RunSpec:
-    kw.setdefault("rate", opts.rate)
+    kw.setdefault("rate", opts.rate or DEFAULT_RATE_HZ)
     kw.setdefault("seed", opts.seed)
     kw.setdefault("duration", opts.duration)
     return RunSpec(**kw)
@@ -57,6 +58,16 @@ def observer_convergence(params, opts: ScenarioOptions) -> list[RunSpec]:
             observer_q0=(1.0, -1.0), observer_v0=(0.0, 0.0),
             duration=opts.duration or 5.0))
     return runs
+
+
+def observer_poles_34hz(params, opts: ScenarioOptions) -> list[RunSpec]:
+    """Figure 5.11: the Euler observer at the arm's 34 Hz, poles −10/−20/−40, stiction in the arm."""
+    return [_run(opts, label=f"poles {p:g}", profile=make_profile("smooth"), feedback="true",
+                 controller=make_controller("independent_joint", params, opts.backend),
+                 arm=_arm(opts, friction="stiction", noise=NOISY),
+                 observer={"poles": (p,) * 4, "integrator": "euler", "form": opts.form},
+                 rate=opts.rate or 34.0)
+            for p in (-10.0, -20.0, -40.0)]
 
 
 def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
@@ -98,6 +109,8 @@ def _comparison(profile: str):
 SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec]]]] = {
     "observer-convergence": ("observer from [0,0,1,-1], poles -5/-10/-40, noise from 2.5 s (figs 5.5-5.7)",
                              observer_convergence),
+    "observer-poles-34hz": ("Euler observer at 34 Hz, poles -10/-20/-40, unmodelled stiction (fig 5.11)",
+                            observer_poles_34hz),
     "test1-smooth-observed": ("PD at table 5.1 gains, smooth set points, observed velocities (ch5 test 1)",
                               _chapter5_test("smooth", "observed")),
     "test2-smooth-measured": ("PD at table 5.1 gains, smooth set points, measured velocities (ch5 test 2)",
