@@ -30,12 +30,15 @@ from .signals import JointState, Reference
 
 
 def clamp(u: np.ndarray, v_max: float) -> np.ndarray:
-    """Limit the two voltages to ±v_max [V] in place and return them."""
+    """Limit the two voltages to ±v_max [V] in place and return them; NaN becomes 0 V."""
     for j in (0, 1):
-        if u[j] > v_max:
+        x = u[j]
+        if x > v_max:
             u[j] = v_max
-        elif u[j] < -v_max:
+        elif x < -v_max:
             u[j] = -v_max
+        elif x != x:
+            u[j] = 0.0
     return u
 
 

@@ -108,9 +108,6 @@ class JointProfile:
         rows = np.array([[self.joints[j].sample(ti) for j in (0, 1)] for ti in np.asarray(t)])
         return rows[:, :, 0], rows[:, :, 1], rows[:, :, 2]
 
-    def has_steps(self) -> bool:
-        return any(m.duration == 0.0 for j in self.joints for m in j.moves)
-
 
 def ramp_chain(start: float, targets: Sequence[float], ramp: float, hold: float,
                t_start: float = 0.0) -> SetPointSequence:

@@ -38,6 +38,8 @@ def test_voltage_clamp_and_bad_gains(params):
     far = Reference(np.array([10.0, -10.0]), np.zeros(2), np.zeros(2))
     u = make_controller("independent_joint", params).update(0.0, STATE, far)
     np.testing.assert_array_equal(u, [params.amplifier.v_max, -params.amplifier.v_max])
+    nan_state = JointState(np.array([np.nan, 0.0]), np.zeros(2))
+    np.testing.assert_array_equal(make_controller("computed_torque", params).update(0.0, nan_state, REF)[0], 0.0)
     with pytest.raises(ValueError, match="gain kp"):
         make_controller("computed_torque", params, kp=(-1, 2))
     with pytest.raises(ValueError, match="unknown controller 'pid'"):
