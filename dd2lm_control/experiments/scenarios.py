@@ -39,7 +39,7 @@ def _arm(opts: ScenarioOptions, kind: str = "model", friction: str = "viscous",
 
 
 def _run(opts: ScenarioOptions, **kw) -> RunSpec:
-    kw.setdefault("rate", opts.rate or DEFAULT_RATE_HZ)
+    kw.setdefault("rate", DEFAULT_RATE_HZ if opts.rate is None else opts.rate)
     kw.setdefault("seed", opts.seed)
     kw.setdefault("duration", opts.duration)
     return RunSpec(**kw)
@@ -66,7 +66,7 @@ def observer_poles_34hz(params, opts: ScenarioOptions) -> list[RunSpec]:
                  controller=make_controller("independent_joint", params, opts.backend),
                  arm=_arm(opts, friction="stiction", noise=NOISY),
                  observer={"poles": (p,) * 4, "integrator": "euler", "form": opts.form},
-                 rate=opts.rate or 34.0)
+                 rate=34.0 if opts.rate is None else opts.rate)
             for p in (-10.0, -20.0, -40.0)]
 
 
