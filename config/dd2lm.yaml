@@ -34,7 +34,9 @@
       v_max: 24.0       # EM100B output voltage limit ±v_max [V]
       i_cont: 2.0       # continuous current limit [A]
       i_peak: 10.0      # peak current limit [A]
-      t_peak: 0.5       # time the peak current may be held before falling back to i_cont [s]
+      t_peak: 0.5       # time a full capacitor reserve sustains i_peak before the amplifier falls
+                        # back to i_cont (§5.4.2; the thesis gives no figure: assumed). Reserve
+                        # capacity (i_peak - i_cont)*t_peak = 4 A·s, recharged at i_cont - |i|
       gain: 2.4         # amplifier voltage gain: motor volts per DAC volt [V/V]
     sensors:
       pot_gain_1: 2.618         # potentiometer 1 [rad/V] (table 3.1)

@@ -95,3 +95,35 @@ def test_bad_input_names_the_field(params):
         plant.step(1e-3, (1.0,))
     with pytest.raises(ValueError, match="must be finite"):
         plant.step(1e-3, (np.nan, 0.0))
+
+
+@pytest.mark.parametrize("inductance", [False, True])
+def test_hot_path_matches_the_reference_pieces(params, rng, inductance):
+    """rhs inlines amplifier_output and the closed-form dynamics: check it against them."""
+    from dd2lm_sim.closed_form import ClosedFormArm
+    from dd2lm_sim.friction import joint_frictions
+    from dd2lm_sim.plant_equations import Layout, make_equations
+    p = params.replace(inductance=inductance)
+    arm = ClosedFormArm(p)
+    layout = Layout(inductance, True)
+    fr = joint_frictions(("stiction", "viscous"), p)
+    fast = make_equations(p, fr, arm.mass_bias, layout, (arm.alpha, arm.beta, arm.h))
+    slow = make_equations(p, fr, arm.mass_bias, layout, None)
+    ra = p.motor.ra
+    for _ in range(200):
+        x = [0.0] * layout.size
+        x[0:4] = rng.uniform(-1, 1, 4) * [3, 3, 60, 60]
+        if inductance:
+            x[4:6] = rng.uniform(-12, 12, 2)
+        x[layout.reserve:layout.reserve + 2] = rng.uniform(0, 4, 2)
+        m = (*rng.uniform(-40, 40, 2), False, False, 0.04, 0.0,
+             *(float(v) for v in rng.choice([2.0, 10.0], 2)),
+             *(bool(v) for v in rng.choice([False, True], 2)))
+        out = fast[0](x, m)
+        np.testing.assert_allclose(out, slow[0](x, m), rtol=1e-13, atol=1e-13)
+        ua1, ua2, i1, i2 = fast[1](x, m)  # the reference: amplifier_output
+        np.testing.assert_allclose(out[layout.reserve:layout.reserve + 2],
+                                   [2.0 - abs(i1), 2.0 - abs(i2)], rtol=1e-13, atol=1e-13)
+        e = layout.energy
+        assert out[e] == pytest.approx(ua1 * i1 + ua2 * i2, rel=1e-13, abs=1e-13)
+        assert out[e + 1] == pytest.approx(ra[0] * i1 ** 2 + ra[1] * i2 ** 2, rel=1e-13)
