@@ -56,6 +56,7 @@ class SimulatedDaq:
         self._sigma = np.array([s.pot_noise_1, s.tach_noise_1, s.pot_noise_2, s.tach_noise_2,
                                 0.0, 0.0])
         self._phase = self._rng.uniform(0.0, 2.0 * math.pi, 2)
+        self._divider = np.asarray(s.vmon_divider, float)
         self._ao = np.zeros(2)
         self._filter = None
         self._filtered = None
@@ -112,25 +113,22 @@ class SimulatedDaq:
 
     # ---------------------------------------------------------------- signals
     def _monitor(self) -> np.ndarray:
-        return self.plant.applied_voltage * np.asarray(self.params.sensors.vmon_divider)
+        return self.plant.applied_voltage * self._divider
 
     def _analogue(self, ideal: bool = False) -> np.ndarray:
         """Sensor voltages now, before the converter [V]; ``ideal``: no ripple or noise."""
         s = self.params.sensors
-        q, v = self.plant.q, self.plant.v
-        volts = np.empty(6)
-        volts[0] = q[0] / s.pot_gain_1
-        volts[1] = s.tach_gain_1 * v[0]
-        volts[2] = q[1] / s.pot_gain_2
-        volts[3] = s.tach_gain_2 * v[1]
-        volts[4:6] = self._monitor()
-        if ideal:
-            return volts
-        if self.ripple:
-            for j, ch in ((0, 1), (1, 3)):
-                volts[ch] += tach_ripple(v[j], q[j], s.tach_gain[j], s.tach_ripple[j],
-                                         s.tach_segments[j], self._phase[j])
-        if self.noise:
+        q1, q2, v1, v2 = self.plant.state[0:4]
+        ua1, ua2 = self.plant.applied_voltage
+        t1, t2 = s.tach_gain_1 * v1, s.tach_gain_2 * v2
+        if self.ripple and not ideal:
+            t1 += tach_ripple(v1, q1, s.tach_gain_1, s.tach_ripple_1, s.tach_segments_1,
+                              self._phase[0])
+            t2 += tach_ripple(v2, q2, s.tach_gain_2, s.tach_ripple_2, s.tach_segments_2,
+                              self._phase[1])
+        volts = np.array([q1 / s.pot_gain_1, t1, q2 / s.pot_gain_2, t2,
+                          ua1 * self._divider[0], ua2 * self._divider[1]])
+        if self.noise and not ideal:
             volts += self._sigma * self._rng.standard_normal(6)
         return volts
 

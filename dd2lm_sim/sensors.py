@@ -10,6 +10,8 @@ White noise of a set standard deviation [V] is added to each sample.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import signal
 
@@ -28,10 +30,13 @@ class Converter:
         self.bits = int(bits)
         self.lsb = 2.0 * self.full_scale / 2 ** self.bits
 
+    def _code_values(self, volts) -> np.ndarray:
+        raw = np.floor(np.asarray(volts, float) / self.lsb + (2 ** (self.bits - 1) + 0.5))
+        return np.clip(raw, 0.0, 2 ** self.bits - 1.0)
+
     def codes(self, volts) -> np.ndarray:
         """Integer codes 0 … 2**bits − 1 for these voltages."""
-        raw = np.floor((np.asarray(volts, float) + self.full_scale) / self.lsb + 0.5)
-        return np.clip(raw, 0, 2 ** self.bits - 1).astype(np.int64)
+        return self._code_values(volts).astype(np.int64)
 
     def volts(self, codes) -> np.ndarray:
         """Voltages the codes stand for."""
@@ -39,13 +44,13 @@ class Converter:
 
     def quantise(self, volts) -> np.ndarray:
         """The voltage after conversion (nearest step, clipped to the range)."""
-        return self.volts(self.codes(volts))
+        return self._code_values(volts) * self.lsb - self.full_scale
 
 
 def tach_ripple(omega: float, theta: float, gain: float, ripple: float, segments: int,
                 phase: float) -> float:
     """Commutation ripple voltage [V] of a tachometer at ω [rad/s], shaft angle θ [rad]."""
-    return 0.5 * ripple * gain * abs(omega) * np.sin(segments * theta + phase)
+    return 0.5 * ripple * gain * abs(omega) * math.sin(segments * theta + phase)
 
 
 class AntiAliasFilter:
@@ -71,12 +76,22 @@ class AntiAliasFilter:
         # scale to unit d.c. gain so a calibrated channel reads true at rest
         _, h0 = signal.sosfreqz(self.sos, worN=[0.0], fs=fs)
         self.sos[0, :3] /= h0[0].real
-        initial = np.asarray(initial, float)
+        self._coef = [tuple(float(c) for c in (sec[0], sec[1], sec[2], sec[4], sec[5]))
+                      for sec in self.sos]
         zi = signal.sosfilt_zi(self.sos)
-        self._z = zi[:, :, None] * initial[None, None, :]
+        # transposed direct form II state per channel and section, as scipy's sosfilt
+        self._z = [[[float(a) * x0, float(b) * x0] for a, b in zi]
+                   for x0 in np.asarray(initial, float)]
 
     def __call__(self, sample) -> np.ndarray:
         """Filter one sample (one value per channel) and return the output."""
-        y, self._z = signal.sosfilt(self.sos, np.asarray(sample, float)[None, :],
-                                    axis=0, zi=self._z)
-        return y[0]
+        out = []
+        for x, z in zip(sample, self._z):
+            x = float(x)
+            for (b0, b1, b2, a1, a2), zk in zip(self._coef, z):
+                y = b0 * x + zk[0]
+                zk[0] = b1 * x - a1 * y + zk[1]
+                zk[1] = b2 * x - a2 * y
+                x = y
+            out.append(x)
+        return np.array(out)

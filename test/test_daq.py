@@ -188,3 +188,21 @@ def test_daq_filter_removes_ripple_and_needs_a_fixed_step(params):
     assert ripple_amplitude(filtered, angle_f) < a_raw * 10 ** (-params.daq.aa_attenuation / 20)
     with pytest.raises(ValueError, match="use a fixed dt"):
         daq.advance(2e-3)
+
+
+def test_anti_aliasing_lag_destabilises_the_measured_velocity_loop(params):
+    """Appendix C: with the 12 Hz filters the table-5.1 PD loop on measured signals oscillates."""
+    def residual_motion(aa):
+        plant = Plant(params, friction="stiction")
+        daq, cal = SimulatedDaq(plant, params, seed=0, aa_filter=aa), Calibration(params)
+        v = []
+        for k in range(4000):
+            js = cal.to_joint_state(daq.read_inputs())
+            u = [100 * (1.0 - js.q[0]) - 30 * js.v[0], 132 * (-0.5 - js.q[1]) - 28 * js.v[1]]
+            daq.write_outputs(cal.motor_to_dac(u))
+            daq.advance(1e-3)
+            if k >= 2500:
+                v.append(plant.v.copy())
+        return np.std(v, axis=0)
+    plain, filtered = residual_motion(False), residual_motion(True)
+    assert np.all(plain < 0.05) and np.all(filtered > 5 * plain)

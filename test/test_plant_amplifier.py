@@ -127,3 +127,20 @@ def test_hot_path_matches_the_reference_pieces(params, rng, inductance):
         e = layout.energy
         assert out[e] == pytest.approx(ua1 * i1 + ua2 * i2, rel=1e-13, abs=1e-13)
         assert out[e + 1] == pytest.approx(ra[0] * i1 ** 2 + ra[1] * i2 ** 2, rel=1e-13)
+
+
+def test_stall_holds_the_peak_reserve_then_two_amps(params):
+    """Link 1 blocked at 24 V: 24/ra = 7.06 A until the 4 A·s reserve is spent, then 2 A."""
+    p = params.replace(f1_1=50.0, f2_1=50.0)
+    plant = Plant(p, friction="stiction")
+    amp, ra = p.amplifier, p.motor.ra_1
+    i_stall = amp.v_max / ra
+    t_empty = (amp.i_peak - amp.i_cont) * amp.t_peak / (i_stall - amp.i_cont)
+    for _ in range(int(t_empty / 1e-3) - 1):
+        plant.step(1e-3, (24.0, 0.0))
+        assert plant.current[0] == pytest.approx(i_stall, rel=1e-12)
+    for _ in range(3):
+        plant.step(1e-3, (24.0, 0.0))
+    assert plant.current[0] == pytest.approx(amp.i_cont, rel=1e-12)
+    assert plant.applied_voltage[0] == pytest.approx(ra * amp.i_cont, rel=1e-12)
+    assert plant.stuck[0]
