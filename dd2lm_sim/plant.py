@@ -38,7 +38,7 @@ class Plant:
     scalar path, ``pinocchio`` the cross-check, ``bondgraph`` once
     registered); ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
     ``substeps``: fixed steps per ``step`` call (raised automatically to
-    keep h ≤ la/(4·ra) when inductance is modelled); ``track_energy``: integrate
+    keep h ≤ la/(4·ra) when inductance is modelled; solve_ivp chooses its own); ``track_energy``: integrate
     the energy terms (see :attr:`energy`); ``ivp_options``: keyword
     arguments for scipy's ``solve_ivp``.
     """

@@ -36,10 +36,12 @@ def test_energy_balance(params, friction, inductance):
     residual = e["input"] - e["resistive"] - e["friction"] - stored
     tol = 1e-6  # J; RK4 at 1 ms keeps the books to ~1e-9 J here, every term is ≥ 1e3·tol
     assert abs(residual) < tol
-    # every term is far above the tolerance, so dropping any one would fail
-    for name in ("resistive", "friction"):
-        assert e[name] > 1e3 * tol, name
-    assert abs(stored) > 1e3 * tol
+    # the balance with any one term left out must fail the same tolerance
+    terms = {"input": e["input"], "resistive": -e["resistive"], "friction": -e["friction"],
+             "stored": -stored}
+    for name in terms:
+        without = sum(v for k, v in terms.items() if k != name)
+        assert abs(without) > 1e3 * tol, f"balance would not notice a missing {name} term"
     sticks = "stiction" in (friction if isinstance(friction, tuple) else (friction,))
     assert any(s[0] for _, s in log) == sticks, "the stiction runs must include sticking"
     assert max(abs(u) for k in range(1500) for u in demand(k * 1e-3)) > p.amplifier.v_max
