@@ -130,12 +130,14 @@ class SensorParams:
                               lo=1, hi=1000, kind=int)
     tach_segments_2: int = _q("1", "tachometer 2 commutator segments (ripple cycles per rev)",
                               lo=1, hi=1000, kind=int)
-    tach_noise_1: float = _nonneg("V", "tachometer 1 white noise, standard deviation per sample", 10.0)
-    tach_noise_2: float = _nonneg("V", "tachometer 2 white noise, standard deviation per sample", 10.0)
-    pot_noise_1: float = _nonneg("V", "potentiometer 1 white noise, standard deviation per sample", 10.0)
-    pot_noise_2: float = _nonneg("V", "potentiometer 2 white noise, standard deviation per sample", 10.0)
-    vmon_divider_1: float = _positive("V/V", "motor 1 voltage monitor divider: ADC volts per motor volt", 1.0)
-    vmon_divider_2: float = _positive("V/V", "motor 2 voltage monitor divider: ADC volts per motor volt", 1.0)
+    tach_noise_1: float = _nonneg("V", "tachometer 1 white noise std per sample", 10.0)
+    tach_noise_2: float = _nonneg("V", "tachometer 2 white noise std per sample", 10.0)
+    pot_noise_1: float = _nonneg("V", "potentiometer 1 white noise std per sample", 10.0)
+    pot_noise_2: float = _nonneg("V", "potentiometer 2 white noise std per sample", 10.0)
+    vmon_divider_1: float = _positive("V/V", "motor 1 voltage monitor: ADC volts per motor volt",
+                                        1.0)
+    vmon_divider_2: float = _positive("V/V", "motor 2 voltage monitor: ADC volts per motor volt",
+                                        1.0)
 
     @property
     def pot_gain(self) -> tuple[float, float]:

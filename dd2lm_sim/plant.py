@@ -38,9 +38,10 @@ class Plant:
     scalar path, ``pinocchio`` the cross-check, ``bondgraph`` once
     registered); ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
     ``substeps``: fixed steps per ``step`` call (raised automatically to
-    keep h ≤ la/(4·ra) when inductance is modelled; solve_ivp chooses its own); ``track_energy``: integrate
-    the energy terms (see :attr:`energy`); ``ivp_options``: keyword
-    arguments for scipy's ``solve_ivp``.
+    keep h ≤ la/(4·ra) when inductance is modelled; solve_ivp picks its
+    own); ``track_energy``: integrate the energy terms (see
+    :attr:`energy`); ``ivp_options``: keyword arguments for scipy's
+    ``solve_ivp``.
     """
 
     def __init__(self, params: Params, friction="viscous", backend: str = "closed_form",
