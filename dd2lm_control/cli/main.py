@@ -14,6 +14,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.dynamics",
     "dd2lm_control.cli.urdf",
     "dd2lm_control.cli.demo",
+    "dd2lm_control.cli.plant",
 )
 
 
