@@ -228,12 +228,10 @@ class Plant:
         self._dir[j] = 0
         self._update_mode()
 
-    def _crossing(self, x1: list) -> int | None:
-        """The sliding stiction joint whose velocity reached zero over the step."""
-        for j in self._sticky:
-            if not self._stuck[j] and self._dir[j] * x1[2 + j] <= 0.0:
-                return j
-        return None
+    def _crossings(self, x1: list) -> list:
+        """The sliding stiction joints whose velocity reached zero over the step."""
+        return [j for j in self._sticky
+                if not self._stuck[j] and self._dir[j] * x1[2 + j] <= 0.0]
 
     def _advance_fixed(self, h: float) -> None:
         remaining = h
@@ -244,17 +242,20 @@ class Plant:
                     pass
             x0 = self._x
             x1 = self._step(self._rhs, x0, remaining, self._m)
-            j = self._crossing(x1) if self._sticky else None
-            if j is None:
+            crossed = self._crossings(x1) if self._sticky else None
+            if not crossed:
                 self._settle(x1)
                 return
-            d = self._dir[j]
-            if d * x0[2 + j] <= 0.0:
+            at_rest = [j for j in crossed if self._dir[j] * x0[2 + j] <= 0.0]
+            if at_rest:
                 # released at rest this step and already back at rest: stays stuck
-                self._stick(x1, j)
+                for j in at_rest:
+                    self._stick(x1, j)
                 self._settle(x1)
                 return
-            hs, xs = self._locate(x0, remaining, j, d, x1)
+            # the earliest velocity zero ends this part of the step
+            hs, xs, j = min((*self._locate(x0, remaining, j, self._dir[j], x1), j)
+                            for j in crossed)
             self._stick(xs, j)
             self._settle(xs)
             remaining -= hs

@@ -1,6 +1,8 @@
 """Stick–slip (eq 4.3, table 4.4) and closed-form decays of the free and viscous arm."""
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dd2lm_sim.closed_form import ClosedFormArm
 from dd2lm_sim.plant import Plant
@@ -135,3 +137,33 @@ def test_stick_slip_never_gains_energy(params):
     assert transitions >= 10
     e = plant.energy
     assert e["input"] - e["resistive"] - e["friction"] == pytest.approx(e["stored"], abs=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(levels=st.lists(st.floats(0.0, 0.2), min_size=4, max_size=4),
+       v0=st.tuples(st.sampled_from([0.0, -2.0, 0.7]), st.sampled_from([0.0, 1.5, -0.3])),
+       pieces=st.lists(st.tuples(st.floats(-30, 30), st.floats(-30, 30), st.integers(1, 60)),
+                       min_size=1, max_size=8))
+def test_any_drive_keeps_stuck_links_still_and_the_books_balanced(levels, v0, pieces):
+    from dd2lm_sim.params import load_params
+    p = load_params().replace(f1_1=levels[0], f2_1=levels[1], f1_2=levels[2] / 4,
+                              f2_2=levels[3] / 4)
+    plant = Plant(p, friction="stiction", track_energy=True)
+    plant.reset(q=(0.3, 1.0), v=v0)
+    for u1, u2, n in pieces:
+        for _ in range(n):
+            plant.step(1e-3, (u1 * abs(u1) / 30, u2 * abs(u2) / 30))  # many small values
+            assert all(v == 0.0 for v, s in zip(plant.v, plant.stuck) if s)
+    e = plant.energy
+    assert e["friction"] >= -1e-12
+    assert e["input"] - e["resistive"] - e["friction"] == pytest.approx(e["stored"], abs=1e-9)
+
+
+def test_two_joints_stopping_in_one_step_are_taken_in_time_order(params):
+    """Joint 2 stops ~0.1 ms into the step, joint 1 ~0.9 ms: neither may slide past zero."""
+    plant = Plant(params, friction="stiction", track_energy=True)
+    plant.reset(q=(0.0, 0.5), v=(0.0002, -0.0001))
+    plant.step(1e-3, (0.0, 0.0))
+    assert plant.stuck == (True, True) and plant.v.tolist() == [0.0, 0.0]
+    e = plant.energy
+    assert e["input"] - e["resistive"] - e["friction"] == pytest.approx(e["stored"], abs=1e-15)
