@@ -35,8 +35,8 @@ class Plant:
 
     ``friction``: one model name or a pair per joint; ``backend``: any name
     in :data:`dd2lm_sim.arm_model.BACKENDS` (``closed_form`` is the fast
-    scalar path, ``pinocchio`` the cross-check, ``bondgraph`` once
-    registered); ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
+    scalar path, ``pinocchio`` and ``bondgraph`` the cross-checks);
+    ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
     ``substeps``: fixed steps per ``step`` call (raised automatically to
     keep h ≤ la/(4·ra) when inductance is modelled; solve_ivp picks its
     own); ``track_energy``: integrate the energy terms (see

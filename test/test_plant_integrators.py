@@ -58,9 +58,12 @@ def test_convergence_order(params, integrator, order):
     assert np.log2(e1 / e2) == pytest.approx(order, abs=0.25)
 
 
-def test_pinocchio_backend_agrees(params):
+@pytest.mark.parametrize("backend", ["pinocchio", "bondgraph"])
+def test_other_backends_agree(params, backend):
+    """The plant on Pinocchio and on the bond-graph model (three inverse() calls per
+    evaluation) follows the closed-form run through stick/slip and saturation."""
     fast, _ = run(params, "rk4", ("stiction", "viscous"), 300)
-    slow, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend="pinocchio")
+    slow, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend=backend)
     np.testing.assert_allclose(fast, slow, atol=1e-11)
 
 
