@@ -13,12 +13,14 @@ def demand(t):
     return (30.0 * np.sin(2 * np.pi * 2 * t), 12.0 * np.sin(2 * np.pi * 2 * t + 1.0))
 
 
-@pytest.mark.parametrize("friction, inductance", [("viscous", False), ("stiction", False),
-                                                  (("stiction", "viscous"), True)])
-def test_energy_balance(params, friction, inductance):
+@pytest.mark.parametrize("friction, inductance, integrator", [
+    ("viscous", False, "rk4"), ("stiction", False, "rk4"), (("stiction", "viscous"), True, "rk4"),
+    ("stiction", False, "solve_ivp")])
+def test_energy_balance(params, friction, inductance, integrator):
     p = params.replace(inductance=inductance)
     # with inductance, demand jumps excite the 0.26 ms electrical transient: finer steps
-    plant = Plant(p, friction=friction, track_energy=True, substeps=32 if inductance else 1)
+    plant = Plant(p, friction=friction, track_energy=True, integrator=integrator,
+                  substeps=32 if inductance else 1)
     plant.reset(q=(0.1, -0.3))
     ke0 = PinocchioArm(p).kinetic_energy(plant.q, plant.v)
     log = []
