@@ -162,7 +162,11 @@ class Plant:
     # ------------------------------------------------------------------ step
     def step(self, dt: float, demand) -> None:
         """Advance dt [s] with the amplifiers' demanded motor voltages [V] held."""
-        if not 0.0 < dt < math.inf:
+        try:
+            good = 0.0 < dt < math.inf
+        except TypeError:
+            good = False
+        if not good:
             raise ValueError(f"dt = {dt!r} must be a finite time > 0 s")
         self._u = _pair(demand, "demand")
         self._m = self._u + self._m_rest

@@ -91,6 +91,10 @@ def test_bad_input_names_the_field(params):
     plant = Plant(params)
     with pytest.raises(ValueError, match="dt = -1"):
         plant.step(-1, (0, 0))
+    with pytest.raises(ValueError, match="dt = 'fast' must be a finite time"):
+        plant.step("fast", (0, 0))
+    with pytest.raises(ValueError, match="substeps = 0 must be an integer >= 1"):
+        Plant(params, substeps=0)
     with pytest.raises(ValueError, match="demand must be two numbers"):
         plant.step(1e-3, (1.0,))
     with pytest.raises(ValueError, match="must be finite"):
