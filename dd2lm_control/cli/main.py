@@ -24,6 +24,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.validate",
     "dd2lm_control.cli.report",
     "dd2lm_control.cli.stack",
+    "dd2lm_control.cli.plant",
 )
 
 
