@@ -77,19 +77,20 @@ class AppendixBObserverForm:
         ẋ1, ẋ2 solve the 2×2 inertia block with the velocity-product terms
         moved to the right.
         """
-        h1, h2, th2 = float(x[0]), float(x[1]), float(x[3])
+        h1, h2, _, th2 = x.tolist() if isinstance(x, np.ndarray) else x
+        (u1, u2), (o1, o2, o3, o4) = _floats(u), _floats(l)
         l1, l2, m1, m2 = self.l1, self.l2, self.m1, self.m2
         w1 = h1 / self.I1
         w2 = h2 / self.I2 - w1
-        tau1 = self.g[0] * u[0] - self.d[0] * w1
-        tau2 = self.g[1] * u[1] - self.d[1] * w2
-        r3, r4 = w1 + l[2], w2 + l[3]
+        tau1 = self.g[0] * u1 - self.d[0] * w1
+        tau2 = self.g[1] * u2 - self.d[1] * w2
+        r3, r4 = w1 + o3, w2 + o4
         c, s = math.cos(th2), math.sin(th2)
         e11 = 4.0 * (3.0 * m2 + m1 + 3.0 * self.mm) / m1
         e12 = 6.0 * c * l1 / l2
         e21 = 6.0 * c * l2 * m2 / (l1 * m1)
-        b1 = tau1 - tau2 + l[0] + 6.0 * s * l1 * h2 / l2 * (r3 + r4)
-        b2 = tau2 + l[1] - 6.0 * s * l2 * m2 * h1 / (l1 * m1) * r3
+        b1 = tau1 - tau2 + o1 + 6.0 * s * l1 * h2 / l2 * (r3 + r4)
+        b2 = tau2 + o2 - 6.0 * s * l2 * m2 * h1 / (l1 * m1) * r3
         det = e11 * 4.0 - e12 * e21
         return np.array(((4.0 * b1 - e12 * b2) / det, (e11 * b2 - e21 * b1) / det, r3, r4))
 
@@ -124,3 +125,8 @@ class AppendixBObserverForm:
     def joint_from_state(self, x) -> tuple[np.ndarray, np.ndarray]:
         w1, w2, _ = self._velocities(x)
         return np.array((x[2], x[3])), np.array((w1, w2))
+
+
+def _floats(values):
+    """A short vector as Python floats (ndarray.tolist is the fast way out of numpy)."""
+    return values.tolist() if isinstance(values, np.ndarray) else values
