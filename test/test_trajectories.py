@@ -3,6 +3,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dd2lm_control.trajectories import (PROFILES, Move, SetPointSequence, check_feasible, make_profile,
                                         quartic_ramp, smooth_profile)
@@ -73,3 +75,37 @@ def test_bad_input_names_the_field():
     with pytest.raises(ValueError, match="before the previous move ends"):
         SetPointSequence(0.0, [Move(0.0, 2.0, 1.0), Move(1.0, 1.0, 0.0)])
     assert set(PROFILES) >= {"smooth", "demanding", "square", "identification"}
+
+
+def test_identification_profile_is_a_step_then_slow_ramps():
+    profile = make_profile("identification", step=1.0, amplitude=0.5, ramp=3.0, joint=1)
+    t = np.linspace(0.0, profile.duration, 3001)
+    q, v, _ = profile.sample_many(t)
+    assert not q[:, 0].any()                               # the other joint holds
+    assert q[1, 1] == 1.0 and not v[t < 2.0, 1].any()      # a set-point step at t = 0
+    assert np.abs(v[:, 1]).max() <= 2 * 1.0 / 3.0 + 1e-9   # ramps of 2·0.5 rad in 3 s
+    assert q[-1, 1] == pytest.approx(1.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.05, 2.0), st.floats(0.0, 1.0), st.floats(-3.0, 3.0)),
+                min_size=1, max_size=6))
+def test_random_ramp_chains_are_continuous_and_bounded(moves):
+    t, seq_moves, previous = 0.0, [], 0.0
+    for duration, gap, target in moves:
+        seq_moves.append(Move(t, duration, target))
+        t += duration + gap
+    seq = SetPointSequence(0.0, seq_moves)
+    starts = [0.0] + [m.target for m in seq_moves[:-1]]
+    # the jerk is at most 48·|Δθ|/T³ (at a ramp's ends); twice that bounds the change of
+    # acceleration over ±eps
+    jerk = max(96 * abs(m.target - p0) / m.duration ** 3 for m, p0 in zip(seq_moves, starts))
+    eps = 1e-9
+    for m in seq_moves:
+        for tj in (m.t0, m.t0 + m.duration / 2, m.t0 + m.duration):
+            left, right = np.array(seq.sample(tj - eps)), np.array(seq.sample(tj + eps))
+            assert np.abs(left - right)[:2].max() < 1e-6
+            assert abs(left[2] - right[2]) <= 2 * eps * jerk + 1e-9
+        mid = seq.sample(m.t0 + m.duration / 2)
+        assert abs(mid[1]) == pytest.approx(2 * abs(m.target - previous) / m.duration, abs=1e-9)
+        previous = m.target
