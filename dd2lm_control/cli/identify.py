@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="state variable filter pole λ, C(s) = (s+λ)² (default: 10 rad/s)")
     p.add_argument("--stationary-threshold", type=float, default=None, metavar="RAD_S",
                    help="speed below which stiction holds the link (default: from the noise level)")
+    p.add_argument("--velocity", choices=("measured", "angle"), default="measured",
+                   help="velocity signal: the measured one (tachometer) or the differentiated angle "
+                        "(for a noisy tachometer, as the thesis did for joint 2; default: measured)")
     p.add_argument("--motion-topic", default="joint_states", help="JointState topic (default: joint_states)")
     p.add_argument("--voltage-topic", default="applied_voltage",
                    help="Float64MultiArray voltage topic (default: applied_voltage)")
@@ -49,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--joint {args.joint} is out of range: must be 1 or 2")
     record = record_from_bag(args.bag, args.joint, args.motion_topic, args.voltage_topic)
     motor = motor_constants(params, args.joint)
-    segments, prepared, thr = prepare_record(record, args.cutoff, args.rate, args.stationary_threshold)
+    segments, prepared, thr = prepare_record(record, args.cutoff, args.rate, args.stationary_threshold,
+                                               args.velocity)
     result = fit(prepared, motor, args.method, args.joint, thr,
                  args.svf_pole if args.svf_pole is not None else DEFAULT_POLE)
     plots = []

@@ -22,9 +22,20 @@ __all__ = ["METHODS", "IdentificationError", "IdentificationResult", "JointRecor
            "fit", "identify", "make_record", "prepare_record", "motor_constants", "record_from_bag"]
 
 
+VELOCITY_SOURCES = ("measured", "angle")
+
+
 def prepare_record(record: JointRecord, cutoff: float = 20.0, rate: float | None = None,
-                   threshold: float | None = None):
-    """Resample, split and pre-filter a record: (segments, prepared, stationary threshold)."""
+                   threshold: float | None = None, velocity: str = "measured"):
+    """Resample, split and pre-filter a record: (segments, prepared, stationary threshold).
+
+    ``velocity='angle'`` ignores the measured velocity and differentiates the
+    filtered angle instead (for a tachometer noisier than the potentiometer).
+    """
+    if velocity not in VELOCITY_SOURCES:
+        raise IdentificationError(f"velocity source '{velocity}' is not one of {', '.join(VELOCITY_SOURCES)}")
+    if velocity == "angle":
+        record = dataclasses.replace(record, v=None)
     segments = uniform_segments(record, rate)
     prepared, thr = prepare(segments, cutoff, threshold)
     return segments, prepared, thr
@@ -44,15 +55,16 @@ def fit(prepared, motor: MotorConstants, method: str, joint: int, threshold: flo
 
 def identify(record: JointRecord, motor: MotorConstants, method: str = "svf", cutoff: float = 20.0,
              rate: float | None = None, svf_pole: float = DEFAULT_POLE,
-             threshold: float | None = None) -> IdentificationResult:
+             threshold: float | None = None, velocity: str = "measured") -> IdentificationResult:
     """Identify I, B, f1, f2 of ``record``'s joint.
 
     ``cutoff`` [Hz] is the zero-phase pre-filter, ``rate`` [Hz] the resampling
     rate (default: the motion topic's median rate), ``svf_pole`` [rad/s] the
     state variable filter pole, ``threshold`` [rad/s] the speed below which
-    the link counts as held by stiction (default: from the noise level).
+    the link counts as held by stiction (default: from the noise level),
+    ``velocity`` 'measured' or 'angle' (differentiate the filtered angle).
     """
     if method not in METHODS:
         raise IdentificationError(f"method '{method}' is not one of {', '.join(METHODS)}")
-    _, prepared, thr = prepare_record(record, cutoff, rate, threshold)
+    _, prepared, thr = prepare_record(record, cutoff, rate, threshold, velocity)
     return fit(prepared, motor, method, record.joint, thr, svf_pole)

@@ -67,18 +67,27 @@ def moving_stretches(stuck: np.ndarray, shortest: int = MIN_STRETCH) -> list[tup
             if b - a >= shortest]
 
 
-def stationary_threshold(v_raw: np.ndarray | None, v_filt: np.ndarray, dt: float, cutoff: float) -> float:
+def _noise_gain(dt: float, cutoff: float, derivative: bool) -> float:
+    """Noise std left in the filtered velocity per unit std the pre-filter removes, for white
+    measurement noise on the velocity (``derivative`` False) or on the angle (True)."""
+    x = np.random.default_rng(0).standard_normal(8192)
+    y = lowpass(x, dt, cutoff)
+    left = np.gradient(y, dt) if derivative else y
+    return float(np.std(left[100:-100]) / np.std((x - y)[100:-100]))
+
+
+def stationary_threshold(raw: np.ndarray, filtered: np.ndarray, v_filt: np.ndarray, dt: float,
+                         cutoff: float, derivative: bool) -> float:
     """Speed [rad/s] below which the link counts as stationary.
 
-    Four standard deviations of the velocity noise left after the pre-filter
-    (estimated from what the filter removed), and at least 1 % of the
-    typical (95th percentile) speed.
+    Three standard deviations of the noise left in the filtered velocity,
+    estimated from what the pre-filter removed from the raw velocity (or, for
+    ``derivative``, from the raw angle the velocity is differentiated from),
+    and at least 1 % of the typical (95th percentile) speed.
     """
     typical = float(np.percentile(np.abs(v_filt), 95))
-    noise = 0.0
-    if v_raw is not None:
-        noise = float(np.std(v_raw - v_filt)) * np.sqrt(min(1.0, 2.0 * cutoff * dt))
-    return max(4.0 * noise, 0.01 * typical, 1e-9)
+    noise = float(np.std(raw - filtered)) * _noise_gain(dt, cutoff, derivative)
+    return max(3.0 * noise, 0.01 * typical, 1e-9)
 
 
 def prepare(segments: list[Segment], cutoff: float = 20.0,
@@ -92,10 +101,11 @@ def prepare(segments: list[Segment], cutoff: float = 20.0,
     filt = [(lowpass(s.q, dt, cutoff), None if s.v is None else lowpass(s.v, dt, cutoff)) for s in segments]
     filt = [(q, v if v is not None else np.gradient(q, dt)) for q, v in filt]
     if threshold is None:
-        raw = [s.v for s in segments]
-        v_all = np.concatenate([v for _, v in filt])
-        raw_all = None if any(r is None for r in raw) else np.concatenate(raw)
-        threshold = stationary_threshold(raw_all, v_all, dt, cutoff)
+        derivative = any(seg.v is None for seg in segments)
+        raw = np.concatenate([seg.q if derivative else seg.v for seg in segments])
+        kept = np.concatenate([q if derivative else v for (q, v) in filt])
+        threshold = stationary_threshold(raw, kept, np.concatenate([v for _, v in filt]), dt, cutoff,
+                                         derivative)
     elif not threshold >= 0:
         raise IdentificationError(f"stationary threshold = {threshold!r} must be >= 0 rad/s")
     shortest = max(3, int(round(0.03 / dt)))
