@@ -17,6 +17,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.identify",
     "dd2lm_control.cli.validate",
     "dd2lm_control.cli.report",
+    "dd2lm_control.cli.replay_observer",
 )
 
 
