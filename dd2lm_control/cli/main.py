@@ -18,6 +18,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.validate",
     "dd2lm_control.cli.report",
     "dd2lm_control.cli.replay_observer",
+    "dd2lm_control.cli.robustness",
 )
 
 

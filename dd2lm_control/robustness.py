@@ -1,0 +1,124 @@
+"""Robustness of the closed loop to parameter errors (§4.4, figures 4.25-4.26).
+
+Each of mm, m2, k2_1, k2_2 and the stiction levels (f1, f2) of each joint is
+halved and doubled in the simulated arm while the controller keeps the
+nominal parameters, as a real controller would keep its own; every variant
+runs the scenario's first run in its own process (concurrent.futures) with
+the same noise seed, and is compared with the nominal run.
+"""
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+#: label -> parameters scaled together
+VARIATIONS: dict[str, tuple[str, ...]] = {
+    "mm": ("mm",), "m2": ("m2",), "k2_1": ("k2_1",), "k2_2": ("k2_2",),
+    "stiction 1": ("f1_1", "f2_1"), "stiction 2": ("f1_2", "f2_2"),
+}
+FACTORS = (0.5, 2.0)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One run: ``label`` and ``factor`` (None for nominal); t [s], q, q_ref (N, 2) [rad]."""
+    label: str
+    factor: float | None
+    t: np.ndarray
+    q: np.ndarray
+    q_ref: np.ndarray
+
+    @property
+    def rms_error(self) -> np.ndarray:
+        """RMS tracking error θd − θ per joint [rad]."""
+        return np.sqrt(np.mean((self.q_ref - self.q) ** 2, axis=0))
+
+
+def scaled(params, label: str, factor: float):
+    """``params`` with the parameters of variation ``label`` multiplied by ``factor``."""
+    values = {}
+    for key in VARIATIONS[label]:
+        group = "arm" if key in ("mm", "m2") else "motor" if key.startswith("k2") else "friction"
+        values[key] = getattr(getattr(params, group), key) * factor
+    return params.replace(**values)
+
+
+def _evaluate(task) -> Variant:
+    """Worker: run the scenario's first run on the arm of one variant."""
+    from .experiments import build_runs, run
+
+    scenario, options, params, label, factor, friction = task
+    spec = build_runs(scenario, params, options)[0]          # controller with nominal parameters
+    if friction is not None:
+        spec = replace(spec, arm=replace(spec.arm, friction=friction))
+    arm_params = params if factor is None else scaled(params, label, factor)
+    result = run(spec, arm_params, options.backend)
+    return Variant(label, factor, result.t, result.q, result.q_ref)
+
+
+def sweep(scenario: str, params, options, friction: str | None = None, jobs: int | None = None,
+          labels=tuple(VARIATIONS), factors=FACTORS) -> tuple[Variant, list[Variant]]:
+    """The nominal run and every (label, factor) variant, evaluated in ``jobs`` processes."""
+    for label in labels:
+        if label not in VARIATIONS:
+            raise ValueError(f"unknown parameter '{label}'; choose from {', '.join(VARIATIONS)}")
+    for factor in factors:
+        if not factor > 0:
+            raise ValueError(f"factor {factor!r} must be > 0")
+    tasks = [(scenario, options, params, None, None, friction)]
+    tasks += [(scenario, options, params, label, f, friction) for label in labels for f in factors]
+    from .experiments import build_runs
+    build_runs(scenario, params, options)                  # a bad scenario fails here, not in a worker
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        results = list(pool.map(_evaluate, tasks))
+    return results[0], results[1:]
+
+
+def table(nominal: Variant, variants: list[Variant]) -> list[dict]:
+    """Per variant: RMS tracking error per joint, its change from nominal [%], and the RMS
+    deviation from the nominal trajectory [rad]."""
+    base = nominal.rms_error
+    rows = [{"parameter": "nominal", "factor": 1.0, "rms_error": base.tolist(),
+             "change_percent": [0.0, 0.0], "rms_from_nominal": [0.0, 0.0]}]
+    for v in variants:
+        e = v.rms_error
+        rows.append({"parameter": v.label, "factor": v.factor, "rms_error": e.tolist(),
+                     "change_percent": (100.0 * (e - base) / base).tolist(),
+                     "rms_from_nominal": np.sqrt(np.mean((v.q - nominal.q) ** 2, axis=0)).tolist()})
+    return rows
+
+
+def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_figure: int = 3) -> list[Path]:
+    """Figures like 4.25-4.26: link positions for ×factor against nominal and the set point."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    labels = list(dict.fromkeys(v.label for v in variants))
+    paths = []
+    for start in range(0, len(labels), per_figure):
+        group = labels[start:start + per_figure]
+        fig, axes = plt.subplots(len(group), 2, sharex=True, figsize=(10, 2.6 * len(group)), squeeze=False)
+        for row, label in zip(axes, group):
+            for j, ax in enumerate(row):
+                ax.plot(nominal.t, nominal.q_ref[:, j], "k--", lw=0.8, label="set point")
+                ax.plot(nominal.t, nominal.q[:, j], "k-", lw=1.0, label="nominal")
+                for k, v in enumerate(x for x in variants if x.label == label):
+                    ax.plot(v.t, v.q[:, j], f"C{k}", lw=1.0, label=f"{label} ×{v.factor:g}")
+                ax.set_ylabel(f"link {j + 1} [rad]")
+                ax.grid(alpha=0.3)
+                ax.legend(loc="best", fontsize=7)
+        for ax in axes[-1]:
+            ax.set_xlabel("time [s]")
+        fig.suptitle("Robustness: closed loop with one arm parameter halved or doubled")
+        fig.tight_layout()
+        path = out / f"robustness_{start // per_figure + 1}.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        paths.append(path)
+    return paths
