@@ -34,6 +34,7 @@ class RunSpec:
     rate: float = 1000.0
     duration: float | None = None
     seed: int = 0
+    overrides: dict | None = None  # arm-parameter overrides for this run (the controller keeps its own)
 
     def __post_init__(self):
         if self.feedback not in FEEDBACK:
@@ -71,6 +72,8 @@ def run(spec: RunSpec, params, backend: str = "pinocchio") -> RunResult:
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
     n = int(round(duration / dt)) + 1
+    if spec.overrides:
+        params = params.replace(**spec.overrides)
     arm = build_arm(spec.arm, params, backend, spec.seed)
     observer = Observer(params, **spec.observer) if spec.observer is not None else None
     controller = spec.controller

@@ -119,6 +119,8 @@ def summary(result) -> dict:
                                             "noise_q": list(s.arm.noise.q), "noise_v": list(s.arm.noise.v),
                                             "noise_start": s.arm.noise.start},
            "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed}
+    if s.overrides:
+        out["arm_overrides"] = dict(s.overrides)
     if result.observer_gain is not None:
         g = result.observer_gain
         out["observer"] = {**{k: v for k, v in s.observer.items() if k != "form"},

@@ -117,6 +117,11 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
                           _comparison("demanding")),
 }
 
+# The identification experiments of §4.2.3 (the identification part's scenarios).
+from ..identification.scenarios import SCENARIOS as _IDENTIFICATION  # noqa: E402
+
+SCENARIOS.update(_IDENTIFICATION)
+
 
 def build_runs(name: str, params, options: ScenarioOptions | None = None) -> list[RunSpec]:
     try:
