@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def controller_for(args, rec, params, friction: str):
+def controller_for(args, rec, params):
     """The closed-loop controller: --controller/--kp/--kv over the bag's config topic."""
     try:
         from ..controllers import make_controller
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     sims, report = {}, {"bag": str(args.bag), "mode": args.mode, "friction": {}}
     for friction in dict.fromkeys(args.friction):
         sim = ArmSimulator(ArmModel(params, args.backend, friction), args.max_step)
-        controller = controller_for(args, rec, params, friction) if args.mode == "closed-loop" else None
+        controller = controller_for(args, rec, params) if args.mode == "closed-loop" else None
         sims[friction], report["friction"][friction] = validate(rec, sim, args.mode, controller)
     if args.out:
         out = Path(args.out)
