@@ -217,3 +217,24 @@ def test_identification_on_the_simulated_arm(plant_bags):
     assert svf.f1 == pytest.approx(p.friction.f1_2, rel=0.25) and svf.f2 == pytest.approx(p.friction.f2_2, rel=0.25)
     svd = identify(rec, motor_constants(p, joint), "svd", velocity="angle")
     assert svd.I == pytest.approx(p.arm.m2 * p.arm.l2 ** 2 / 3, rel=0.15)
+
+
+def test_topic_without_messages_is_named(tmp_path):
+    path = tmp_path / "silent_voltage"
+    with BagWriter(path) as bag:
+        bag.write("joint_states", 0.0, joint_state_msg(0.0, [0.0, 0.0], [0.0, 0.0]))
+        bag._connection("applied_voltage", None)          # a recorder that never received a message
+    with pytest.raises(BagError, match="topic /dd2lm/applied_voltage has no messages"):
+        record_from_bag(path, 1)
+
+
+def test_voltage_is_the_exact_interval_mean_at_any_rate():
+    from dd2lm_control.identification.record import interval_mean
+    t_u = np.arange(0, 1.0, 1e-3) + 2e-4                  # 1 kHz commands, 0.2 ms latency
+    u = np.sin(2 * np.pi * 3 * t_u)
+    t = np.arange(0.01, 0.9, 0.01)                          # 100 Hz motion grid
+    mean = interval_mean(t_u, u, t)
+    for k in (0, 17, 50):
+        fine = np.linspace(t[k], t[k + 1], 20001)[:-1]
+        held = u[np.searchsorted(t_u, fine, side="right") - 1]
+        assert mean[k] == pytest.approx(held.mean(), abs=1e-4)
