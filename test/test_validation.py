@@ -140,3 +140,28 @@ def test_cli_errors(tmp_path, capsys):
     assert "gap of 0.91 s at t = 0.09 s" in capsys.readouterr().err
     assert main(["validate", str(gap), "--mode", "closed-loop"]) == 2
     assert "reference" in capsys.readouterr().err
+
+
+def test_thesis_findings_on_a_scenario_bag(params, tmp_path):
+    """§4.3.2 on a `dd2lm simulate` bag of the arm with stiction: closed loop, the friction
+    model hardly matters (figures 4.16-4.23); open loop, only the right one follows (figure 4.24)."""
+    from dd2lm_control.experiments import ScenarioOptions, run_scenario
+    report, _ = run_scenario("test2-smooth-measured", params,
+                             ScenarioOptions(rate=100.0, duration=6.0, form="appendix-b"), tmp_path, plots=False)
+    bag = next(f for f in report["runs"][0]["files"] if f.endswith("bag"))
+    rec = arm_record_from_bag(bag)
+    from dd2lm_control.cli.validate import controller_for
+
+    class Args:
+        controller = kp = kv = None
+        backend = "pinocchio"
+    err = {}
+    for mode in ("closed-loop", "open-loop"):
+        for friction in ("none", "viscous", "stiction"):
+            sim = ArmSimulator(ArmModel(params, "pinocchio", friction))
+            ctrl = controller_for(Args, rec, params) if mode == "closed-loop" else None
+            err[mode, friction] = max(validate(rec, sim, mode, ctrl)[1]["position"]["rms"])
+    assert all(err["closed-loop", f] < 0.03 for f in ("none", "viscous", "stiction"))
+    assert err["open-loop", "stiction"] < 0.05
+    assert err["open-loop", "none"] > 10 * err["open-loop", "stiction"]
+    assert err["open-loop", "viscous"] > 5 * err["open-loop", "stiction"]
