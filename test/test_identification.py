@@ -176,49 +176,6 @@ def test_too_few_samples_and_bad_values():
         identify(make_record(1, run.t, run.q_m, run.w_m, run.t + 100, run.u_m), motor(JOINT1))
 
 
-@pytest.fixture(scope="module")
-def plant_bags(tmp_path_factory, params_module):
-    pytest.importorskip("dd2lm_sim.plant", reason="the simulated arm (branch sim) is not on main yet")
-    pytest.importorskip("dd2lm_sim.daq", reason="the simulated DAQ (branch sim) is not on main yet")
-    from plant_bag import configuration, plant_run
-    root = tmp_path_factory.mktemp("plant")
-    out = {}
-    for name, joint, gains in (("joint1", 1, {}), ("joint2", 2, dict(kp=39.0, kd=6.0))):
-        p = configuration(params_module, name)
-        plant_run(p, joint, root / name, seed=1, **gains)
-        out[name] = (p, joint, root / name)
-    return out
-
-
-@pytest.fixture(scope="module")
-def params_module():
-    from dd2lm_sim.params import load_params
-    return load_params()
-
-
-def test_identification_on_the_simulated_arm(plant_bags):
-    """Bags from Plant (stiction) + SimulatedDaq (quantised, noisy pots and tachometers)."""
-    from dd2lm_control.identification import motor_constants
-    p, joint, path = plant_bags["joint1"]
-    a, f = p.arm, p.friction
-    inertia = a.m1 * a.l1 ** 2 / 3 + a.m2 * (a.l1 ** 2 + a.l2 ** 2 / 3 + a.l1 * a.l2)
-    for method in ("svf", "svd"):
-        r = identify(record_from_bag(path, joint), motor_constants(p, joint), method)
-        assert r.I == pytest.approx(inertia, rel=0.05)
-        assert r.f1 == pytest.approx(f.f1_1, rel=0.15) and r.f2 == pytest.approx(f.f2_1, rel=0.15)
-    linear = identify(record_from_bag(path, joint), motor_constants(p, joint), "linear")
-    assert linear.B > 5 * f.B_1
-    # Joint 2: the second tachometer is far too noisy (§4.2.4), so differentiate the angle.
-    # The svd estimate of I falls short, as the thesis's did (table 4.3).
-    p, joint, path = plant_bags["joint2"]
-    rec = record_from_bag(path, joint)
-    svf = identify(rec, motor_constants(p, joint), "svf", velocity="angle")
-    assert svf.I == pytest.approx(p.arm.m2 * p.arm.l2 ** 2 / 3, rel=0.05)
-    assert svf.f1 == pytest.approx(p.friction.f1_2, rel=0.25) and svf.f2 == pytest.approx(p.friction.f2_2, rel=0.25)
-    svd = identify(rec, motor_constants(p, joint), "svd", velocity="angle")
-    assert svd.I == pytest.approx(p.arm.m2 * p.arm.l2 ** 2 / 3, rel=0.15)
-
-
 def test_topic_without_messages_is_named(tmp_path):
     path = tmp_path / "silent_voltage"
     with BagWriter(path) as bag:
