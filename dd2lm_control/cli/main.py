@@ -26,6 +26,7 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.stack",
     "dd2lm_control.cli.replay_observer",
     "dd2lm_control.cli.robustness",
+    "dd2lm_control.cli.plant",
 )
 
 
