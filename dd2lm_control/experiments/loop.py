@@ -34,16 +34,19 @@ class RunSpec:
     v0: tuple[float, float] = (0.0, 0.0)
     observer_q0: tuple[float, float] | None = None
     observer_v0: tuple[float, float] | None = None
-    rate: float = 1000.0
+    rate: float | None = 1000.0  # [Hz]; None: 1 kHz
     duration: float | None = None
     seed: int = 0
     velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
+    overrides: dict | None = None  # arm-parameter overrides for this run (controller and observer keep theirs)
 
     def __post_init__(self):
         if self.feedback not in FEEDBACK:
             raise ValueError(f"feedback '{self.feedback}' is not one of {', '.join(FEEDBACK)}")
         if self.feedback == "observed" and self.observer is None:
             raise ValueError(f"run '{self.label}': observed feedback needs an observer")
+        if self.rate is None:
+            self.rate = 1000.0
         if not (np.isfinite(self.rate) and self.rate > 0):
             raise ValueError(f"rate = {self.rate} must be a sample rate > 0 Hz")
 
@@ -75,7 +78,7 @@ def run(spec: RunSpec, params) -> RunResult:
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
     n = int(round(duration / dt)) + 1
-    arm = build_arm(spec.arm, params, spec.seed)
+    arm = build_arm(spec.arm, params.replace(**spec.overrides) if spec.overrides else params, spec.seed)
     observer = Observer(params, **spec.observer) if spec.observer is not None else None
     controller = spec.controller
     controller.reset()

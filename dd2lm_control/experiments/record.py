@@ -120,6 +120,8 @@ def summary(result) -> dict:
                                             "noise_start": s.arm.noise.start},
            "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed,
            "velocity_filter_hz": s.velocity_filter_hz}
+    if s.overrides:
+        out["arm_overrides"] = dict(s.overrides)
     if result.observer_gain is not None:
         g = result.observer_gain
         out["observer"] = {**{k: v for k, v in s.observer.items() if k != "form"},
