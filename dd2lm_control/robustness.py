@@ -55,7 +55,7 @@ def _evaluate(task) -> Variant:
     if friction is not None:
         spec = replace(spec, arm=replace(spec.arm, friction=friction))
     arm_params = params if factor is None else scaled(params, label, factor)
-    result = run(spec, arm_params, options.backend)
+    result = run(spec, arm_params)
     return Variant(label, factor, result.t, result.q, result.q_ref)
 
 
