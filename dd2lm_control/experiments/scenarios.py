@@ -30,6 +30,7 @@ class ScenarioOptions:
 
 
 DEFAULT_RATE_HZ = 1000.0  # the ROS stack's loop rate
+ARM_OBSERVER_POLES = (-10.0, -10.0, -10.0, -10.0)  # §5.4.2: the poles used on the arm
 NOISY = MeasurementNoise()  # defaults: the arm's measurement noise from t = 0
 
 
@@ -77,11 +78,9 @@ def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
                      feedback=feedback, velocity_filter_hz=filter_hz,
                      controller=make_controller("independent_joint", params, opts.backend, **G.TABLE_5_1),
                      arm=_arm(opts, friction="stiction", noise=NOISY),
-                     observer={"poles": G_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
+                     observer={"poles": ARM_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
     return build
 
-
-G_OBSERVER_POLES = (-10.0, -10.0, -10.0, -10.0)  # §5.4.2: the poles used on the arm
 
 
 def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
