@@ -106,12 +106,17 @@ def _have_sim():
 
 
 @pytest.mark.skipif(not _have_sim(), reason="the simulated arm (branch sim) has not landed")
-def test_scenarios_run_on_the_simulated_hardware(params):
-    report, [r] = run_scenario("test1-smooth-observed", params,
-                               ScenarioOptions(arm="daq", form="appendix-b", duration=4.0))
-    m = report["runs"][0]["metrics"]
-    assert max(m["max_position_error_rad"]) < 1.05
-    assert max(m["saturated_fraction"]) < 0.05
+def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(params):
+    """Tests 1-2 as run on the arm: DAQ with quantised pots and tachometers, 34 Hz, Euler observer."""
+    opts = ScenarioOptions(arm="daq", form="appendix-b", rate=34.0)
+    (_, [obs]), (_, [meas]) = (run_scenario("test1-smooth-observed", params, opts),
+                               run_scenario("test2-smooth-measured", params, opts))
+    m_obs, m_meas = metrics(obs), metrics(meas)
+    assert obs.spec.arm.kind == "daq" and obs.spec.rate == 34.0
+    assert max(m_obs["max_position_error_rad"]) < 0.5
+    assert max(m_obs["saturated_fraction"]) == 0.0
+    assert m_meas["saturated_fraction"][1] > 0.03
+    assert m_meas["rms_voltage_V"][1] > 3 * m_obs["rms_voltage_V"][1]
 
 
 def test_tachometer_filter_quiets_the_measured_loop(params):
