@@ -127,3 +127,17 @@ def test_tachometer_filter_quiets_the_measured_loop(params):
     assert m["rms_measured_velocity_noise_rad_s"][1] < raw / 3   # what the controller saw
     assert max(m["saturated_fraction"]) < 0.01
     assert _reversals_per_second(r, 1) < 2
+
+
+def test_differentiated_velocity_is_the_backward_difference_of_measured_position(params):
+    from dd2lm_control.controllers import make_controller
+    from dd2lm_control.experiments import RunSpec, run
+    from dd2lm_control.experiments.arms import ArmSpec, MeasurementNoise
+    from dd2lm_control.trajectories import make_profile
+
+    spec = RunSpec("diff", make_profile("smooth"), make_controller("pd_velocity_ff", params),
+                   arm=ArmSpec(noise=MeasurementNoise()), rate=100.0, duration=3.0,
+                   differentiate=(False, True))
+    r = run(spec, params)
+    np.testing.assert_allclose(r.v_meas[1:, 1], np.diff(r.q_meas[:, 1]) * 100.0, rtol=1e-12, atol=1e-9)
+    assert np.abs(r.v_meas[:, 0] - r.v[:, 0]).std() < 0.1     # joint 1 still reads its tachometer

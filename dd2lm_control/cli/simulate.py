@@ -34,6 +34,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="sample rate [Hz] (default: the scenario's, 1000 unless it says)")
     p.add_argument("--duration", type=float, default=None, help="seconds to run (default: the profile's)")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--differentiate", type=int, action="append", default=[], choices=(1, 2), metavar="J",
+                   help="measure joint J's velocity as the difference of its position, as the thesis "
+                        "did for link 2 (repeatable)")
     p.add_argument("--no-bag", action="store_true", help="with --out: skip the bag")
     add_param_args(p)
     p.set_defaults(func=run)
@@ -51,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--duration {args.duration} must be > 0 s")
     params = params_from_args(args)
     options = ScenarioOptions(arm=args.arm, form=args.form, backend=args.backend, rate=args.rate,
-                              seed=args.seed, duration=args.duration)
+                              seed=args.seed, duration=args.duration,
+                              differentiate=(1 in args.differentiate, 2 in args.differentiate))
     report, _ = run_scenario(args.scenario, params, options, args.out, write_bag=not args.no_bag)
     if args.json:
         print(json.dumps(report, indent=2))

@@ -7,7 +7,10 @@ is the ``true`` arm state, the ``measured`` one, or ``observed`` (measured
 positions, observed velocities, as in §5.4.1). With ``velocity_filter_hz``
 the measured velocities pass a second-order Butterworth low-pass first (the
 tachometer filter of §3.3, the anti-aliasing filters of appendix C) on
-their way to the controller and the observer.
+their way to the controller and the observer; a joint flagged in
+``differentiate`` measures its velocity as the backward difference of its
+measured position instead of by tachometer (the thesis's second link in
+test 2 and in §6.4.3).
 """
 from __future__ import annotations
 
@@ -38,6 +41,7 @@ class RunSpec:
     duration: float | None = None
     seed: int = 0
     velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
+    differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt (§5.4.2 test 2)
     overrides: dict | None = None  # arm-parameter overrides for this run (controller and observer keep theirs)
 
     def __post_init__(self):
@@ -94,10 +98,18 @@ def run(spec: RunSpec, params) -> RunResult:
         from ..filters import ButterworthLowPass
         lowpass = ButterworthLowPass(spec.velocity_filter_hz, spec.rate)
         lowpass.reset(np.asarray(spec.v0, float))
+    diff_joints = [j for j in (0, 1) if spec.differentiate[j]]
+    q_prev = np.asarray(spec.q0, float)
     try:
         for k in range(n):
             t = float(t_axis[k])
             true, meas = arm.read()
+            if diff_joints:
+                v = meas.v.copy()
+                for j in diff_joints:
+                    v[j] = (meas.q[j] - q_prev[j]) / dt
+                q_prev = meas.q
+                meas = JointState(meas.q, v)
             if lowpass is not None:
                 meas = JointState(meas.q, lowpass.step(meas.v))
             ref = spec.profile.sample(t)

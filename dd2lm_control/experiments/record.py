@@ -119,7 +119,7 @@ def summary(result) -> dict:
                                             "noise_q": list(s.arm.noise.q), "noise_v": list(s.arm.noise.v),
                                             "noise_start": s.arm.noise.start},
            "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed,
-           "velocity_filter_hz": s.velocity_filter_hz}
+           "velocity_filter_hz": s.velocity_filter_hz, "differentiate": list(s.differentiate)}
     if s.overrides:
         out["arm_overrides"] = dict(s.overrides)
     if result.observer_gain is not None:

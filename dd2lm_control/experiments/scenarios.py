@@ -27,6 +27,7 @@ class ScenarioOptions:
     rate: float | None = None       # sample rate [Hz]; None: the scenario's (1 kHz unless it says)
     seed: int = 0
     duration: float | None = None   # [s]; None: the profile's duration
+    differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt
 
 
 DEFAULT_RATE_HZ = 1000.0  # the ROS stack's loop rate
@@ -43,6 +44,7 @@ def _run(opts: ScenarioOptions, **kw) -> RunSpec:
     kw.setdefault("rate", DEFAULT_RATE_HZ if opts.rate is None else opts.rate)
     kw.setdefault("seed", opts.seed)
     kw.setdefault("duration", opts.duration)
+    kw.setdefault("differentiate", opts.differentiate)
     return RunSpec(**kw)
 
 
