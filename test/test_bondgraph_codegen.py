@@ -127,3 +127,35 @@ def test_inconsistent_expression_sets_are_rejected(build, message):
     with pytest.raises(ExpressionSetError) as err:
         build(*sp.symbols("q l"))
     assert message in str(err.value)
+
+
+def test_trig_reduction_is_exact_and_finds_hidden_identities(rng):
+    from dd2lm_sim.bondgraph.trig_reduce import reduce_trig
+
+    a, b, c, m = sp.symbols("a b c m")
+    hidden = m * (sp.sin(a) * sp.sin(a + b) + sp.cos(a) * sp.cos(a + b)) + sp.sin(c) ** 3 + sp.sin(c) * sp.cos(c) ** 2
+    assert reduce_trig(hidden) == m * sp.cos(b) + sp.sin(c)
+    messy = sp.sin(a + 2 * b) * sp.cos(a - b) ** 2 + m * sp.cos(a + b + c) * sp.sin(b)
+    reduced = reduce_trig(messy)
+    f, g = sp.lambdify((a, b, c, m), messy), sp.lambdify((a, b, c, m), reduced)
+    for point in rng.uniform(-3, 3, (20, 4)):
+        assert g(*point) == pytest.approx(f(*point), rel=1e-12, abs=1e-12)
+    four = sp.sin(a + b + c + m) * sp.sin(a) + sp.cos(a + b + c + m) * sp.cos(a)
+    assert reduce_trig(four) == four  # more than MAX_ANGLES angles: left as derived
+
+
+def test_generated_three_link_inverse_equals_the_core_form(rng):
+    from dd2lm_sim.bondgraph import model_from_dict
+    from dd2lm_sim.bondgraph.codegen_forms import expression_set
+    from dd2lm_sim.bondgraph.forms import inverse_form
+    from dd2lm_sim.bondgraph.nlink import G_STANDARD, planar_arm
+
+    model = model_from_dict(planar_arm([0.3, 0.25, 0.2], [0.5, 0.4, 0.3], gravity=G_STANDARD), "3-link")
+    form = inverse_form(model)
+    values = {s.name: rng.uniform(0.2, 2.0) for s in form.parameters}
+    compiled, bound = form.lambdify(), load(generate_module(expression_set(form))).bind(values)
+    p = compiled.params(values)
+    for _ in range(20):
+        x, u = rng.uniform(-3, 3, len(form.states)), rng.uniform(-10, 10, len(form.inputs))
+        want = compiled.y(x, u, p)
+        np.testing.assert_allclose(bound.y(x, u), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())

@@ -6,15 +6,25 @@ sums of angles into products of sin/cos of single angles, expands to a
 polynomial in those, and reduces it modulo sin² + cos² = 1 (every sinᵏ with
 k ≥ 2 becomes sin^(k mod 2)·(1 − cos²)^(k // 2)). The result is canonical, so
 terms that cancel do; unlike ``trigsimp`` the cost is that of one expansion.
+That expansion grows as 2^k for the sine of a sum of k angles, so entries
+whose sines and cosines involve more than ``MAX_ANGLES`` angles, or with more
+than ``MAX_OPS`` operations, are left as derived (a planar arm of up to three
+links is reduced; the DD2lm's inverse model drops from 353 to 78 operations).
 """
 from __future__ import annotations
 
 import sympy as sp
 
+MAX_ANGLES = 3
+MAX_OPS = 1500
+
 
 def reduce_trig(expr: sp.Expr) -> sp.Expr:
     """``expr`` with sin/cos of sums expanded and sin² + cos² = 1 applied, or ``expr`` if that is not shorter."""
-    if not expr.has(sp.sin, sp.cos):
+    trig = expr.atoms(sp.sin, sp.cos)
+    if not trig:
+        return expr
+    if len(set().union(*(f.args[0].free_symbols for f in trig))) > MAX_ANGLES or sp.count_ops(expr) > MAX_OPS:
         return expr
     expanded = sp.expand(sp.expand_trig(expr))
     angles = {f.args[0] for f in expanded.atoms(sp.sin, sp.cos)}
