@@ -6,7 +6,9 @@ Run: ``python -m bench.codegen_inverse``. Prints
   config/models/dd2lm.yaml and generate and cache their modules (cold cache,
   target < 5 s), and to load them again from the cache in a fresh process;
 - the generated inverse model ``y(x, u)`` per call (tuple and numpy inputs)
-  against ``pinocchio.rnea`` per call from Python, and the ratio (target <= 2).
+  against ``pinocchio.rnea`` per call from Python, and the ratio (target <= 2);
+- the generated forward ``xdot(x, u)`` against solving E(x)·ẋ = rhs with
+  ``numpy.linalg.solve`` on the generated E and rhs.
 """
 from __future__ import annotations
 
@@ -57,6 +59,7 @@ def main() -> None:
         cold, warm = generation_times(Path(tmp))
         params = load_params()
         inverse = bind_generated("inverse", params, directory=Path(tmp)).y
+        forward = bind_generated("forward", params, directory=Path(tmp))
     print(f"derive + generate + cache forward/observer/inverse: {cold:.2f} s (target < 5 s)")
     print(f"load the three cached modules in a fresh process:   {warm * 1e3:.1f} ms (no sympy imported)")
 
@@ -74,6 +77,12 @@ def main() -> None:
     print(f"generated inverse y(x, u), tuple inputs:    {t_tuple * 1e6:.3f} us  ratio {t_tuple / t_rnea:.2f}")
     print(f"generated inverse y(x, u), numpy inputs:    {t_array * 1e6:.3f} us  ratio {t_array / t_rnea:.2f}"
           f" (target <= 2)")
+
+    x, u = (0.4, -0.2, 0.3, 1.1), (5.0, -2.0)
+    t_xdot = per_call(lambda: forward.xdot(x, u))
+    t_solve = per_call(lambda: np.linalg.solve(np.array(forward.E(x)), np.array(forward.rhs(x, u))))
+    print(f"generated forward xdot(x, u) per call:      {t_xdot * 1e6:.3f} us  "
+          f"(E, rhs + numpy.linalg.solve: {t_solve * 1e6:.3f} us, ratio {t_xdot / t_solve:.2f})")
 
 
 if __name__ == "__main__":

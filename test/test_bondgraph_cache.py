@@ -142,3 +142,14 @@ def test_cached_load_imports_no_sympy(dd2lm_cache):
     p = load_params()
     np.testing.assert_allclose(eval(out.stdout), thesis_inverse(p, (0.3, 0.5), (1.0, -2.0), (3.0, 4.0)),
                                rtol=1e-9)
+
+
+def test_generated_xdot_solves_the_constrained_state_form(dd2lm_cache, params, rng):
+    for name in ("forward", "observer", "inverse"):
+        bound = bind_generated(name, params, directory=dd2lm_cache)
+        n = len(bound.rhs((0.0,) * 4, (0.0,) * (6 if name == "observer" else 2)))
+        for _ in range(20):
+            x = rng.uniform(-3, 3, n)
+            u = rng.uniform(-10, 10, 6 if name == "observer" else 2)
+            want = np.linalg.solve(np.array(bound.E(x)), np.array(bound.rhs(x, u)))
+            np.testing.assert_allclose(bound.xdot(x, u), want, rtol=1e-10, atol=1e-10 * np.abs(want).max())

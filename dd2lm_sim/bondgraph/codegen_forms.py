@@ -3,14 +3,21 @@
 Every form becomes the same functions over the state ``x`` and input ``u``:
 ``E(x)`` and ``rhs(x, u)`` with E(x)·ẋ = rhs(x, u) (constrained-state form),
 ``y(x, u)`` the outputs in ``form.outputs`` order, and, when the model has
-joints, ``joint_angles(x)`` and ``joint_velocities(x)``.
+joints, ``joint_angles(x)`` and ``joint_velocities(x)``. When E(x) is the
+identity except for at most :data:`MAX_SOLVED_BLOCK` rows, ``xdot(x, u)``
+gives ẋ = E⁻¹·rhs explicitly (the unit rows directly, the rest by a
+symbolic LU solve of that block), so a simulation step needs no matrix solve.
 """
 from __future__ import annotations
 
 from typing import Mapping
 
+import sympy as sp
+
 from .exprset import ExpressionSet, Function
 from .trig_reduce import reduce_trig
+
+MAX_SOLVED_BLOCK = 3
 
 #: what each form's input vector holds (for documentation)
 INPUT_DOCS = {
@@ -39,6 +46,10 @@ def expression_set(form, parameter_sources: Mapping[str, str | float] | None = N
         Function("y", ("x", "u"), tidy(form.y), "outputs " + ", ".join(form.outputs),
                  labels=tuple(form.outputs), latex="y"),
     ]
+    xdot = explicit_xdot(functions[0].expr, functions[1].expr)
+    if xdot is not None:
+        functions.append(Function("xdot", ("x", "u"), xdot, "state derivative xdot = E(x)^-1 rhs(x, u)",
+                                  latex=r"\dot{x}"))
     if form.joint_angles.rows:
         functions.append(Function("joint_angles", ("x",), tidy(form.joint_angles),
                                   "joint angles q(x) [rad]", latex="q"))
@@ -52,3 +63,21 @@ def expression_set(form, parameter_sources: Mapping[str, str | float] | None = N
                if k in {s.name for s in form.parameters}}
     return ExpressionSet(title, {"x": form.states, "u": form.inputs}, form.parameters,
                          tuple(functions), doc=doc, parameter_sources=sources)
+
+
+def explicit_xdot(E: sp.Matrix, rhs: sp.Matrix) -> sp.Matrix | None:
+    """E⁻¹·rhs by block elimination, or None if more than MAX_SOLVED_BLOCK rows are not unit rows."""
+    n = E.rows
+    unit = [i for i in range(n) if all(E[i, j] == (1 if i == j else 0) for j in range(n))]
+    rest = [i for i in range(n) if i not in unit]
+    if len(rest) > MAX_SOLVED_BLOCK:
+        return None
+    xdot = sp.zeros(n, 1)
+    for i in unit:
+        xdot[i] = rhs[i]
+    if rest:
+        block = E.extract(rest, rest)
+        known = rhs.extract(rest, [0]) - E.extract(rest, unit) * rhs.extract(unit, [0])
+        for i, value in zip(rest, block.LUsolve(known)):
+            xdot[i] = value
+    return xdot
