@@ -25,9 +25,10 @@ from .exprset import ExpressionSet
 #: Bumped whenever the generated text changes for the same input (part of the cache key).
 GENERATOR_VERSION = 1
 
+#: names the generated module defines or imports (a symbol never takes one of them)
 _MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM", "LABELS",
-                 "PARAMETER_SOURCES",
-                 "GENERATOR_VERSION", "CACHE_KEY", "namedtuple", "isfinite", "math", "DEFAULT_PARAMETERS"}
+                 "PARAMETER_SOURCES", "DEFAULT_PARAMETERS", "GENERATOR_VERSION", "CACHE_KEY",
+                 "namedtuple", "isfinite", "math", "_values"}
 
 
 def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping[str, float] | None = None) -> str:
@@ -43,7 +44,7 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping
 
     const_lines = []
     if constants:
-        subs, reduced = sp.cse([e for _, e in constants], symbols=_numbered("_c", names), order="none")
+        subs, reduced = sp.cse([e for _, e in constants], symbols=_NameRegistry("_c", names), order="none")
         const_lines += [f"{names[s]} = {printer.doprint(e)}" for s, e in subs]
         const_lines += [f"{k.name} = {printer.doprint(e)}" for (k, _), e in zip(constants, reduced)]
 
@@ -146,7 +147,7 @@ def _docstring(exprs: ExpressionSet) -> str:
 
 
 def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
-    subs, (reduced,) = sp.cse([matrix], symbols=_numbered("_t", names), order="none")
+    subs, (reduced,) = sp.cse([matrix], symbols=_NameRegistry("_t", names), order="none")
     used = set().union(*(e.free_symbols for _, e in subs), reduced.free_symbols)
     lines = [f"def {fn.name}({', '.join(fn.args)}):"]
     if fn.doc:
@@ -211,8 +212,8 @@ def _python_names(exprs: ExpressionSet) -> dict:
 class _NameRegistry:
     """Numbered helper symbols (``_t0``, ``_k0``) whose printed name is their own name."""
 
-    def __init__(self, prefix, names):
-        self.prefix, self.names, self.count = prefix, names, 0
+    def __init__(self, prefix, names=None):
+        self.prefix, self.names, self.count = prefix, {} if names is None else names, 0
 
     def __iter__(self):
         return self
@@ -222,10 +223,6 @@ class _NameRegistry:
         self.count += 1
         self.names[s] = s.name
         return s
-
-
-def _numbered(prefix, names):
-    return _NameRegistry(prefix, names)
 
 
 # --- hoisting parameter-only terms ----------------------------------------------------------
@@ -242,7 +239,7 @@ def _hoist_parameter_terms(exprs: ExpressionSet):
     params = set(exprs.parameters)
     inputs = [s for v in exprs.vectors.values() for s in v]
     table: dict = {}
-    registry = _NameRegistry("_k", {})
+    registry = _NameRegistry("_k")
 
     def constant(e):
         if e.is_Atom or (e.is_Mul and len(e.args) == 2 and e.args[0] == -1 and e.args[1].is_Atom):
