@@ -3,10 +3,11 @@
 The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
 ``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
 :data:`BACKENDS` maps backend names to factories; ``pinocchio`` is always
-available, ``bondgraph`` derives the model from config/models/dd2lm.yaml. A
-backend whose ``friction`` attribute names the law in use and that offers
-``inverse_torque_viscous``/``forward_voltage`` (the bond graph holds the
-motors and R:b) is used whole for that friction law.
+available; ``bondgraph`` derives the model from config/models/dd2lm.yaml;
+``closed_form`` is the hand derivation in plain scalar Python
+(:mod:`dd2lm_sim.closed_form`). A backend whose ``friction`` attribute names
+the law in use and that offers ``inverse_torque_viscous``/``forward_voltage``
+(the bond graph holds the motors and R:b) is used whole for that friction law.
 """
 from __future__ import annotations
 
@@ -29,8 +30,14 @@ def _bondgraph(params: Params):
     return BondGraphArm(params)
 
 
+def _closed_form(params: Params):
+    from .closed_form import ClosedFormArm
+    return ClosedFormArm(params)
+
+
 BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio,
-                                                   "bondgraph": _bondgraph}
+                                                   "bondgraph": _bondgraph,
+                                                   "closed_form": _closed_form}
 
 
 def rigid_backend(name: str, params: Params):
