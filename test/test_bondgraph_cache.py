@@ -5,6 +5,7 @@ import textwrap
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from arm_closed_form import thesis_inverse
 from codegen_models import oscillator_forward
@@ -100,12 +101,13 @@ def test_generated_forms_equal_the_core_forms(dd2lm_cache, params, rng):
             continue
         compiled = form.lambdify()
         p = compiled.params(values)
+        z = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
         bound = bind_generated(name, params, directory=dd2lm_cache)
         for _ in range(20):
             x = rng.uniform(-2, 2, len(form.states))
             u = rng.uniform(-10, 10, len(form.inputs))
             for got, want in ((bound.E(x), compiled.E(x, p)), (bound.rhs(x, u), compiled.rhs(x, u, p)),
-                              (bound.y(x, u), compiled.y(x, u, p))):
+                              (bound.y(x, u), compiled.y(x, u, p)), (bound.z(x), z(x, p).reshape(-1))):
                 want = np.asarray(want)
                 np.testing.assert_allclose(np.asarray(got).reshape(want.shape), want, rtol=1e-12,
                                            atol=1e-12 * max(1.0, np.abs(want).max()), err_msg=name)

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
     path, _ = model_bytes(args.model)
     values = bind_parameters(load_model(path), params_from_args(args))
-    exprs = derive_expression_set(args.form, path, simplify=args.simplify)
+    exprs = derive_expression_set(args.form, path, simplify=args.simplify, xdot=args.emit != "latex")
     if args.emit == "python":
         from dd2lm_sim.bondgraph.codegen_python import generate_module
         text = generate_module(exprs, defaults=values)

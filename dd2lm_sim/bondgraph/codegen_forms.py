@@ -2,8 +2,9 @@
 
 Every form becomes the same functions over the state ``x`` and input ``u``:
 ``E(x)`` and ``rhs(x, u)`` with E(x)·ẋ = rhs(x, u) (constrained-state form),
-``y(x, u)`` the outputs in ``form.outputs`` order, and, when the model has
-joints, ``joint_angles(x)`` and ``joint_velocities(x)``. When E(x) is the
+``y(x, u)`` the outputs in ``form.outputs`` order, ``z(x)`` the storage
+variables in derivative causality (``form.nonstates``), and, when the model
+has joints, ``joint_angles(x)`` and ``joint_velocities(x)``. When E(x) is the
 identity except for at most :data:`MAX_SOLVED_BLOCK` rows, ``xdot(x, u)``
 gives ẋ = E⁻¹·rhs explicitly (the unit rows directly, the rest by a
 symbolic LU solve of that block), so a simulation step needs no matrix solve.
@@ -30,11 +31,12 @@ INPUT_DOCS = {
 
 
 def expression_set(form, parameter_sources: Mapping[str, str | float] | None = None,
-                   model_name: str = "", simplify: bool = True) -> ExpressionSet:
+                   model_name: str = "", simplify: bool = True, xdot: bool = True) -> ExpressionSet:
     """The functions of ``form``; ``parameter_sources`` is the model file's ``parameters:`` map.
 
     ``simplify`` applies :func:`reduce_trig` to every entry (exact; keeps an
-    entry as derived unless the reduced one is shorter).
+    entry as derived unless the reduced one is shorter); ``xdot=False``
+    leaves out the explicit ẋ (long, so documents omit it).
     """
     tidy = (lambda m: m.applyfunc(reduce_trig)) if simplify else (lambda m: m)
     state_args = ("x", "u") if form.E.free_symbols & set(form.inputs) else ("x",)
@@ -46,10 +48,14 @@ def expression_set(form, parameter_sources: Mapping[str, str | float] | None = N
         Function("y", ("x", "u"), tidy(form.y), "outputs " + ", ".join(form.outputs),
                  labels=tuple(form.outputs), latex="y"),
     ]
-    xdot = explicit_xdot(functions[0].expr, functions[1].expr)
-    if xdot is not None:
-        functions.append(Function("xdot", ("x", "u"), xdot, "state derivative xdot = E(x)^-1 rhs(x, u)",
+    explicit = explicit_xdot(functions[0].expr, functions[1].expr) if xdot else None
+    if explicit is not None:
+        functions.append(Function("xdot", ("x", "u"), explicit, "state derivative xdot = E(x)^-1 rhs(x, u)",
                                   latex=r"\dot{x}"))
+    if form.z.rows:
+        z_args = ("x", "u") if form.z.free_symbols & set(form.inputs) else ("x",)
+        functions.append(Function("z", z_args, tidy(form.z), "storage in derivative causality z(x)",
+                                  labels=tuple(s.name for s in form.nonstates), latex="z"))
     if form.joint_angles.rows:
         functions.append(Function("joint_angles", ("x",), tidy(form.joint_angles),
                                   "joint angles q(x) [rad]", latex="q"))

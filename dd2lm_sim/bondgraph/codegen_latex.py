@@ -61,8 +61,10 @@ def generate_latex(exprs: ExpressionSet, standalone: bool = True, values: Mappin
     if exprs.doc:
         body.append(_escape(exprs.doc))
     body += ["", "\\subsection*{Vectors}", "\\begin{equation}"]
-    body.append(";\\quad ".join(f"{v} = {_column([names[s] for s in syms])}"
-                                for v, syms in exprs.vectors.items()))
+    columns = [f"{v} = {_column([names[s] for s in syms])}" for v, syms in exprs.vectors.items()]
+    columns += [f"{fn.latex or _tt(fn.name)} = {_column([latex_name(n, exprs.latex_names) for n in fn.labels])}"
+                for fn in exprs.functions if fn.labels]
+    body.append(";\\quad ".join(columns))
     body.append("\\end{equation}")
     if values:
         body += ["", "\\subsection*{Parameters}", "\\begin{tabular}{ll}"]

@@ -35,8 +35,8 @@ def form_source(form: str, path: Path, cache_key: str = "") -> str:
     return generate_module(derive_expression_set(form, path), cache_key)
 
 
-def derive_expression_set(form: str, path: Path | None = None, simplify: bool = True):
-    """The :class:`ExpressionSet` of ``form`` of a model file (runs sympy)."""
+def derive_expression_set(form: str, path: Path | None = None, simplify: bool = True, xdot: bool = True):
+    """The :class:`ExpressionSet` of ``form`` of a model file (runs sympy); see ``codegen_forms.expression_set``."""
     from .codegen_forms import expression_set
     from .forms import dd2lm_forms
     from .model import load_model
@@ -46,7 +46,7 @@ def derive_expression_set(form: str, path: Path | None = None, simplify: bool = 
     if form not in forms:
         raise ValueError(f"unknown form {form!r}; the model gives {', '.join(forms)}")
     model = load_model(path)
-    return expression_set(forms[form], model.parameters, model.name, simplify=simplify)
+    return expression_set(forms[form], model.parameters, model.name, simplify=simplify, xdot=xdot)
 
 
 def generated_module(form: str = "inverse", model: str | Path | None = None,
