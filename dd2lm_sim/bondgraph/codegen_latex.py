@@ -23,7 +23,10 @@ _GREEK_PREFIXES = (("dth", r"\dot{\theta}"), ("th", r"\theta"), ("wa", r"\omega_
 
 
 def latex_name(name: str, overrides=None) -> str:
-    """LaTeX of a symbol name: ``th1`` → ``\\theta_{1}``, ``wa2`` → ``\\omega_{a2}``, ``ra_1`` → ``\\mathit{ra}_{1}``."""
+    """LaTeX of a symbol name.
+
+    ``th1`` → ``\\theta_{1}``, ``wa2`` → ``\\omega_{a2}``, ``ra_1`` → ``\\mathit{ra}_{1}``.
+    """
     if overrides and name in overrides:
         return overrides[name]
     for prefix, tex in _GREEK_PREFIXES:
