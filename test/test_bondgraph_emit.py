@@ -160,3 +160,15 @@ def test_draw_without_dot_is_a_clear_error(tmp_path, monkeypatch, capsys):
 def test_draw_rejects_unknown_format(tmp_path, capsys):
     assert main(["draw", "--out", str(tmp_path / "g.jpg")]) == 2
     assert "unknown format .jpg; use one of .svg, .png" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(__import__("shutil").which("pdflatex") is None, reason="pdflatex not installed")
+def test_derived_latex_compiles(tmp_path, capsys):
+    import subprocess
+
+    tex = tmp_path / "observer.tex"
+    assert main(["derive", "--form", "observer", "--emit", "latex", "--out", str(tex)]) == 0
+    run = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", tex.name], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout[-2000:]
+    assert (tmp_path / "observer.pdf").stat().st_size > 1000
