@@ -8,7 +8,8 @@ Run: ``python -m bench.codegen_inverse``. Prints
 - the generated inverse model ``y(x, u)`` per call (tuple and numpy inputs)
   against ``pinocchio.rnea`` per call from Python, and the ratio (target <= 2);
 - the generated forward ``xdot(x, u)`` against solving E(x)·ẋ = rhs with
-  ``numpy.linalg.solve`` on the generated E and rhs.
+  ``numpy.linalg.solve`` on the generated E and rhs, and the generated
+  observer ``xdot`` against the lambdified ``ObserverForm.xdot``.
 """
 from __future__ import annotations
 
@@ -60,6 +61,7 @@ def main() -> None:
         params = load_params()
         inverse = bind_generated("inverse", params, directory=Path(tmp)).y
         forward = bind_generated("forward", params, directory=Path(tmp))
+        observer = bind_generated("observer", params, directory=Path(tmp))
     print(f"derive + generate + cache forward/observer/inverse: {cold:.2f} s (target < 5 s)")
     print(f"load the three cached modules in a fresh process:   {warm * 1e3:.1f} ms (no sympy imported)")
 
@@ -83,6 +85,16 @@ def main() -> None:
     t_solve = per_call(lambda: np.linalg.solve(np.array(forward.E(x)), np.array(forward.rhs(x, u))))
     print(f"generated forward xdot(x, u) per call:      {t_xdot * 1e6:.3f} us  "
           f"(E, rhs + numpy.linalg.solve: {t_solve * 1e6:.3f} us, ratio {t_xdot / t_solve:.2f})")
+
+    from dd2lm_sim.bondgraph.observer import observer_model
+    lambdified = observer_model(params)
+    u_obs, l_obs = np.array(u), np.array([0.1, -0.2, 0.3, -0.4])
+    ul = tuple(u) + tuple(l_obs.tolist())
+    np.testing.assert_allclose(observer.xdot(x, ul), lambdified.xdot(np.array(x), u_obs, l_obs), rtol=1e-9)
+    t_gen = per_call(lambda: observer.xdot(x, ul))
+    t_lam = per_call(lambda: lambdified.xdot(np.array(x), u_obs, l_obs), number=2000)
+    print(f"generated observer xdot per call:           {t_gen * 1e6:.3f} us  "
+          f"(lambdified ObserverForm.xdot: {t_lam * 1e6:.1f} us, ratio {t_gen / t_lam:.3f})")
 
 
 if __name__ == "__main__":
