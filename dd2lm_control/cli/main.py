@@ -24,6 +24,9 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.validate",
     "dd2lm_control.cli.report",
     "dd2lm_control.cli.stack",
+    "dd2lm_control.cli.replay_observer",
+    "dd2lm_control.cli.robustness",
+    "dd2lm_control.cli.plant",
 )
 
 
