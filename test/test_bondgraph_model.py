@@ -155,3 +155,33 @@ def test_stiction_law_as_a_constitutive_relation():
     p, L, r, ks = sp.symbols("Lq L r ks")
     assert sp.simplify(dae.dae[0] - (sp.Symbol("V") - r * p / L - ks * sp.sign(p / L)
                                      - sp.Symbol("Cq") / sp.Symbol("c"))) == 0
+
+
+def test_source_sensor_imposes_one_variable_and_measures_the_other():
+    """SS (figure 5.3): a velocity sensor imposing zero force, and a driven SS."""
+    base = {"parameters": {"m": 2.0, "b": 0.5},
+            "elements": {"F": {"type": "Se"}, "v": {"type": "1"}, "p": {"type": "I", "inertia": "m"},
+                         "B": {"type": "R", "resistance": "b"},
+                         "speed": {"type": "SS", "imposes": "effort", "value": 0}},
+            "bonds": [["F", "v"], ["v", "p"], ["v", "B"], ["v", "speed"]]}
+    dae = derive(model_from_dict(base))
+    p, m, b, F = sp.symbols("p m b F")
+    assert dae.outputs == ("speed",) and sp.simplify(dae.y[0] - p / m) == 0
+    assert sp.simplify(dae.dae[0] - (F - b * p / m)) == 0
+    # an SS left to causality on the same junction imposes effort: an extra input
+    base["elements"]["speed"] = {"type": "SS", "input": "Fx", "output": "vx"}
+    dae = derive(model_from_dict(base))
+    assert [s.name for s in dae.inputs] == ["F", "Fx"] and dae.outputs == ("vx",)
+    assert sp.simplify(dae.dae[0] - (F - b * p / m - sp.Symbol("Fx"))) == 0
+
+
+def test_linearising_a_coulomb_law_keeps_the_smooth_slope():
+    from dd2lm_sim.bondgraph.forms import forward_form
+    from dd2lm_sim.bondgraph.linearise import linearise
+    data = rlc()
+    data["parameters"]["ks"] = 0.1
+    data["elements"]["R"] = {"type": "R", "law": "e = r*f + ks*sign(f)"}
+    form = forward_form(model_from_dict(data))
+    lin = linearise(form, [0.3, 0.0], [0.0], form.lambdify().params(
+        {"L": 0.5, "c": 0.01, "r": 2.0, "ks": 0.1}))
+    np.testing.assert_allclose(lin["A"], [[-2.0 / 0.5, -1 / 0.01], [1 / 0.5, 0]])

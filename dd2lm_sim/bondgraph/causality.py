@@ -1,8 +1,9 @@
 """Sequential causality assignment (SCAP) on a bond graph.
 
-Sources, active bonds and pinned bonds first; then each C and I in file
-order gets integral causality if still free; then any R left free gets
-resistance causality (flow in, effort out). Each choice is propagated
+Sources (and SS elements that say what they impose), active bonds and
+pinned bonds first; then each C and I in file order gets integral causality
+if still free; then any R or SS left free imposes effort (an R: flow in,
+effort out). Each choice is propagated
 through junctions, TF and GY. The result names, for each bond, the element
 that sets its effort, and reports storage elements forced into derivative
 causality and R elements whose arbitrary choice marks an algebraic loop.
@@ -116,10 +117,10 @@ def assign_causality(model: BondGraph) -> Causality:
         if b.active:
             s.set(b, b.head, "active bond (carries the flow of its tail junction)")
     for name, el in model.elements.items():
-        (b,) = s.ports[name] if el.kind in ("Se", "Sf", "C", "I", "R") else (None,)
-        if el.kind == "Se":
+        (b,) = s.ports[name] if el.kind in ("Se", "Sf", "SS", "C", "I", "R") else (None,)
+        if el.kind == "Se" or (el.kind == "SS" and el.imposes == "effort"):
             s.set(b, name, f"Se '{name}'")
-        elif el.kind == "Sf":
+        elif el.kind == "Sf" or (el.kind == "SS" and el.imposes == "flow"):
             s.set(b, b.other(name), f"Sf '{name}'")
     s.run()
     integral, derivative = [], []
@@ -133,11 +134,11 @@ def assign_causality(model: BondGraph) -> Causality:
         (integral if s.cause[b.index] == want else derivative).append(name)
     arbitrary = []
     for name, el in model.elements.items():
-        if el.kind == "R":
+        if el.kind in ("R", "SS"):
             (b,) = s.ports[name]
             if s.cause[b.index] is None:
                 arbitrary.append(name)
-                s.set(b, name, f"R '{name}'")
+                s.set(b, name, f"{el.kind} '{name}'")
                 s.run()
     for b in model.bonds:
         if s.cause[b.index] is None:

@@ -53,6 +53,9 @@ class Dae:
 
 
 def _solve_law(law: sp.Eq, target: sp.Symbol, given: dict, where: str) -> sp.Expr:
+    """``target`` from the law ``lhs = rhs`` with ``given`` substituted; sympy inverts if needed."""
+    if law.lhs == target and not law.rhs.has(target):
+        return law.rhs.xreplace(given)
     eq = law.lhs.xreplace(given) - law.rhs.xreplace(given)
     sols = sp.solve(eq, target, dict=False)
     if len(sols) != 1:
@@ -80,6 +83,7 @@ def derive(model: BondGraph, causality: Causality | None = None,
     dzs = {n: sp.Symbol(f"dz_{n}") for n in cz.derivative}
     inputs = []
     sym_e, sym_f = sp.Symbol("e"), sp.Symbol("f")
+    sensed: dict[str, sp.Expr] = {}
 
     def define(var, expr):
         defs[var] = expr
@@ -87,11 +91,23 @@ def derive(model: BondGraph, causality: Causality | None = None,
     for name, el in model.elements.items():
         ports = model.bonds_of(name)
         where = f"{model.source}: element '{name}'"
-        if el.kind in ("Se", "Sf", "C", "I", "R"):
+        if el.kind in ("Se", "Sf", "SS", "C", "I", "R"):
             (b,) = ports
             i = b.index
             s = 1 if b.head == name else -1           # +1: power flows into the element
-            if el.kind in ("Se", "Sf"):
+            if el.kind == "SS":                       # source-sensor (figure 5.3)
+                if el.input is not None:
+                    value = sp.Symbol(el.input)
+                    inputs.append(value)
+                else:
+                    value = el.expr
+                if cause[i] == name:                   # imposes effort, measures flow in
+                    define(e[i], value)
+                    sensed[el.output] = s * f[i]
+                else:                                  # imposes flow in, measures effort
+                    define(f[i], s * value)
+                    sensed[el.output] = e[i]
+            elif el.kind in ("Se", "Sf"):
                 if el.input is not None:
                     value = sp.Symbol(el.input)
                     inputs.append(value)
@@ -175,13 +191,14 @@ def derive(model: BondGraph, causality: Causality | None = None,
             common[sp.Symbol(name)] = resolved[f[b.index]] if el.kind == "1" else \
                 resolved[e[b.index]]
     y = [sub(expr).xreplace(common) for expr in model.outputs.values()]
+    y += [sub(expr) for expr in sensed.values()]
     extra = bond_outputs or {}
     y += [resolved[(e if kind == "e" else f)[i]] for kind, i in extra.values()]
     return Dae(tuple(states), tuple(nonstates), tuple(dzs[n] for n in cz.derivative),
                tuple(inputs),
                sp.Matrix([sub(xdot[s.name]) for s in states]),
                sp.Matrix([sub(zexpr[s.name]) for s in nonstates]),
-               tuple(model.outputs) + tuple(extra), sp.Matrix(y), loops, cz)
+               tuple(model.outputs) + tuple(sensed) + tuple(extra), sp.Matrix(y), loops, cz)
 
 
 def _resolve(defs: dict[sp.Symbol, sp.Expr]):

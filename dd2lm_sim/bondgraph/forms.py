@@ -102,13 +102,14 @@ def state_space_form(model: BondGraph, name: str, observer_inputs=()) -> Form:
     E, rhs, F, G = dae.constrained()
     if dae.y.free_symbols & set(dae.dz):
         raise ModelError(f"{model.source}: outputs depend on ż; use the inverse form")
-    n_out = len(model.outputs)
     nj = len(model.joints)
-    ys = dae.y
-    q = ys[n_out:n_out + 2 * nj:2, :] if nj else sp.zeros(0, 1)
-    v = ys[n_out + 1:n_out + 2 * nj:2, :] if nj else sp.zeros(0, 1)
+    row = {n: i for i, n in enumerate(dae.outputs)}
+    pick = lambda names: sp.Matrix([dae.y[row[n]] for n in names]) if names else sp.zeros(0, 1)
+    qn, vn = [f"_q{i}" for i in range(1, nj + 1)], [f"_v{i}" for i in range(1, nj + 1)]
+    q, v = pick(qn), pick(vn)
+    outputs = tuple(n for n in dae.outputs if n not in set(qn + vn))
     return Form(name, dae.states, dae.inputs, model.parameter_symbols(),
-                tuple(model.outputs), E, rhs, ys[:n_out, :], dae.nonstates, dae.z, F, G,
+                outputs, E, rhs, pick(outputs), dae.nonstates, dae.z, F, G,
                 dae.dae, tuple(sp.Symbol(s) for s in observer_inputs), q, v)
 
 

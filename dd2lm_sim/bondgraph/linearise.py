@@ -2,7 +2,8 @@
 
 As MTT does: A = ∂rhs/∂x, B = ∂rhs/∂u, C = ∂y/∂x, D = ∂y/∂u and E = E(x0),
 so that E·δẋ ≈ A·δx + B·δu near a point of rest. The eigenvalues of the
-linear model are those of E⁻¹A.
+linear model are those of E⁻¹A. Discontinuous laws (sign, Heaviside:
+Coulomb friction) are linearised by their slope away from the jump (zero).
 """
 from __future__ import annotations
 
@@ -14,12 +15,17 @@ from .forms import Form
 _CACHE: dict[int, tuple[Form, dict]] = {}
 
 
+def _smooth_part(m: sp.Matrix) -> sp.Matrix:
+    """Drop the impulses that differentiating a jump (sign, Heaviside) leaves."""
+    return m.replace(lambda e: isinstance(e, (sp.Derivative, sp.DiracDelta)), lambda e: 0)
+
+
 def _jacobians(form: Form) -> dict:
     hit = _CACHE.get(id(form))
     if hit is not None and hit[0] is form:
         return hit[1]
     args = (list(form.states), list(form.inputs), list(form.parameters))
-    fns = {k: sp.lambdify(args, m, modules="numpy", cse=True) for k, m in {
+    fns = {k: sp.lambdify(args, _smooth_part(m), modules="numpy", cse=True) for k, m in {
         "A": form.rhs.jacobian(form.states), "B": form.rhs.jacobian(form.inputs),
         "C": form.y.jacobian(form.states), "D": form.y.jacobian(form.inputs),
         "E": form.E}.items()}

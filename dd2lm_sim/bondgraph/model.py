@@ -19,7 +19,7 @@ import yaml
 
 DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
 
-ONE_PORTS = ("Se", "Sf", "C", "I", "R")
+ONE_PORTS = ("Se", "Sf", "SS", "C", "I", "R")
 TWO_PORTS = ("TF", "MTF", "GY", "MGY")
 JUNCTIONS = ("0", "1")
 ELEMENT_TYPES = ONE_PORTS + TWO_PORTS + JUNCTIONS
@@ -27,6 +27,7 @@ STORAGE = ("C", "I")
 #: keys each element type accepts besides ``type``
 ELEMENT_KEYS = {
     "Se": {"effort", "input"}, "Sf": {"flow", "input"},
+    "SS": {"imposes", "value", "input", "output"},
     "C": {"compliance", "law"}, "I": {"inertia", "law"},
     "R": {"resistance", "law"},
     "TF": {"modulus"}, "MTF": {"modulus"}, "GY": {"modulus"}, "MGY": {"modulus"},
@@ -50,6 +51,8 @@ class Element:
     expr: sp.Expr | None = None      # value (S), modulus (TF/GY), coefficient (C/I/R)
     law: sp.Eq | None = None          # explicit constitutive law (C, I, R)
     input: str | None = None          # input name of a source without a value
+    output: str | None = None         # SS: output name of the variable it measures
+    imposes: str | None = None        # SS: 'effort' or 'flow' it imposes (None: causality decides)
 
 
 @dataclass(frozen=True)
@@ -216,6 +219,15 @@ def _element(name, kind, spec, params, states, source) -> Element:
         if key in spec:
             return Element(name, kind, parse_expr(spec[key], params, f"{where} {key}", source))
         return Element(name, kind, input=str(spec.get("input", name)))
+    if kind == "SS":
+        imposes = spec.get("imposes")
+        if imposes not in (None, "effort", "flow"):
+            raise _fail(source, f"{where}: imposes must be 'effort' or 'flow', got {imposes!r}")
+        value = (parse_expr(spec["value"], params, f"{where} value", source)
+                 if "value" in spec else None)
+        return Element(name, kind, value, input=None if value is not None else
+                       str(spec.get("input", name)), output=str(spec.get("output", name)),
+                       imposes=imposes)
     if kind in TWO_PORTS:
         if "modulus" not in spec:
             raise _fail(source, f"{where}: {kind} needs a 'modulus'")
@@ -279,7 +291,15 @@ def _outputs(model, raw, params, states) -> dict[str, sp.Expr]:
     junctions = {n: sp.Symbol(n) for n, e in model.elements.items() if e.kind in JUNCTIONS}
     names = dict(params, **states, **junctions)
     names.update({e.input: sp.Symbol(e.input) for e in model.elements.values() if e.input})
-    return {str(k): parse_expr(v, names, f"output '{k}'", model.source) for k, v in raw.items()}
+    reserved = [k for k in raw if str(k).startswith("_")]
+    if reserved:
+        raise _fail(model.source, f"output '{reserved[0]}': names starting with '_' are reserved")
+    outs = {str(k): parse_expr(v, names, f"output '{k}'", model.source) for k, v in raw.items()}
+    for e in model.elements.values():
+        if e.output is not None and e.output in outs:
+            raise _fail(model.source, f"element '{e.name}': SS output '{e.output}' is also "
+                                      "listed under outputs")
+    return outs
 
 
 def _joints(model, raw) -> tuple[Joint, ...]:
