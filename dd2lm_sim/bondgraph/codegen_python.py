@@ -1,0 +1,320 @@
+"""Emit an importable Python module of plain scalar arithmetic for an :class:`ExpressionSet`.
+
+The generated module needs only :mod:`math`. Its ``bind(params)`` takes the
+parameter values (a mapping by name, or a sequence in ``PARAMETERS`` order),
+evaluates once every sub-expression that depends on parameters only, and
+returns a named tuple of closures, one per function. A closure unpacks its
+input vectors into local floats and evaluates the expressions with common
+sub-expressions eliminated (:func:`sympy.cse`); it returns a float, a flat
+tuple (vectors) or a tuple of rows (matrices). Tuples or lists of floats are
+the fast inputs; numpy arrays are accepted and converted with ``tolist()``.
+"""
+from __future__ import annotations
+
+import builtins
+import keyword
+import re
+from typing import Mapping
+
+import sympy as sp
+from sympy.printing.precedence import PRECEDENCE, precedence
+from sympy.printing.pycode import PythonCodePrinter
+
+from .exprset import ExpressionSet
+
+#: Bumped whenever the generated text changes for the same input (part of the cache key).
+GENERATOR_VERSION = 1
+
+_MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM", "LABELS",
+                 "PARAMETER_SOURCES",
+                 "GENERATOR_VERSION", "CACHE_KEY", "namedtuple", "isfinite", "math", "DEFAULT_PARAMETERS"}
+
+
+def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping[str, float] | None = None) -> str:
+    """Return the source of a Python module that evaluates ``exprs``.
+
+    ``cache_key`` is recorded as ``CACHE_KEY`` so a cache can tell a stale
+    file from a current one. ``defaults`` (parameter name -> value) become
+    ``DEFAULT_PARAMETERS``, used by ``bind()`` without arguments.
+    """
+    names = _python_names(exprs)
+    constants, hot = _hoist_parameter_terms(exprs)
+    printer = _ScalarPrinter(names)
+
+    const_lines = []
+    if constants:
+        subs, reduced = sp.cse([e for _, e in constants], symbols=_numbered("_c", names), order="none")
+        const_lines += [f"{names[s]} = {printer.doprint(e)}" for s, e in subs]
+        const_lines += [f"{k.name} = {printer.doprint(e)}" for (k, _), e in zip(constants, reduced)]
+
+    function_blocks = [_function_block(exprs, fn, expr, names, printer) for fn, expr in zip(exprs.functions, hot)]
+
+    imports = sorted(printer.module_imports.get("math", set()) | {"isfinite"})
+    params = tuple(s.name for s in exprs.parameters)
+    vectors = {v: tuple(s.name for s in syms) for v, syms in exprs.vectors.items()}
+    fn_names = tuple(fn.name for fn in exprs.functions)
+    out = [
+        f'"""{_docstring(exprs)}"""',
+        "from collections import namedtuple",
+        f"from math import {', '.join(imports)}",
+        "",
+        f"GENERATOR_VERSION = {GENERATOR_VERSION}",
+        f"CACHE_KEY = {cache_key!r}",
+        f"FORM = {exprs.name!r}",
+        f"PARAMETERS = {params!r}",
+        f"VECTORS = {vectors!r}",
+        f"FUNCTIONS = {dict((fn.name, fn.args) for fn in exprs.functions)!r}",
+        f"SHAPES = {dict((fn.name, fn.shape) for fn in exprs.functions)!r}",
+        f"LABELS = {dict((fn.name, fn.labels) for fn in exprs.functions if fn.labels)!r}",
+        f"PARAMETER_SOURCES = {dict(exprs.parameter_sources)!r}",
+        f"DEFAULT_PARAMETERS = {_defaults(exprs, defaults)!r}",
+        "",
+        f"Bound = namedtuple('Bound', {fn_names!r})",
+        "",
+        "",
+        "def bind(params=None):",
+        '    """Bind parameter values (mapping by name, or sequence in PARAMETERS order;',
+        '    default DEFAULT_PARAMETERS) -> Bound."""',
+    ]
+    if params:
+        out.append(f"    {_unpack_target([names[s] for s in exprs.parameters])} = _values(params)")
+    else:
+        out.append("    _values(params)")
+    out += _indent(const_lines, 1)
+    for block in function_blocks:
+        out += _indent(block, 1)
+    out.append(f"    return Bound({', '.join(fn_names)})")
+    out += ["", "", *_VALUES_SOURCE.splitlines()]
+    return "\n".join(out) + "\n"
+
+
+_VALUES_SOURCE = '''def _values(params):
+    """Parameter values as floats in PARAMETERS order; errors name the parameter."""
+    if params is None:
+        params = DEFAULT_PARAMETERS
+    if hasattr(params, "keys"):
+        missing = [n for n in PARAMETERS if n not in params]
+        if missing:
+            raise ValueError(f"{FORM}: missing parameter(s) {', '.join(missing)}; needs {', '.join(PARAMETERS)}")
+        values = [params[n] for n in PARAMETERS]
+    else:
+        values = list(params)
+        if len(values) != len(PARAMETERS):
+            raise ValueError(f"{FORM}: {len(values)} parameter values given, needs {len(PARAMETERS)}: "
+                             f"{', '.join(PARAMETERS)}")
+    out = []
+    for name, value in zip(PARAMETERS, values):
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{FORM}: parameter {name} = {value!r} is not a number") from None
+        if not isfinite(value):
+            raise ValueError(f"{FORM}: parameter {name} = {value} is not finite")
+        out.append(value)
+    return out'''
+
+
+def _defaults(exprs: ExpressionSet, defaults) -> dict:
+    if not defaults:
+        return {}
+    names = [s.name for s in exprs.parameters]
+    missing = [n for n in names if n not in defaults]
+    if missing:
+        raise ValueError(f"{exprs.name}: no default value for parameter(s) {', '.join(missing)}")
+    return {n: float(defaults[n]) for n in names}
+
+
+def _docstring(exprs: ExpressionSet) -> str:
+    lines = [f"{exprs.name}: generated by dd2lm_sim.bondgraph.codegen_python "
+             f"(generator {GENERATOR_VERSION}); do not edit."]
+    if exprs.doc:
+        lines += ["", exprs.doc.strip()]
+    lines += ["", "Input vectors:"]
+    for vec, syms in exprs.vectors.items():
+        lines.append(f"    {vec} = ({', '.join(s.name for s in syms)})")
+    lines += ["", "Functions (after bind(params)):"]
+    for fn in exprs.functions:
+        shape = "float" if not fn.shape else "x".join(map(str, fn.shape))
+        lines.append(f"    {fn.name}({', '.join(fn.args)}) -> {shape}" + (f": {fn.doc}" if fn.doc else ""))
+        if fn.labels:
+            lines.append(f"        ({', '.join(fn.labels)})")
+    documented = [s.name for s in exprs.symbols if s.name in exprs.symbol_docs]
+    if documented:
+        lines += ["", "Symbols:"]
+        lines += [f"    {n}: {exprs.symbol_docs[n]}" for n in documented]
+    return "\n".join(lines).replace('"""', "'''").replace("\\", "\\\\")
+
+
+def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
+    subs, (reduced,) = sp.cse([matrix], symbols=_numbered("_t", names), order="none")
+    used = set().union(*(e.free_symbols for _, e in subs), reduced.free_symbols)
+    lines = [f"def {fn.name}({', '.join(fn.args)}):"]
+    if fn.doc:
+        lines.append(f"    {fn.doc.strip()!r}")
+    for vec in fn.args:
+        syms = exprs.vectors[vec]
+        if not any(s in used for s in syms):
+            continue
+        target = _unpack_target([names[s] if s in used else "_" for s in syms])
+        lines += [f"    if type({vec}) is not tuple:",
+                  "        try:",
+                  f"            {vec} = {vec}.tolist()",
+                  "        except AttributeError:",
+                  f"            {vec} = tuple({vec})",
+                  f"    {target} = {vec}"]
+    lines += [f"    {names[s]} = {printer.doprint(e)}" for s, e in subs]
+    lines.append(f"    return {_literal(fn, reduced, printer)}")
+    return lines
+
+
+def _literal(fn, matrix, printer) -> str:
+    cells = [[printer.doprint(matrix[i, j]) for j in range(matrix.cols)] for i in range(matrix.rows)]
+    if fn.kind == "scalar":
+        return cells[0][0]
+    if fn.kind == "vector":
+        flat = [c for row in cells for c in row]
+        return "(" + ", ".join(flat) + ("," if len(flat) == 1 else "") + ")"
+    return "(" + ", ".join("(" + ", ".join(row) + ",)" for row in cells) + ",)"
+
+
+def _unpack_target(names: list[str]) -> str:
+    return ", ".join(names) + ("," if len(names) == 1 else "")
+
+
+def _indent(lines, level):
+    pad = "    " * level
+    return [pad + line if line else line for line in lines]
+
+
+# --- symbol names ---------------------------------------------------------------------------
+
+_MATH_NAMES = set(dir(__import__("math")))
+
+
+def _python_names(exprs: ExpressionSet) -> dict:
+    """Map every symbol to a distinct, safe local name (no keyword, builtin or math clash)."""
+    reserved = (_MODULE_NAMES | _MATH_NAMES | set(dir(builtins)) | set(exprs.vectors)
+                | {fn.name for fn in exprs.functions})
+    names, taken = {}, set()
+    for s in exprs.symbols:
+        base = re.sub(r"\W", "_", s.name).lstrip("_") or "s"
+        if base[0].isdigit():
+            base = "s" + base
+        candidate = base
+        while candidate in reserved or candidate in taken or keyword.iskeyword(candidate):
+            candidate += "_"
+        names[s] = candidate
+        taken.add(candidate)
+    return names
+
+
+class _NameRegistry:
+    """Numbered helper symbols (``_t0``, ``_k0``) whose printed name is their own name."""
+
+    def __init__(self, prefix, names):
+        self.prefix, self.names, self.count = prefix, names, 0
+
+    def __iter__(self):
+        return self
+
+    def __next__(self):
+        s = sp.Symbol(f"{self.prefix}{self.count}")
+        self.count += 1
+        self.names[s] = s.name
+        return s
+
+
+def _numbered(prefix, names):
+    return _NameRegistry(prefix, names)
+
+
+# --- hoisting parameter-only terms ----------------------------------------------------------
+
+def _hoist_parameter_terms(exprs: ExpressionSet):
+    """Replace maximal parameter-only sub-terms by constants ``_k<i>``.
+
+    Returns ``(constants, matrices)``: the list of ``(symbol, expression over
+    parameters)`` evaluated once in ``bind``, and each function's matrix over
+    inputs and those constants. Factors and summands of a product or sum are
+    grouped, so ``3*l1*l2*cos(q)`` becomes ``_k0*cos(q)`` with ``_k0 = 3*l1*l2``, and
+    ``l1*a + l2*a`` becomes ``_k1*a`` with ``_k1 = l1 + l2``.
+    """
+    params = set(exprs.parameters)
+    inputs = [s for v in exprs.vectors.values() for s in v]
+    table: dict = {}
+    registry = _NameRegistry("_k", {})
+
+    def constant(e):
+        if e.is_Atom or (e.is_Mul and len(e.args) == 2 and e.args[0] == -1 and e.args[1].is_Atom):
+            return e
+        if e not in table:
+            table[e] = next(registry)
+        return table[e]
+
+    def param_only(e):
+        free = e.free_symbols
+        return not free or free <= params
+
+    def visit(e):
+        if e.is_Atom:
+            return e
+        if param_only(e):
+            return e if e.is_Number else constant(e)
+        if isinstance(e, sp.Add):
+            groups: dict = {}
+            for term in e.args:
+                coeff, rest = term.as_independent(*inputs, as_Add=False)
+                groups.setdefault(rest, []).append(coeff)
+            return sp.Add(*(constant(sp.Add(*cs)) * visit(rest) for rest, cs in groups.items()))
+        if isinstance(e, sp.Mul):
+            coeff, rest = e.as_independent(*inputs, as_Add=False)
+            return constant(coeff) * sp.Mul(*(visit(a) for a in sp.Mul.make_args(rest)))
+        return e.func(*[visit(a) for a in e.args])
+
+    matrices = [fn.matrix.applyfunc(visit) for fn in exprs.functions]
+    constants = [(k, e) for e, k in table.items()]
+    return constants, matrices
+
+
+# --- printing -------------------------------------------------------------------------------
+
+class _ScalarPrinter(PythonCodePrinter):
+    """Python printer for float arithmetic: float literals, small powers as products."""
+
+    def __init__(self, names):
+        super().__init__({"fully_qualified_modules": False, "standard": "python3"})
+        self._names = names
+
+    def _print_Symbol(self, expr):
+        return self._names.get(expr) or self._names.setdefault(expr, expr.name)
+
+    def _print_Integer(self, expr):
+        return repr(float(expr))
+
+    def _print_Rational(self, expr):
+        return repr(float(expr))
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_NumberSymbol(self, expr):
+        return repr(float(expr))
+
+    _print_Pi = _print_E = _print_Exp1 = _print_GoldenRatio = _print_EulerGamma = _print_NumberSymbol
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.base, expr.exp
+        if exp.is_Integer and 2 <= abs(int(exp)) <= 4:
+            b = self.parenthesize(base, PRECEDENCE["Mul"], strict=True)
+            product = "*".join([b] * abs(int(exp)))
+            return f"({product})" if exp > 0 else f"(1.0/({product}))"
+        if exp == -1:
+            return f"(1.0/{self.parenthesize(base, PRECEDENCE['Mul'], strict=True)})"
+        if exp == sp.Rational(1, 2):
+            self.module_imports["math"].add("sqrt")
+            return f"sqrt({self._print(base)})"
+        if exp == -sp.Rational(1, 2):
+            self.module_imports["math"].add("sqrt")
+            return f"(1.0/sqrt({self._print(base)}))"
+        return (f"{self.parenthesize(base, precedence(expr), strict=True)}"
+                f"**{self.parenthesize(exp, precedence(expr), strict=True)}")
