@@ -4,7 +4,7 @@ import pinocchio as pin
 import pytest
 
 from dd2lm_sim.bondgraph import model_from_dict
-from dd2lm_sim.bondgraph.backend import JointMap
+from dd2lm_sim.bondgraph.numeric import JointMap
 from dd2lm_sim.bondgraph.forms import forward_form, inverse_form
 from dd2lm_sim.bondgraph.nlink import planar_arm
 
@@ -43,7 +43,7 @@ def test_nlink_forward_is_aba_and_inverse_is_rnea(n, gravity, rng):
     fwd, inv = forward_form(model).lambdify(), inverse_form(model).lambdify()
     values = {k: float(v) for k, v in model.parameters.items()}
     pf, pi = fwd.params(values), inv.params(values)
-    joints = JointMap(fwd, pf)
+    joints = JointMap(fwd.bind(pf))
     pm, pd = pinocchio_arm(lengths, masses, tips, g)
     for _ in range(5):
         q, v = rng.uniform(-np.pi, np.pi, n), rng.uniform(-3, 3, n)
@@ -78,7 +78,7 @@ def test_generated_two_link_with_motors_is_the_shipped_dd2lm(params, rng):
     model = model_from_dict(data)
     fwd = forward_form(model).lambdify()
     p = fwd.params({k: float(v) for k, v in model.parameters.items()})
-    joints, shipped = JointMap(fwd, p), BondGraphArm(params)
+    joints, shipped = JointMap(fwd.bind(p)), BondGraphArm(params)
     for _ in range(10):
         q, v, u = rng.uniform(-3, 3, 2), rng.uniform(-5, 5, 2), rng.uniform(-24, 24, 2)
         np.testing.assert_allclose(fwd.joint_acceleration(joints.state(q, v), u, p),

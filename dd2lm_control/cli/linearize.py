@@ -40,14 +40,14 @@ def _point(text: str, keys, what: str) -> dict[str, float]:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from dd2lm_sim.bondgraph.backend import JointMap
-    from dd2lm_sim.bondgraph.forms import dd2lm_forms, forward_form
+    from dd2lm_sim.bondgraph.forms import model_form
     from dd2lm_sim.bondgraph.linearise import eigenvalues, linearise
     from dd2lm_sim.bondgraph.model import bind_parameters, load_model
+    from dd2lm_sim.bondgraph.numeric import JointMap
 
     params = params_from_args(args)
     model = load_model(args.model)
-    form = dd2lm_forms()["forward"] if args.model is None else forward_form(model)
+    form = model_form("forward", args.model)
     nj = len(model.joints)
     if nj == 0:
         raise ValueError(f"{model.source}: the model has no 'joints' to set the operating point")
@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     u0 = np.array([given.get(n, 0.0) for n in names])
     compiled = form.lambdify()
     p = compiled.params(bind_parameters(model, params))
-    x0 = JointMap(compiled, p).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
+    x0 = JointMap(compiled.bind(p)).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
     lin = linearise(form, x0, u0, p)
     ev = eigenvalues(lin)
     out = {k: lin[k].tolist() for k in "ABCDE"}

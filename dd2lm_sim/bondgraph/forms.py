@@ -82,10 +82,51 @@ class CompiledForm:
     def joint_velocity(self, x, p) -> np.ndarray:
         return np.asarray(self._v(x, p), float).reshape(-1)
 
+    def joint_velocity_jacobian(self, x, p) -> np.ndarray:
+        return np.asarray(self._Jv(x, p), float).reshape(-1, len(x))
+
     def joint_acceleration(self, x, u, p) -> np.ndarray:
         """d/dt of the joint velocities along the solution [rad/s²]."""
-        J = np.asarray(self._Jv(x, p), float).reshape(-1, len(x))
-        return J @ self.xdot(x, u, p)
+        return self.joint_velocity_jacobian(x, p) @ self.xdot(x, u, p)
+
+    def bind(self, p) -> "BoundForm":
+        """The same functions with the parameter vector ``p`` fixed."""
+        return BoundForm(self, np.asarray(p, float))
+
+
+class BoundForm:
+    """A :class:`CompiledForm` with its parameters bound (the interface of
+    :class:`dd2lm_sim.bondgraph.numeric.NumericForm`)."""
+
+    def __init__(self, compiled: CompiledForm, p: np.ndarray):
+        self.c, self.p = compiled, p
+        form = compiled.form
+        self.name = form.name
+        self.state_names = tuple(s.name for s in form.states)
+        self.input_names = tuple(s.name for s in form.inputs)
+        self.output_names = form.outputs
+        self.angle_index = tuple(self.state_names.index(str(a)) for a in form.joint_angles)
+
+    def E(self, x, u=None):
+        return self.c.E(x, self.p)
+
+    def rhs(self, x, u):
+        return self.c.rhs(x, u, self.p)
+
+    def y(self, x, u):
+        return self.c.y(x, u, self.p)
+
+    def xdot(self, x, u):
+        return self.c.xdot(x, u, self.p)
+
+    def joint_velocity(self, x):
+        return self.c.joint_velocity(x, self.p)
+
+    def joint_velocity_jacobian(self, x):
+        return self.c.joint_velocity_jacobian(x, self.p)
+
+    def joint_acceleration(self, x, u):
+        return self.c.joint_acceleration(x, u, self.p)
 
 
 def _joint_outputs(model: BondGraph) -> BondGraph:
@@ -169,20 +210,34 @@ def model_hash(model_path: str | Path | None) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-@lru_cache(maxsize=8)
-def _forms_cached(path: str, digest: str) -> dict[str, Form]:
-    model = load_model(path)
-    return {"forward": forward_form(model), "observer": observer_form(model),
-            "inverse": inverse_form(model), "torque": torque_form(model, friction=False),
-            "rigid_inverse": inverse_form(model, friction=False)}
+#: every form a model file gives (torque and rigid_inverse: actuators and friction cut)
+FORM_BUILDERS = {
+    "forward": forward_form,
+    "observer": observer_form,
+    "inverse": inverse_form,
+    "torque": lambda model: torque_form(model, friction=False),
+    "rigid_inverse": lambda model: inverse_form(model, friction=False),
+}
+
+
+@lru_cache(maxsize=32)
+def _form_cached(path: str, digest: str, name: str) -> Form:
+    return FORM_BUILDERS[name](load_model(path))
+
+
+def model_form(name: str, model_path: str | Path | None = None) -> Form:
+    """One form of a model file (default: the DD2lm), cached by the file's hash."""
+    from .model import DEFAULT_MODEL_FILE
+    if name not in FORM_BUILDERS:
+        raise ModelError(f"unknown form '{name}'; choose one of {', '.join(FORM_BUILDERS)}")
+    path = str(Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE)
+    return _form_cached(path, model_hash(path), name)
 
 
 def dd2lm_forms(model_path: str | Path | None = None) -> dict[str, Form]:
-    """All forms of a model file (default: the DD2lm), cached by the file's hash.
+    """All forms of a model file (default: the DD2lm), each cached by the file's hash.
 
     Keys: forward, observer, inverse (with the file's friction), torque and
     rigid_inverse (actuators and friction cut: the rigid body alone).
     """
-    from .model import DEFAULT_MODEL_FILE
-    path = str(Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE)
-    return _forms_cached(path, model_hash(path))
+    return {name: model_form(name, model_path) for name in FORM_BUILDERS}

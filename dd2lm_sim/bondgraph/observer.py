@@ -2,59 +2,58 @@
 
 Karnopp's bond-graph observer: the model with one observer input l_i per
 state, so that E(x)·ẋ = f(x, u) + l. The gain T of eq 5.23 enters as
-l = T·(y − ŷ) for the selected outputs.
+l = T·(y − ŷ) for the selected outputs. Evaluation uses the generated,
+cached modules; only :meth:`ObserverForm.linearize` runs sympy (once).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .backend import JointMap
-from .forms import dd2lm_forms
-from .linearise import linearise
-from .model import ModelError, bind_parameters, load_model
+from .numeric import JointMap, load_form
 
 
 class ObserverForm:
     """Numeric observer equations; x states, u motor volts [V], l observer inputs."""
 
     def __init__(self, params, model_path=None, outputs=None):
-        forms = dd2lm_forms(model_path)
-        self._obs = forms["observer"].lambdify()
-        self._fwd_form = forms["forward"]
-        self._fwd = self._fwd_form.lambdify()
-        model = load_model(model_path)
-        self.p = self._obs.params(bind_parameters(model, params))
-        form = self._obs.form
-        self.state_names = tuple(s.name for s in form.states)
-        self.input_names = tuple(s.name for s in form.inputs
-                                 if s not in form.observer_inputs)
-        every = form.outputs
+        self._obs = load_form("observer", params, model_path)
+        self._fwd = load_form("forward", params, model_path)
+        self._model_path = model_path
+        self.state_names = self._obs.state_names
+        self.input_names = self._fwd.input_names
+        self._n_l = len(self._obs.input_names) - len(self.input_names)
+        every = self._obs.output_names
         chosen = tuple(outputs) if outputs is not None else every
         unknown = [o for o in chosen if o not in every]
         if unknown:
-            raise ModelError(f"unknown observer output '{unknown[0]}'; choose from "
+            raise ValueError(f"unknown observer output '{unknown[0]}'; choose from "
                              f"{', '.join(every)}")
         self.output_names = chosen
         self._rows = [every.index(o) for o in chosen]
-        self._map = JointMap(self._fwd, self.p)
+        self._map = JointMap(self._fwd)
+        self._lin = None
 
     def E(self, x) -> np.ndarray:
-        return self._obs.E(np.asarray(x, float), self.p)
+        return self._obs.E(x)
 
     def rhs(self, x, u, l) -> np.ndarray:
         """Right-hand side of E(x)·ẋ = f(x, u) + l."""
-        return self._obs.rhs(np.asarray(x, float), np.r_[u, l], self.p)
+        return self._obs.rhs(x, np.r_[u, l])
 
     def xdot(self, x, u, l) -> np.ndarray:
         return np.linalg.solve(self.E(x), self.rhs(x, u, l))
 
     def outputs(self, x, u) -> np.ndarray:
-        n = len(self._obs.form.observer_inputs)
-        return self._obs.y(np.asarray(x, float), np.r_[u, np.zeros(n)], self.p)[self._rows]
+        return self._obs.y(x, np.r_[u, np.zeros(self._n_l)])[self._rows]
 
     def linearize(self, x0, u0) -> dict[str, np.ndarray]:
         """A, B, C, D, E of the forward model at (x0, u0); C, D for the chosen outputs."""
-        lin = linearise(self._fwd_form, x0, u0, self.p)
+        from .forms import dd2lm_forms
+        from .linearise import linearise
+
+        form = dd2lm_forms(self._model_path)["forward"]
+        p = [self._fwd.values[s.name] for s in form.parameters]
+        lin = linearise(form, x0, u0, p)
         lin["C"], lin["D"] = lin["C"][self._rows], lin["D"][self._rows]
         return lin
 

@@ -1,0 +1,126 @@
+"""Forms evaluated by their generated, cached modules (no sympy once cached).
+
+:func:`load_form` returns a :class:`NumericForm` of one form of a model file
+with the parameters bound: numpy-friendly ``E``, ``rhs``, ``y``, ``xdot``,
+joint velocities and accelerations. The module is the code generator's
+(:mod:`codegen_python`) for the form plus the Jacobian ∂v/∂x of the joint
+velocities, cached like every generated module (:mod:`cache`).
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from . import cache
+from .generated import model_bytes, parameter_values
+
+VARIANT = "numeric: + joint_velocity_jacobian"
+
+
+def _source(form_name: str, path: Path, key: str) -> str:
+    from .codegen_forms import expression_set
+    from .codegen_python import generate_module
+    from .exprset import Function
+    from .forms import model_form
+    from .model import load_model
+
+    form = model_form(form_name, path)
+    model = load_model(path)
+    exprs = expression_set(form, model.parameters, model.name)
+    jac = Function("joint_velocity_jacobian", ("x",),
+                   form.joint_velocities.jacobian(form.states),
+                   "Jacobian of the joint velocities with respect to the states")
+    return generate_module(dataclasses.replace(exprs, functions=exprs.functions + (jac,)), key)
+
+
+def generated_form_module(form_name: str, model_path=None, directory: Path | None = None):
+    """The cached module of ``form_name`` (forward, torque, observer, inverse, rigid_inverse)."""
+    path, content = model_bytes(model_path)
+    return cache.cached_module(content, form_name, lambda key: _source(form_name, path, key),
+                               variant=VARIANT, directory=directory)
+
+
+def _floats(v) -> list:
+    """A vector as a list of Python floats (the generated code's fast input)."""
+    return np.asarray(v, float).tolist()
+
+
+class NumericForm:
+    """A bound generated form; x states, u inputs as in ``state_names``/``input_names``."""
+
+    def __init__(self, module, values: dict[str, float]):
+        self.module = module
+        self.name = module.FORM
+        self.values = values
+        self.fns = module.bind(values)
+        self.state_names = tuple(module.VECTORS["x"])
+        self.input_names = tuple(module.VECTORS.get("u", ()))
+        self.output_names = tuple(module.LABELS.get("y", ()))
+        self._E_needs_u = module.FUNCTIONS["E"] == ("x", "u")
+        n = len(self.state_names)
+        probe = self.fns.joint_angles(tuple(float(i) for i in range(1, n + 1)))
+        self.angle_index = tuple(int(round(a)) - 1 for a in probe)
+
+    def E(self, x, u=None) -> np.ndarray:
+        if self._E_needs_u:
+            return np.array(self.fns.E(_floats(x), _floats(u)))
+        return np.array(self.fns.E(_floats(x)))
+
+    def rhs(self, x, u) -> np.ndarray:
+        return np.array(self.fns.rhs(_floats(x), _floats(u)))
+
+    def y(self, x, u) -> np.ndarray:
+        return np.array(self.fns.y(_floats(x), _floats(u)))
+
+    def xdot(self, x, u) -> np.ndarray:
+        """ẋ = E(x)⁻¹·rhs(x, u)."""
+        x, u = _floats(x), _floats(u)
+        E = self.fns.E(x, u) if self._E_needs_u else self.fns.E(x)
+        return np.linalg.solve(E, self.fns.rhs(x, u))
+
+    def joint_velocity(self, x) -> np.ndarray:
+        return np.array(self.fns.joint_velocities(_floats(x)))
+
+    def joint_velocity_jacobian(self, x) -> np.ndarray:
+        return np.array(self.fns.joint_velocity_jacobian(_floats(x)))
+
+    def joint_acceleration(self, x, u) -> np.ndarray:
+        """Joint accelerations [rad/s²]: the joint velocities differentiated along ẋ."""
+        return self.joint_velocity_jacobian(x) @ self.xdot(x, u)
+
+
+class JointMap:
+    """Between joint angles/velocities (q, v) and the states x of a form.
+
+    ``form`` is a :class:`NumericForm` or a :class:`~dd2lm_sim.bondgraph.forms.BoundForm`.
+    """
+
+    def __init__(self, form):
+        self.form = form
+        self.angle_idx = list(form.angle_index)
+        self.other_idx = [i for i in range(len(form.state_names)) if i not in self.angle_idx]
+        if len(self.other_idx) != len(self.angle_idx):
+            raise ValueError(f"{form.name}: need one momentum state per joint to map "
+                             f"joint velocities to states, have {len(self.other_idx)}")
+
+    def state(self, q, v) -> np.ndarray:
+        """States x for joint angles q [rad] and velocities v [rad/s]."""
+        x = np.zeros(len(self.form.state_names))
+        x[self.angle_idx] = q
+        J = self.form.joint_velocity_jacobian(x)[:, self.other_idx]
+        x[self.other_idx] = np.linalg.solve(J, np.asarray(v, float) - self.form.joint_velocity(x))
+        return x
+
+    def joint(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles [rad] and velocities [rad/s] of states x."""
+        x = np.asarray(x, float)
+        return x[self.angle_idx].copy(), self.form.joint_velocity(x)
+
+
+def load_form(form_name: str, params=None, model_path=None, overrides=None,
+              directory: Path | None = None) -> NumericForm:
+    """``form_name`` of a model file (default: the DD2lm) with ``params`` bound."""
+    module = generated_form_module(form_name, model_path, directory)
+    return NumericForm(module, parameter_values(module, params, overrides))
