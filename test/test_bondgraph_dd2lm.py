@@ -212,3 +212,48 @@ def test_observer_form_api(thesis, rng):
         # each observer input adds to its own row of E·ẋ
         l = rng.normal(size=4)
         np.testing.assert_allclose(ob.rhs(x, u, l) - ob.rhs(x, u, np.zeros(4)), l, atol=1e-12)
+
+
+def eq_2_32_2_45(P, x, u, zd):
+    """DAE form as printed: ẋ (2.32-2.35) with the thesis's ż, and z (2.40-2.45)."""
+    a, m, f = P.arm, P.motor, P.friction
+    l1, l2, m1, m2, mm = a.l1, a.l2, a.m1, a.m2, a.mm
+    k1, k2, r1, r2, b1, b2 = m.k2_1, m.k2_2, m.ra_1, m.ra_2, f.b1, f.b2
+    x1, x2, x3, x4 = x
+    xd1 = (-24 * (((b2 + b1) * r1 + k1 ** 2) * r2 + r1 * k2 ** 2) * l2 ** 2 * m2 * x1
+           + 24 * (r2 * b2 + k2 ** 2) * l1 ** 2 * m1 * r1 * x2
+           + 2 * (r2 * k1 * u[0] - r1 * k2 * u[1]) * l1 ** 2 * l2 ** 2 * m1 * m2
+           - (zd[0] + 2 * zd[2] + 2 * zd[4]) * sin(x3) * l1 ** 3 * l2 ** 2 * m1 * m2 * r2 * r1
+           - (zd[1] + 2 * zd[3] + 2 * zd[5]) * cos(x3) * l1 ** 3 * l2 ** 2 * m1 * m2 * r2 * r1
+           ) / (2 * l1 ** 2 * l2 ** 2 * m1 * m2 * r2 * r1)
+    xd2 = -(24 * (l1 ** 2 * m1 * x2 - l2 ** 2 * m2 * x1) * (r2 * b2 + k2 ** 2)
+            + sin(x3 + x4) * l1 ** 2 * l2 ** 3 * m1 * m2 * r2 * zd[2]
+            + cos(x3 + x4) * l1 ** 2 * l2 ** 3 * m1 * m2 * r2 * zd[3]
+            - 2 * l1 ** 2 * l2 ** 2 * m1 * m2 * k2 * u[1]) / (2 * l1 ** 2 * l2 ** 2 * m1 * m2 * r2)
+    xd3 = 12 * x1 / (l1 ** 2 * m1)
+    xd4 = 12 * (l1 ** 2 * m1 * x2 - l2 ** 2 * m2 * x1) / (l1 ** 2 * l2 ** 2 * m1 * m2)
+    z = [6 * sin(x3) * x1 / l1, 6 * cos(x3) * x1 / l1,
+         6 * (sin(x3 + x4) * l1 * m1 * x2 + 2 * sin(x3) * l2 * m2 * x1) / (l1 * l2 * m1),
+         6 * (cos(x3 + x4) * l1 * m1 * x2 + 2 * cos(x3) * l2 * m2 * x1) / (l1 * l2 * m1),
+         12 * sin(x3) * mm * x1 / (l1 * m1), 12 * cos(x3) * mm * x1 / (l1 * m1)]
+    return np.array([xd1, xd2, xd3, xd4]), np.array(z)
+
+
+def test_dae_form_is_eq_2_32_to_2_45(thesis, rng):
+    import sympy as sp
+    form = dd2lm_forms()["forward"]
+    args = (list(form.states), list(form.inputs), [sp.Symbol(f"dz_{z.name}") for z in form.nonstates],
+            list(form.parameters))
+    dae = sp.lambdify(args, form.dae, "numpy")
+    zf = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
+    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    # thesis z = (m1 x1', m1 y1', m2 x2', m2 y2', mm xt1', mm yt1') with x velocities negated;
+    # ours (mx1, my1, mmx, mmy, mx2, my2) are the momenta along +x, +y
+    order, sign = [0, 1, 4, 5, 2, 3], np.array([-1, 1, -1, 1, -1, 1])
+    for _ in range(20):
+        x = rng.uniform(-3, 3, 4) * [0.01, 0.01, 1, 1]
+        u, zd = rng.uniform(-10, 10, 2), rng.uniform(-1, 1, 6)
+        xd, z = eq_2_32_2_45(thesis, x, u, zd)
+        ours_zd = (sign * zd)[order]
+        np.testing.assert_allclose(np.ravel(dae(x, u, ours_zd, p)), xd, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(np.ravel(zf(x, p)), (sign * z)[order], rtol=1e-12, atol=1e-14)

@@ -119,19 +119,16 @@ def assign_causality(model: BondGraph) -> Causality:
     for name, el in model.elements.items():
         (b,) = s.ports[name] if el.kind in ("Se", "Sf", "SS", "C", "I", "R") else (None,)
         if el.kind == "Se" or (el.kind == "SS" and el.imposes == "effort"):
-            s.set(b, name, f"Se '{name}'")
+            s.set(b, name, f"{el.kind} '{name}'")
         elif el.kind == "Sf" or (el.kind == "SS" and el.imposes == "flow"):
-            s.set(b, b.other(name), f"Sf '{name}'")
+            s.set(b, b.other(name), f"{el.kind} '{name}'")
     s.run()
-    integral, derivative = [], []
     for name in model.storage():
         (b,) = s.ports[name]
         kind = model.elements[name].kind
-        want = name if kind == "C" else b.other(name)
         if s.cause[b.index] is None:
-            s.set(b, want, f"{kind} '{name}' (integral causality)")
+            s.set(b, name if kind == "C" else b.other(name), f"{kind} '{name}' (integral causality)")
             s.run()
-        (integral if s.cause[b.index] == want else derivative).append(name)
     arbitrary = []
     for name, el in model.elements.items():
         if el.kind in ("R", "SS"):
@@ -145,7 +142,6 @@ def assign_causality(model: BondGraph) -> Causality:
             arbitrary.append(b.label())
             s.set(b, b.head, "free bond")
             s.run()
-    # the storage list may have changed after propagation of later choices
     integral = [n for n in model.storage() if _is_integral(model, s, n)]
     derivative = [n for n in model.storage() if n not in integral]
     return Causality(tuple(s.cause), tuple(integral), tuple(derivative), tuple(arbitrary))
