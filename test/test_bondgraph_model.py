@@ -185,3 +185,27 @@ def test_linearising_a_coulomb_law_keeps_the_smooth_slope():
     lin = linearise(form, [0.3, 0.0], [0.0], form.lambdify().params(
         {"L": 0.5, "c": 0.01, "r": 2.0, "ks": 0.1}))
     np.testing.assert_allclose(lin["A"], [[-2.0 / 0.5, -1 / 0.01], [1 / 0.5, 0]])
+
+
+@pytest.mark.parametrize("circuit, inserted", [
+    # series RLC: I on a 1 junction (case 2), C on a 1 junction (case 4: a 0 junction is inserted)
+    (rlc, {"obs_Cq"}),
+    # parallel RLC from a current source: C on a 0 junction (case 1), I on a 0 junction (case 3)
+    (lambda: {"parameters": {"L": 0.5, "c": 0.01, "r": 2.0},
+              "elements": {"J": {"type": "Sf"}, "n": {"type": "0"},
+                           "Cq": {"type": "C", "compliance": "c"}, "Lq": {"type": "I", "inertia": "L"},
+                           "R": {"type": "R", "resistance": "r"}},
+              "bonds": [["J", "n"], ["n", "Cq"], ["n", "Lq"], ["n", "R"]]}, {"obs_Lq"}),
+])
+def test_observer_inputs_enter_each_state_equation_once(circuit, inserted):
+    """Karnopp (§5.2.1, figures 5.1-5.2): E·ẋ = f(x, u) + l in all four junction cases."""
+    from dd2lm_sim.bondgraph.forms import forward_form, observer_form
+    from dd2lm_sim.bondgraph.transform import add_observer_inputs
+    model = model_from_dict(circuit())
+    obs_model, names = add_observer_inputs(model)
+    assert {n for n in obs_model.elements if n.startswith("obs_")} == inserted
+    fwd, obs = forward_form(model), observer_form(model)
+    assert obs.states == fwd.states and obs.E == fwd.E
+    ls = [sp.Symbol(n) for n in names]
+    assert [str(s) for s in obs.observer_inputs] == names == [f"l_{s}" for s in fwd.states]
+    assert sp.simplify(obs.rhs - fwd.rhs - sp.Matrix(ls)) == sp.zeros(len(ls), 1)
