@@ -209,3 +209,16 @@ def test_observer_inputs_enter_each_state_equation_once(circuit, inserted):
     ls = [sp.Symbol(n) for n in names]
     assert [str(s) for s in obs.observer_inputs] == names == [f"l_{s}" for s in fwd.states]
     assert sp.simplify(obs.rhs - fwd.rhs - sp.Matrix(ls)) == sp.zeros(len(ls), 1)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["elements"]["R"].update(resistance="__import__('os').getcwd()"),
+     "element 'R' resistance: .* is not an arithmetic expression"),
+    (lambda d: d["elements"]["V"].update(input="r"), "element 'V': input name 'r' is already a parameter"),
+    (lambda d: d["elements"]["V"].update(input="Lq"), "element 'V': input name 'Lq' is already a state"),
+])
+def test_expressions_and_input_names_are_checked(change, message):
+    data = rlc()
+    change(data)
+    with pytest.raises(ModelError, match=message):
+        model_from_dict(data)

@@ -10,12 +10,14 @@ the graph). Every error names the element or bond and what is wrong.
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import sympy as sp
 import yaml
+from sympy.parsing.sympy_parser import convert_xor, standard_transformations
 
 DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
 
@@ -37,6 +39,10 @@ ELEMENT_KEYS = {
 FUNCTIONS = {name: getattr(sp, name) for name in (
     "sin", "cos", "tan", "exp", "log", "sqrt", "sign", "Abs", "tanh", "atan2", "Piecewise",
     "Heaviside", "Min", "Max", "pi")}
+
+
+#: what an expression may contain (sympy's parser evaluates Python: allow arithmetic only)
+_EXPR_CHARS = re.compile(r"^[A-Za-z0-9_ .+\-*/()^,]*$")
 
 
 class ModelError(ValueError):
@@ -127,10 +133,14 @@ def parse_expr(text: Any, names: Mapping[str, sp.Symbol], where: str, source: st
         raise _fail(source, f"{where}: expected a number or an expression, got {text!r}")
     if isinstance(text, (int, float)):
         return sp.nsimplify(text) if float(text).is_integer() else sp.Float(text)
+    if not _EXPR_CHARS.match(str(text)) or "__" in str(text):
+        raise _fail(source, f"{where}: {text!r} is not an arithmetic expression (use names, "
+                            "numbers, + - * / ** ^ ( ) and functions like sin, cos, sign)")
     local = dict(FUNCTIONS)
     local.update(names)
     try:
-        expr = sp.parse_expr(str(text), local_dict=local, evaluate=True)
+        expr = sp.parse_expr(str(text), local_dict=local, evaluate=True,
+                             transformations=standard_transformations + (convert_xor,))
     except Exception as exc:  # sympy raises many types on bad syntax
         raise _fail(source, f"{where}: cannot parse expression {text!r}: {exc}") from None
     unknown = sorted(s.name for s in expr.free_symbols if s.name not in names)
@@ -199,6 +209,14 @@ def model_from_dict(data: Any, source: str = "model") -> BondGraph:
     for name, spec in raw_elements.items():
         name = str(name)
         elements[name] = _element(name, kinds[name], spec, param_names, states, source)
+    taken = dict.fromkeys(params, "a parameter")
+    taken.update(dict.fromkeys(states, "a state"))
+    for el in elements.values():
+        if el.input is not None:
+            if el.input in taken:
+                raise _fail(source, f"element '{el.name}': input name '{el.input}' is already "
+                                    f"{taken[el.input]}")
+            taken[el.input] = f"the input of '{el.name}'"
     bonds = tuple(_bond(i, raw, source) for i, raw in enumerate(data.get("bonds") or []))
     model = BondGraph(str(data.get("name", "model")), dict(params), elements, bonds,
                       source=source)
