@@ -14,10 +14,16 @@ SUBCOMMANDS = (
     "dd2lm_control.cli.dynamics",
     "dd2lm_control.cli.urdf",
     "dd2lm_control.cli.demo",
+    "dd2lm_control.cli.simulate",
+    "dd2lm_control.cli.observer_gains",
     "dd2lm_control.cli.linearize",
     "dd2lm_control.cli.bondgraph",
     "dd2lm_control.cli.derive",
     "dd2lm_control.cli.draw",
+    "dd2lm_control.cli.identify",
+    "dd2lm_control.cli.validate",
+    "dd2lm_control.cli.report",
+    "dd2lm_control.cli.stack",
 )
 
 
