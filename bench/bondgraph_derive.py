@@ -2,8 +2,8 @@
 
 Targets (issue 3): all three DD2lm forms (forward, observer, inverse)
 derived in under 5 s; the 6-link forward model in under 60 s. Also prints
-the per-call cost of the lambdified DD2lm inverse model against
-``pinocchio.rnea`` (the generated code of the codegen part aims at ≤ 2).
+the per-call cost of the backend's generated inverse model against
+``pinocchio.rnea`` (aim ≤ 2).
 Run: ``python -m bench.bondgraph_derive``.
 """
 from __future__ import annotations
@@ -48,29 +48,32 @@ def main() -> None:
 
 
 def _inverse_call(model) -> None:
-    from dd2lm_sim.bondgraph import bind_parameters
-    from dd2lm_sim.bondgraph.forms import inverse_form
-    from dd2lm_sim.params import load_params
-    from dd2lm_sim.rigid_body import PinocchioArm
+    """Per-call cost of the bondgraph backend's inverse (generated module) vs pinocchio.rnea."""
     import pinocchio as pin
 
+    from dd2lm_sim.bondgraph.backend import BondGraphArm
+    from dd2lm_sim.params import load_params
+    from dd2lm_sim.rigid_body import PinocchioArm
+
     params = load_params()
-    inv = inverse_form(model, friction=False).lambdify()
-    p = inv.params(bind_parameters(model, params))
-    arm = PinocchioArm(params)
-    x, a = np.array([0.1, 0.2, 0.3, 0.4]), np.array([1.0, 2.0])
-    q, v = x[:2].copy(), x[2:].copy()
+    backend, arm = BondGraphArm(params), PinocchioArm(params)
+    q, v, a = np.array([0.1, 0.2]), np.array([0.3, 0.4]), np.array([1.0, 2.0])
     n = 20000
-    t0 = time.perf_counter()
-    for _ in range(n):
-        inv._y(x, a, p)
-    t_bg = (time.perf_counter() - t0) / n
-    t0 = time.perf_counter()
-    for _ in range(n):
-        pin.rnea(arm.model, arm.data, q, v, a)
-    t_pin = (time.perf_counter() - t0) / n
-    print(f"inverse per call: lambdified {t_bg * 1e6:.2f} us, pinocchio.rnea {t_pin * 1e6:.2f} us, "
-          f"ratio {t_bg / t_pin:.2f} (generated code aims at <= 2)")
+
+    def per_call(fn, *args):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn(*args)
+        return (time.perf_counter() - t0) / n
+
+    t_pin = per_call(pin.rnea, arm.model, arm.data, q, v, a)
+    t_raw = per_call(backend._rinv.fns.y, [0.1, 0.2, 0.3, 0.4], [1.0, 2.0])
+    t_arm = per_call(backend.inverse, q, v, a)
+    t_fwd = per_call(backend.forward_voltage, q, v, a)
+    print(f"pinocchio.rnea per call {t_pin * 1e6:.2f} us; generated inverse y(x, u) "
+          f"{t_raw * 1e6:.2f} us (ratio {t_raw / t_pin:.2f}, aim <= 2); "
+          f"BondGraphArm.inverse with numpy in/out {t_arm * 1e6:.2f} us (ratio {t_arm / t_pin:.2f}); "
+          f"forward_voltage {t_fwd * 1e6:.2f} us")
 
 
 if __name__ == "__main__":
