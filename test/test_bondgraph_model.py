@@ -222,3 +222,19 @@ def test_expressions_and_input_names_are_checked(change, message):
     change(data)
     with pytest.raises(ModelError, match=message):
         model_from_dict(data)
+
+
+def test_modulated_gyrator_and_constant_moduli():
+    """MGY modulus may use a state (here the angle); a plain GY/TF may not."""
+    data = motor("Se")
+    data["elements"]["th"] = {"type": "C", "compliance": 1}
+    data["bonds"].append(["w", "th", "active"])
+    data["elements"]["gy"] = {"type": "MGY", "modulus": "k2*(1 + cos(th)/10)"}
+    dae = derive(model_from_dict(data))
+    pa, pj, La, Jm, k2, b, th = sp.symbols("pa pj La Jm k2 b th")
+    k = k2 * (1 + sp.cos(th) / 10)
+    assert sp.simplify(dae.dae[1] - (k * pa / La - b * pj / Jm)) == 0
+    data["elements"]["gy"]["type"] = "GY"
+    with pytest.raises(ModelError, match="element 'gy': a GY modulus must be constant but uses "
+                                         "state 'th'; use MGY"):
+        model_from_dict(data)

@@ -249,10 +249,11 @@ def _element(name, kind, spec, params, states, source) -> Element:
     if kind in TWO_PORTS:
         if "modulus" not in spec:
             raise _fail(source, f"{where}: {kind} needs a 'modulus'")
-        allowed = dict(params)
-        if kind.startswith("M"):
-            allowed.update(states)
-        expr = parse_expr(spec["modulus"], allowed, f"{where} modulus", source)
+        expr = parse_expr(spec["modulus"], dict(params, **states), f"{where} modulus", source)
+        used = sorted(s.name for s in expr.free_symbols if s.name in states)
+        if used and not kind.startswith("M"):
+            raise _fail(source, f"{where}: a {kind} modulus must be constant but uses state "
+                                f"'{used[0]}'; use M{kind} for a modulated {kind}")
         return Element(name, kind, expr)
     if kind in JUNCTIONS:
         return Element(name, kind)
