@@ -38,6 +38,22 @@ def test_nlink_file_round_trip(tmp_path):
     assert lin.returncode == 0, lin.stderr
 
 
+def test_linearize_a_pendulum_file_with_a_model_parameter_override(tmp_path):
+    """Hanging rod: ±j·sqrt(m g lc / (J + m lc²)); --set g overrides the file's number."""
+    import json
+    path = tmp_path / "rod.yaml"
+    assert dd2lm("bondgraph", "nlink", "1", "--lengths", "0.5", "--masses", "1", "--gravity",
+                 "9.81", "--out", str(path)).returncode == 0
+    for g in (9.81, 1.62):
+        out = dd2lm("linearize", str(path), "--at", f"q1={-np.pi / 2!r},v1=0", "--set", f"g={g}",
+                    "--json")
+        assert out.returncode == 0, out.stderr
+        ev = np.array(json.loads(out.stdout)["eigenvalues"])
+        w = np.sqrt(g * 0.25 / (0.25 ** 2 + 0.5 ** 2 / 12))
+        np.testing.assert_allclose(sorted(ev[:, 1]), [-w, w], rtol=1e-9)
+        np.testing.assert_allclose(ev[:, 0], 0, atol=1e-9)
+
+
 @pytest.mark.parametrize("args, message", [
     (["3", "--lengths", "0.4,0.3", "--masses", "1,1,1"], "--lengths: need 3 values, got 2"),
     (["2", "--lengths", "0.4,-0.3", "--masses", "1,1"], "--lengths: -0.3 is out of range"),

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import add_param_args, params_from_args
+from .common import add_param_args
 
 def register(sub: argparse._SubParsersAction) -> None:
     doc = ("Linearise a bond-graph model (default: config/models/dd2lm.yaml) at joint angles "
@@ -45,8 +45,15 @@ def run(args: argparse.Namespace) -> int:
     from dd2lm_sim.bondgraph.model import bind_parameters, load_model
     from dd2lm_sim.bondgraph.numeric import JointMap
 
-    params = params_from_args(args)
+    from dd2lm_sim.params import load_params, parse_overrides
+
     model = load_model(args.model)
+    # --set of a parameter the model file fixes as a number overrides it in the model;
+    # everything else is an arm parameter (config/dd2lm.yaml)
+    overrides = parse_overrides(args.overrides)
+    local = {k: v for k, v in overrides.items() if not isinstance(model.parameters.get(k), str)
+             and k in model.parameters}
+    params = load_params(args.params, {k: v for k, v in overrides.items() if k not in local})
     form = model_form("forward", args.model)
     nj = len(model.joints)
     if nj == 0:
@@ -61,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     given = _point(args.inputs, names, "--inputs")
     u0 = np.array([given.get(n, 0.0) for n in names])
     compiled = form.lambdify()
-    p = compiled.params(bind_parameters(model, params))
+    p = compiled.params(bind_parameters(model, params, local))
     x0 = JointMap(compiled.bind(p)).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
     lin = linearise(form, x0, u0, p)
     ev = eigenvalues(lin)
