@@ -238,3 +238,20 @@ def test_modulated_gyrator_and_constant_moduli():
     with pytest.raises(ModelError, match="element 'gy': a GY modulus must be constant but uses "
                                          "state 'th'; use MGY"):
         model_from_dict(data)
+
+
+def test_numeric_form_of_a_model_without_joints(tmp_path):
+    """Generated module of an arbitrary file: the RLC circuit, against its lambdified form."""
+    import yaml
+
+    from dd2lm_sim.bondgraph.forms import forward_form
+    from dd2lm_sim.bondgraph.numeric import load_form
+    path = tmp_path / "rlc.yaml"
+    path.write_text(yaml.safe_dump(rlc(), sort_keys=False))
+    num = load_form("forward", None, path, directory=tmp_path / "cache")
+    ref = forward_form(load_model(path)).lambdify()
+    p = ref.params({"L": 0.5, "c": 0.01, "r": 2.0})
+    x, u = np.array([0.2, -0.01]), np.array([3.0])
+    np.testing.assert_allclose(num.xdot(x, u), ref.xdot(x, u, p), rtol=1e-12)
+    np.testing.assert_allclose(num.y(x, u), [0.2 / 0.5], rtol=1e-12)
+    assert num.angle_index == () and num.output_names == ("i",)

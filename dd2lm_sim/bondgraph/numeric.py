@@ -29,10 +29,12 @@ def _source(form_name: str, path: Path, key: str) -> str:
     form = model_form(form_name, path)
     model = load_model(path)
     exprs = expression_set(form, model.parameters, model.name)
-    jac = Function("joint_velocity_jacobian", ("x",),
-                   form.joint_velocities.jacobian(form.states),
-                   "Jacobian of the joint velocities with respect to the states")
-    return generate_module(dataclasses.replace(exprs, functions=exprs.functions + (jac,)), key)
+    if form.joint_velocities.rows:
+        jac = Function("joint_velocity_jacobian", ("x",),
+                       form.joint_velocities.jacobian(form.states),
+                       "Jacobian of the joint velocities with respect to the states")
+        exprs = dataclasses.replace(exprs, functions=exprs.functions + (jac,))
+    return generate_module(exprs, key)
 
 
 def generated_form_module(form_name: str, model_path=None, directory: Path | None = None):
@@ -60,8 +62,11 @@ class NumericForm:
         self.output_names = tuple(module.LABELS.get("y", ()))
         self._E_needs_u = module.FUNCTIONS["E"] == ("x", "u")
         n = len(self.state_names)
-        probe = self.fns.joint_angles(tuple(float(i) for i in range(1, n + 1)))
-        self.angle_index = tuple(int(round(a)) - 1 for a in probe)
+        if "joint_angles" in module.FUNCTIONS:   # joint angles are states: find which
+            probe = self.fns.joint_angles(tuple(float(i) for i in range(1, n + 1)))
+            self.angle_index = tuple(int(round(a)) - 1 for a in probe)
+        else:
+            self.angle_index = ()
 
     def E(self, x, u=None) -> np.ndarray:
         if self._E_needs_u:
