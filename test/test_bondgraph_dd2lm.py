@@ -257,3 +257,38 @@ def test_dae_form_is_eq_2_32_to_2_45(thesis, rng):
         ours_zd = (sign * zd)[order]
         np.testing.assert_allclose(np.ravel(dae(x, u, ours_zd, p)), xd, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(np.ravel(zf(x, p)), (sign * z)[order], rtol=1e-12, atol=1e-14)
+
+
+def test_inverse_constrained_states_are_eq_6_18_to_6_33(thesis, rng):
+    """z and ż of the inverse model (figure 6.2) against eq 6.18-6.25 and 6.26-6.33."""
+    import sympy as sp
+    form = dd2lm_forms()["inverse"]
+    assert [s.name for s in form.states] == ["th1", "th2", "w1", "w2"]
+    assert [s.name for s in form.nonstates] == ["h1", "h2", "mx1", "my1", "mmx", "mmy", "mx2", "my2"]
+    args = (list(form.states), list(form.inputs), list(form.parameters))
+    zf = sp.lambdify(args, form.z, "numpy")
+    zdf = sp.lambdify(args, form.G * form.rhs, "numpy")
+    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    a = thesis.arm
+    l1, l2, m1, m2, mm = a.l1, a.l2, a.m1, a.m2, a.mm
+    # ours[k] = sign[k] * thesis[order[k]]: x-momenta are negated in the thesis
+    order = [0, 3, 1, 2, 6, 7, 4, 5]
+    sign = np.array([1, 1, -1, 1, -1, 1, -1, 1])
+    for _ in range(10):
+        x1, x2, x3, x4 = x = rng.uniform(-3, 3, 4)
+        u1, u2 = u = rng.uniform(-20, 20, 2)
+        s1, c1, s12, c12 = sin(x1), cos(x1), sin(x1 + x2), cos(x1 + x2)
+        z = [l1 ** 2 * m1 * x3 / 12, s1 * l1 * m1 * x3 / 2, c1 * l1 * m1 * x3 / 2,
+             (x3 + x4) * l2 ** 2 * m2 / 12,
+             ((x3 + x4) * s12 * l2 + 2 * s1 * l1 * x3) * m2 / 2,
+             ((x3 + x4) * c12 * l2 + 2 * c1 * l1 * x3) * m2 / 2,
+             s1 * l1 * mm * x3, c1 * l1 * mm * x3]
+        zd = [l1 ** 2 * m1 * u1 / 12, (s1 * u1 + c1 * x3 ** 2) * l1 * m1 / 2,
+              -(s1 * x3 ** 2 - c1 * u1) * l1 * m1 / 2, (u1 + u2) * l2 ** 2 * m2 / 12,
+              m2 / 2 * ((x3 + x4) ** 2 * c12 * l2 + 2 * s1 * l1 * u1 + (u1 + u2) * s12 * l2
+                        + 2 * c1 * l1 * x3 ** 2),
+              -m2 / 2 * ((x3 + x4) ** 2 * s12 * l2 - 2 * c1 * l1 * u1 + 2 * s1 * l1 * x3 ** 2
+                         - (u1 + u2) * c12 * l2),
+              (s1 * u1 + c1 * x3 ** 2) * l1 * mm, -(s1 * x3 ** 2 - c1 * u1) * l1 * mm]
+        np.testing.assert_allclose(np.ravel(zf(x, u, p)), sign * np.array(z)[order], atol=1e-12)
+        np.testing.assert_allclose(np.ravel(zdf(x, u, p)), sign * np.array(zd)[order], atol=1e-10)
