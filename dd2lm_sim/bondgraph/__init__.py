@@ -10,6 +10,9 @@ _EXPORTS = {
     "Dae": "equations", "derive": "equations",
     "DEFAULT_MODEL_FILE": "model", "BondGraph": "model", "ModelError": "model",
     "bind_parameters": "model", "load_model": "model", "model_from_dict": "model",
+    "Form": "forms", "dd2lm_forms": "forms", "model_form": "forms",
+    "linearise": "linearise", "load_form": "numeric", "JointMap": "numeric",
+    "observer_model": "observer", "BondGraphArm": "backend", "planar_arm": "nlink",
 }
 
 __all__ = sorted(_EXPORTS)
