@@ -71,3 +71,17 @@ def test_bad_model_file_is_a_one_line_error(tmp_path):
     out = dd2lm("bondgraph", "causality", str(bad))
     assert out.returncode == 2
     assert "junction 'j' has 1 bond" in out.stderr
+
+
+def test_causality_report_names_an_algebraic_loop(tmp_path):
+    ladder = tmp_path / "ladder.yaml"
+    ladder.write_text(
+        "parameters: {r1: 1.0, r2: 2.0, r3: 3.0, L: 0.1}\n"
+        "elements: {V: {type: Se}, a: {type: '1'}, R1: {type: R, resistance: r1}, b: {type: '0'},\n"
+        "  R2: {type: R, resistance: r2}, c: {type: '1'}, R3: {type: R, resistance: r3},\n"
+        "  Lp: {type: I, inertia: L}}\n"
+        "bonds: [[V, a], [a, R1], [a, b], [b, R2], [b, c], [c, R3], [c, Lp]]\n")
+    out = dd2lm("bondgraph", "causality", str(ladder))
+    assert out.returncode == 0, out.stderr
+    assert "algebraic loops: R1" in out.stdout
+    assert "algebraic loop solved jointly: " in out.stdout and "bond 1 (a -> R1)" in out.stdout

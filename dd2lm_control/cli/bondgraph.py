@@ -34,10 +34,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_causality(args: argparse.Namespace) -> int:
-    from dd2lm_sim.bondgraph import assign_causality, load_model
+    from dd2lm_sim.bondgraph import assign_causality, derive, load_model
 
     model = load_model(args.model)
-    print(assign_causality(model).report(model))
+    causality = assign_causality(model)
+    print(causality.report(model))
+    for loop in derive(model, causality).loops:
+        parts = []
+        for var in loop:             # bond variables are named _e<i> / _f<i>
+            bond = model.bonds[int(var[2:])]
+            parts.append(f"{'effort' if var[1] == 'e' else 'flow'} on {bond.label()}")
+        print("algebraic loop solved jointly: " + "; ".join(parts))
     return 0
 
 
