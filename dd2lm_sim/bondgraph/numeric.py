@@ -30,11 +30,39 @@ def _source(form_name: str, path: Path, key: str) -> str:
     model = load_model(path)
     exprs = expression_set(form, model.parameters, model.name)
     if form.joint_velocities.rows:
-        jac = Function("joint_velocity_jacobian", ("x",),
-                       form.joint_velocities.jacobian(form.states),
-                       "Jacobian of the joint velocities with respect to the states")
-        exprs = dataclasses.replace(exprs, functions=exprs.functions + (jac,))
+        extra = [Function("joint_velocity_jacobian", ("x",),
+                          form.joint_velocities.jacobian(form.states),
+                          "Jacobian of the joint velocities with respect to the states")]
+        vectors = dict(exprs.vectors)
+        inverse_map = _state_from_joint(form)
+        if inverse_map is not None:
+            (qs, vs), X = inverse_map
+            vectors.update(q=qs, v=vs)
+            extra.append(Function("state_from_joint", ("q", "v"), X,
+                                  "states x for joint angles q [rad] and velocities v [rad/s]"))
+        exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
     return generate_module(exprs, key)
+
+
+def _state_from_joint(form):
+    """x(q, v) solved symbolically, if the joint velocities are linear in the other states."""
+    import sympy as sp
+
+    nj = form.joint_velocities.rows
+    qs = tuple(sp.Symbol(f"q_joint{i}") for i in range(1, nj + 1))
+    vs = tuple(sp.Symbol(f"v_joint{i}") for i in range(1, nj + 1))
+    angles = list(form.joint_angles)
+    others = [s for s in form.states if s not in angles]
+    if len(others) != nj:
+        return None
+    V = form.joint_velocities.xreplace(dict(zip(angles, qs)))
+    J = V.jacobian(others)
+    if J.free_symbols & set(others) or J.det() == 0:
+        return None
+    V0 = V.xreplace({s: 0 for s in others})
+    solved = dict(zip(others, J.LUsolve(sp.Matrix(vs) - V0)))
+    solved.update(zip(angles, qs))
+    return (qs, vs), sp.Matrix([solved[s] for s in form.states])
 
 
 def generated_form_module(form_name: str, model_path=None, directory: Path | None = None):
@@ -61,6 +89,7 @@ class NumericForm:
         self.input_names = tuple(module.VECTORS.get("u", ()))
         self.output_names = tuple(module.LABELS.get("y", ()))
         self._E_needs_u = module.FUNCTIONS["E"] == ("x", "u")
+        self._explicit = "xdot" in module.FUNCTIONS
         n = len(self.state_names)
         if "joint_angles" in module.FUNCTIONS:   # joint angles are states: find which
             probe = self.fns.joint_angles(tuple(float(i) for i in range(1, n + 1)))
@@ -80,8 +109,10 @@ class NumericForm:
         return np.array(self.fns.y(_floats(x), _floats(u)))
 
     def xdot(self, x, u) -> np.ndarray:
-        """ẋ = E(x)⁻¹·rhs(x, u)."""
+        """ẋ = E(x)⁻¹·rhs(x, u) (generated explicitly when E allows, else solved)."""
         x, u = _floats(x), _floats(u)
+        if self._explicit:
+            return np.array(self.fns.xdot(x, u))
         E = self.fns.E(x, u) if self._E_needs_u else self.fns.E(x)
         return np.linalg.solve(E, self.fns.rhs(x, u))
 
@@ -112,6 +143,9 @@ class JointMap:
 
     def state(self, q, v) -> np.ndarray:
         """States x for joint angles q [rad] and velocities v [rad/s]."""
+        direct = getattr(getattr(self.form, "fns", None), "state_from_joint", None)
+        if direct is not None:
+            return np.array(direct(_floats(q), _floats(v)))
         x = np.zeros(len(self.form.state_names))
         x[self.angle_idx] = q
         J = self.form.joint_velocity_jacobian(x)[:, self.other_idx]
