@@ -36,7 +36,7 @@ def arm_case(n, rng, gravity):
 
 
 @pytest.mark.parametrize("gravity", [False, True])
-@pytest.mark.parametrize("n", [2, 3, 4])
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
 def test_nlink_forward_is_aba_and_inverse_is_rnea(n, gravity, rng):
     lengths, masses, tips, g = arm_case(n, rng, gravity)
     model = model_from_dict(planar_arm(lengths, masses, tip_masses=tips, gravity=g), f"{n}-link")
