@@ -155,3 +155,103 @@ def test_stiction_law_as_a_constitutive_relation():
     p, L, r, ks = sp.symbols("Lq L r ks")
     assert sp.simplify(dae.dae[0] - (sp.Symbol("V") - r * p / L - ks * sp.sign(p / L)
                                      - sp.Symbol("Cq") / sp.Symbol("c"))) == 0
+
+
+def test_source_sensor_imposes_one_variable_and_measures_the_other():
+    """SS (figure 5.3): a velocity sensor imposing zero force, and a driven SS."""
+    base = {"parameters": {"m": 2.0, "b": 0.5},
+            "elements": {"F": {"type": "Se"}, "v": {"type": "1"}, "p": {"type": "I", "inertia": "m"},
+                         "B": {"type": "R", "resistance": "b"},
+                         "speed": {"type": "SS", "imposes": "effort", "value": 0}},
+            "bonds": [["F", "v"], ["v", "p"], ["v", "B"], ["v", "speed"]]}
+    dae = derive(model_from_dict(base))
+    p, m, b, F = sp.symbols("p m b F")
+    assert dae.outputs == ("speed",) and sp.simplify(dae.y[0] - p / m) == 0
+    assert sp.simplify(dae.dae[0] - (F - b * p / m)) == 0
+    # an SS left to causality on the same junction imposes effort: an extra input
+    base["elements"]["speed"] = {"type": "SS", "input": "Fx", "output": "vx"}
+    dae = derive(model_from_dict(base))
+    assert [s.name for s in dae.inputs] == ["F", "Fx"] and dae.outputs == ("vx",)
+    assert sp.simplify(dae.dae[0] - (F - b * p / m - sp.Symbol("Fx"))) == 0
+
+
+def test_linearising_a_coulomb_law_keeps_the_smooth_slope():
+    from dd2lm_sim.bondgraph.forms import forward_form
+    from dd2lm_sim.bondgraph.linearise import linearise
+    data = rlc()
+    data["parameters"]["ks"] = 0.1
+    data["elements"]["R"] = {"type": "R", "law": "e = r*f + ks*sign(f)"}
+    form = forward_form(model_from_dict(data))
+    lin = linearise(form, [0.3, 0.0], [0.0], form.lambdify().params(
+        {"L": 0.5, "c": 0.01, "r": 2.0, "ks": 0.1}))
+    np.testing.assert_allclose(lin["A"], [[-2.0 / 0.5, -1 / 0.01], [1 / 0.5, 0]])
+
+
+@pytest.mark.parametrize("circuit, inserted", [
+    # series RLC: I on a 1 junction (case 2), C on a 1 junction (case 4: a 0 junction is inserted)
+    (rlc, {"obs_Cq"}),
+    # parallel RLC from a current source: C on a 0 junction (case 1), I on a 0 junction (case 3)
+    (lambda: {"parameters": {"L": 0.5, "c": 0.01, "r": 2.0},
+              "elements": {"J": {"type": "Sf"}, "n": {"type": "0"},
+                           "Cq": {"type": "C", "compliance": "c"}, "Lq": {"type": "I", "inertia": "L"},
+                           "R": {"type": "R", "resistance": "r"}},
+              "bonds": [["J", "n"], ["n", "Cq"], ["n", "Lq"], ["n", "R"]]}, {"obs_Lq"}),
+])
+def test_observer_inputs_enter_each_state_equation_once(circuit, inserted):
+    """Karnopp (§5.2.1, figures 5.1-5.2): E·ẋ = f(x, u) + l in all four junction cases."""
+    from dd2lm_sim.bondgraph.forms import forward_form, observer_form
+    from dd2lm_sim.bondgraph.transform import add_observer_inputs
+    model = model_from_dict(circuit())
+    obs_model, names = add_observer_inputs(model)
+    assert {n for n in obs_model.elements if n.startswith("obs_")} == inserted
+    fwd, obs = forward_form(model), observer_form(model)
+    assert obs.states == fwd.states and obs.E == fwd.E
+    ls = [sp.Symbol(n) for n in names]
+    assert [str(s) for s in obs.observer_inputs] == names == [f"l_{s}" for s in fwd.states]
+    assert sp.simplify(obs.rhs - fwd.rhs - sp.Matrix(ls)) == sp.zeros(len(ls), 1)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["elements"]["R"].update(resistance="__import__('os').getcwd()"),
+     "element 'R' resistance: .* is not an arithmetic expression"),
+    (lambda d: d["elements"]["V"].update(input="r"), "element 'V': input name 'r' is already a parameter"),
+    (lambda d: d["elements"]["V"].update(input="Lq"), "element 'V': input name 'Lq' is already a state"),
+])
+def test_expressions_and_input_names_are_checked(change, message):
+    data = rlc()
+    change(data)
+    with pytest.raises(ModelError, match=message):
+        model_from_dict(data)
+
+
+def test_modulated_gyrator_and_constant_moduli():
+    """MGY modulus may use a state (here the angle); a plain GY/TF may not."""
+    data = motor("Se")
+    data["elements"]["th"] = {"type": "C", "compliance": 1}
+    data["bonds"].append(["w", "th", "active"])
+    data["elements"]["gy"] = {"type": "MGY", "modulus": "k2*(1 + cos(th)/10)"}
+    dae = derive(model_from_dict(data))
+    pa, pj, La, Jm, k2, b, th = sp.symbols("pa pj La Jm k2 b th")
+    k = k2 * (1 + sp.cos(th) / 10)
+    assert sp.simplify(dae.dae[1] - (k * pa / La - b * pj / Jm)) == 0
+    data["elements"]["gy"]["type"] = "GY"
+    with pytest.raises(ModelError, match="element 'gy': a GY modulus must be constant but uses "
+                                         "state 'th'; use MGY"):
+        model_from_dict(data)
+
+
+def test_numeric_form_of_a_model_without_joints(tmp_path):
+    """Generated module of an arbitrary file: the RLC circuit, against its lambdified form."""
+    import yaml
+
+    from dd2lm_sim.bondgraph.forms import forward_form
+    from dd2lm_sim.bondgraph.numeric import load_form
+    path = tmp_path / "rlc.yaml"
+    path.write_text(yaml.safe_dump(rlc(), sort_keys=False))
+    num = load_form("forward", None, path, directory=tmp_path / "cache")
+    ref = forward_form(load_model(path)).lambdify()
+    p = ref.params({"L": 0.5, "c": 0.01, "r": 2.0})
+    x, u = np.array([0.2, -0.01]), np.array([3.0])
+    np.testing.assert_allclose(num.xdot(x, u), ref.xdot(x, u, p), rtol=1e-12)
+    np.testing.assert_allclose(num.y(x, u), [0.2 / 0.5], rtol=1e-12)
+    assert num.angle_index == () and num.output_names == ("i",)
