@@ -123,7 +123,7 @@ def test_overrides_apply_by_model_parameter_name(dd2lm_cache, params):
 
 
 def test_unknown_form_and_missing_model_are_clear_errors(tmp_path):
-    with pytest.raises(ValueError, match="unknown form 'sideways'; the model gives forward"):
+    with pytest.raises(ValueError, match="unknown form 'sideways'; choose one of forward"):
         generated_module("sideways", directory=tmp_path)
     with pytest.raises(ValueError, match="cannot read bond-graph model file .*nope.yaml"):
         generated_module("inverse", model=tmp_path / "nope.yaml", directory=tmp_path)

@@ -38,15 +38,13 @@ def form_source(form: str, path: Path, cache_key: str = "") -> str:
 def derive_expression_set(form: str, path: Path | None = None, simplify: bool = True, xdot: bool = True):
     """The :class:`ExpressionSet` of ``form`` of a model file (runs sympy); see ``codegen_forms.expression_set``."""
     from .codegen_forms import expression_set
-    from .forms import dd2lm_forms
+    from .forms import model_form
     from .model import load_model
 
     path = Path(path) if path is not None else DEFAULT_MODEL_FILE
-    forms = dd2lm_forms(path)
-    if form not in forms:
-        raise ValueError(f"unknown form {form!r}; the model gives {', '.join(forms)}")
+    derived = model_form(form, path)
     model = load_model(path)
-    return expression_set(forms[form], model.parameters, model.name, simplify=simplify, xdot=xdot)
+    return expression_set(derived, model.parameters, model.name, simplify=simplify, xdot=xdot)
 
 
 def generated_module(form: str = "inverse", model: str | Path | None = None,
