@@ -159,3 +159,38 @@ def test_generated_three_link_inverse_equals_the_core_form(rng):
         x, u = rng.uniform(-3, 3, len(form.states)), rng.uniform(-10, 10, len(form.inputs))
         want = compiled.y(x, u, p)
         np.testing.assert_allclose(bound.y(x, u), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())
+
+
+def _random_expression(draw, st, symbols, depth):
+    """A random expression over ``symbols`` that is finite everywhere (denominators kept positive)."""
+    if depth == 0:
+        return draw(st.sampled_from(symbols + [sp.Integer(2), sp.Rational(-3, 7), sp.pi]))
+    a = _random_expression(draw, st, symbols, depth - 1)
+    b = _random_expression(draw, st, symbols, depth - 1)
+    kind = draw(st.sampled_from(["add", "mul", "pow", "div", "sqrt", "sin", "cos", "exp", "abs"]))
+    return {
+        "add": lambda: a + b, "mul": lambda: a * b,
+        "pow": lambda: a ** draw(st.integers(-3, 4)) if a.is_positive else (1 + a ** 2) ** draw(st.integers(-3, 4)),
+        "div": lambda: a / (1 + b ** 2), "sqrt": lambda: sp.sqrt(1 + a ** 2) - 1 / sp.sqrt(2 + b ** 2),
+        "sin": lambda: sp.sin(a), "cos": lambda: sp.cos(a + b), "exp": lambda: sp.exp(sp.sin(a)) * b,
+        "abs": lambda: sp.Abs(a) - b,
+    }[kind]()
+
+
+def test_printer_matches_high_precision_evaluation_of_random_expressions():
+    from hypothesis import given, settings, strategies as st
+
+    x, y, k = sp.symbols("x y k")
+
+    @settings(max_examples=25, deadline=None, derandomize=True)
+    @given(st.data(), st.floats(-2, 2), st.floats(-2, 2), st.floats(0.1, 3))
+    def check(data, xv, yv, kv):
+        exprs = [_random_expression(data.draw, st, [x, y, k], 3) for _ in range(2)]
+        es = ExpressionSet("random", {"v": (x, y)}, (k,), (Function("f", ("v",), sp.Matrix(exprs)),))
+        got = load(generate_module(es)).bind((kv,)).f((xv, yv))
+        want = [complex(e.subs({x: xv, y: yv, k: kv}).evalf(30)) for e in exprs]
+        for g, w in zip(got, want):
+            assert w.imag == 0
+            assert g == pytest.approx(w.real, rel=1e-11, abs=1e-11)
+
+    check()

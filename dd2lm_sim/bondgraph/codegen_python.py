@@ -299,6 +299,17 @@ class _ScalarPrinter(PythonCodePrinter):
 
     _print_Pi = _print_E = _print_Exp1 = _print_GoldenRatio = _print_EulerGamma = _print_NumberSymbol
 
+    # every variable is real: sympy's re/im/conjugate of real arguments (they appear when
+    # it rewrites e.g. Abs(exp(a)) for symbols without assumptions) reduce to the argument or 0
+    def _print_re(self, expr):
+        return self._print(expr.args[0])
+
+    def _print_im(self, expr):
+        return "0.0"
+
+    def _print_conjugate(self, expr):
+        return self._print(expr.args[0])
+
     def _print_Pow(self, expr, rational=False):
         base, exp = expr.base, expr.exp
         if exp.is_Integer and 2 <= abs(int(exp)) <= 4:
