@@ -194,3 +194,19 @@ def test_printer_matches_high_precision_evaluation_of_random_expressions():
             assert g == pytest.approx(w.real, rel=1e-11, abs=1e-11)
 
     check()
+
+
+_X, _Y, _K = sp.symbols("x y k")
+
+
+@pytest.mark.parametrize("expr", [
+    sp.sign(_X) * _K, sp.Heaviside(_X), sp.Piecewise((_K * _X, _X > 0), (_Y, True)),
+    sp.Piecewise((_X, _K > 1), (_Y, True)), sp.Min(_X, _Y), sp.Max(_X, _Y, _K), sp.atan2(_Y, _X),
+    sp.tanh(_X) * _K, sp.log(1 + _X ** 2), sp.tan(_X), sp.Abs(_X) * _K,
+], ids=str)
+def test_model_file_functions_are_generated(expr):
+    """Every function a model file may use (model.FUNCTIONS), e.g. the stiction law's sign, at and off 0."""
+    exprs = ExpressionSet("f", {"v": (_X, _Y)}, (_K,), (Function("f", ("v",), expr),))
+    bound = load(generate_module(exprs)).bind((2.0,))
+    for point in [(0.5, -0.3), (-0.5, 0.3), (0.0, 1.0)]:
+        assert bound.f(point) == pytest.approx(float(expr.subs({_X: point[0], _Y: point[1], _K: 2.0})), abs=1e-14)
