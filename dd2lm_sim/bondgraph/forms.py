@@ -8,6 +8,7 @@ functions for tests and the backend until generated modules replace them.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -234,10 +235,28 @@ def model_form(name: str, model_path: str | Path | None = None) -> Form:
     return _form_cached(path, model_hash(path), name)
 
 
-def dd2lm_forms(model_path: str | Path | None = None) -> dict[str, Form]:
-    """All forms of a model file (default: the DD2lm), each cached by the file's hash.
+class _Forms(Mapping):
+    """The forms of one model file, each derived on first access."""
+
+    def __init__(self, model_path):
+        self.model_path = model_path
+
+    def __getitem__(self, name: str) -> Form:
+        if name not in FORM_BUILDERS:
+            raise KeyError(name)
+        return model_form(name, self.model_path)
+
+    def __iter__(self):
+        return iter(FORM_BUILDERS)
+
+    def __len__(self) -> int:
+        return len(FORM_BUILDERS)
+
+
+def dd2lm_forms(model_path: str | Path | None = None) -> Mapping[str, Form]:
+    """The forms of a model file (default: the DD2lm), derived on access and cached by hash.
 
     Keys: forward, observer, inverse (with the file's friction), torque and
     rigid_inverse (actuators and friction cut: the rigid body alone).
     """
-    return {name: model_form(name, model_path) for name in FORM_BUILDERS}
+    return _Forms(model_path)
