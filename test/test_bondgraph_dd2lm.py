@@ -292,3 +292,21 @@ def test_inverse_constrained_states_are_eq_6_18_to_6_33(thesis, rng):
               (s1 * u1 + c1 * x3 ** 2) * l1 * mm, -(s1 * x3 ** 2 - c1 * u1) * l1 * mm]
         np.testing.assert_allclose(np.ravel(zf(x, u, p)), sign * np.array(z)[order], atol=1e-12)
         np.testing.assert_allclose(np.ravel(zdf(x, u, p)), sign * np.array(zd)[order], atol=1e-10)
+
+
+def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
+    """mass_bias from the generated inverse equals Pinocchio; the simulated arm agrees."""
+    from dd2lm_sim.plant import Plant
+    bg, pin_arm = BondGraphArm(thesis), PinocchioArm(thesis)
+    for q, v, _, _ in zip(*random_states(rng, 10)):
+        m11, m12, m22, c1, c2 = bg.mass_bias(*q, *v)
+        np.testing.assert_allclose([[m11, m12], [m12, m22]], pin_arm.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose([c1, c2], pin_arm.bias(q, v), atol=1e-12)
+    ends = []
+    for backend in ("pinocchio", "bondgraph"):
+        plant = Plant(thesis, backend=backend)
+        plant.reset(np.array([0.3, -0.5]), np.array([0.5, 1.0]))
+        for k in range(500):
+            plant.step(1e-3, np.array([3.0 * np.sin(5e-3 * k), -1.0]))
+        ends.append(np.r_[plant.q, plant.v])
+    np.testing.assert_allclose(ends[1], ends[0], atol=1e-12)

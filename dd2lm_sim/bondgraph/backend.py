@@ -39,6 +39,19 @@ class BondGraphArm:
         """Rigid-body joint torques for accelerations a [N·m]."""
         return self._rinv.y(_floats(q) + _floats(v), a)
 
+    def mass_bias(self, q1, q2, v1, v2) -> tuple[float, float, float, float, float]:
+        """(M11, M12, M22, c1, c2) of the rigid body, floats in and out (for the plant).
+
+        From the generated inverse model, which is M(q)·a + c(q, v): the
+        columns of M are y(q, 0, e_j) − y(q, 0, 0) and c = y(q, v, 0).
+        """
+        y = self._rinv.fns.y
+        rest = y((q1, q2, 0.0, 0.0), (0.0, 0.0))
+        col1 = y((q1, q2, 0.0, 0.0), (1.0, 0.0))
+        col2 = y((q1, q2, 0.0, 0.0), (0.0, 1.0))
+        c = y((q1, q2, v1, v2), (0.0, 0.0))
+        return (col1[0] - rest[0], col2[0] - rest[0], col2[1] - rest[1], c[0], c[1])
+
     def forward(self, q, v, tau) -> np.ndarray:
         """Rigid-body joint accelerations for torques tau [rad/s²]."""
         return self._trq.joint_acceleration(self._trq_map.state(q, v), tau)
