@@ -310,3 +310,21 @@ def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
             plant.step(1e-3, np.array([3.0 * np.sin(5e-3 * k), -1.0]))
         ends.append(np.r_[plant.q, plant.v])
     np.testing.assert_allclose(ends[1], ends[0], atol=1e-12)
+
+
+def test_exact_linearisation_about_a_moving_point_matches_finite_differences(thesis):
+    form = dd2lm_forms()["forward"]
+    c = form.lambdify()
+    p = c.params(bind_parameters(load_model(), thesis))
+    x0, u0 = np.array([0.02, -0.01, 0.4, 1.2]), np.array([5.0, -2.0])
+    lin = linearise(form, x0, u0, p, exact=True)
+    h = 1e-6
+    fd = np.column_stack([(c.xdot(x0 + h * e, u0, p) - c.xdot(x0 - h * e, u0, p)) / (2 * h)
+                          for e in np.eye(4)])
+    np.testing.assert_allclose(np.linalg.solve(lin["E"], lin["A"]), fd, rtol=1e-6, atol=1e-6)
+    # the thesis's form (eq 5.16) differs off rest: E varies with th2 and the momenta
+    thesis_form = linearise(form, x0, u0, p)
+    assert not np.allclose(np.linalg.solve(thesis_form["E"], thesis_form["A"]), fd, atol=1e-3)
+    # at rest both agree
+    rest = [linearise(form, np.zeros(4), np.zeros(2), p, exact=e)["A"] for e in (False, True)]
+    np.testing.assert_allclose(rest[0], rest[1], atol=1e-15)

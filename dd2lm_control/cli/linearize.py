@@ -18,6 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "one q and v per joint of the model")
     p.add_argument("--inputs", default="", metavar="v1=..,v2=..",
                    help="inputs at the operating point (default 0; motor volts for the DD2lm)")
+    p.add_argument("--exact", action="store_true",
+                   help="include the variation of E(x) along the motion (for points not at rest); "
+                        "default: A = d(rhs)/dx as MTT and the thesis (eq 5.16)")
     p.add_argument("--json", action="store_true", help="print JSON (default: readable text)")
     add_param_args(p)
     p.set_defaults(func=run)
@@ -70,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     compiled = form.lambdify()
     p = compiled.params(bind_parameters(model, params, local))
     x0 = JointMap(compiled.bind(p)).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
-    lin = linearise(form, x0, u0, p)
+    lin = linearise(form, x0, u0, p, exact=args.exact)
     ev = eigenvalues(lin)
     out = {k: lin[k].tolist() for k in "ABCDE"}
     out["eigenvalues"] = [[float(e.real), float(e.imag)] for e in ev]

@@ -2,7 +2,9 @@
 
 As MTT does: A = ∂rhs/∂x, B = ∂rhs/∂u, C = ∂y/∂x, D = ∂y/∂u and E = E(x0),
 so that E·δẋ ≈ A·δx + B·δu near a point of rest. The eigenvalues of the
-linear model are those of E⁻¹A. Discontinuous laws (sign, Heaviside:
+linear model are those of E⁻¹A. Away from rest E(x) varies along the motion;
+``exact=True`` subtracts ∂(E·ẋ0)/∂x (ẋ0 the state derivative at the
+point, held fixed), giving the true first-order model about a moving point. Discontinuous laws (sign, Heaviside:
 Coulomb friction) are linearised by their slope away from the jump (zero).
 """
 from __future__ import annotations
@@ -29,20 +31,32 @@ def _jacobians(form: Form) -> dict:
         "A": form.rhs.jacobian(form.states), "B": form.rhs.jacobian(form.inputs),
         "C": form.y.jacobian(form.states), "D": form.y.jacobian(form.inputs),
         "E": form.E}.items()}
+    fns["rhs"] = sp.lambdify(args, form.rhs, modules="numpy", cse=True)
+    xd = [sp.Dummy(f"xd_{s.name}") for s in form.states]
+    fns["dE"] = sp.lambdify(args + (xd,), (form.E * sp.Matrix(xd)).jacobian(form.states),
+                            modules="numpy", cse=True)
     _CACHE[id(form)] = (form, fns)
     return fns
 
 
-def linearise(form: Form, x0, u0, p) -> dict[str, np.ndarray]:
-    """Numeric A, B, C, D, E at states x0, inputs u0, parameters p (form order)."""
+def linearise(form: Form, x0, u0, p, exact: bool = False) -> dict[str, np.ndarray]:
+    """Numeric A, B, C, D, E at states x0, inputs u0, parameters p (form order).
+
+    ``exact``: include the variation of E along the motion (see the module doc).
+    """
     x0, u0, p = (np.asarray(a, float) for a in (x0, u0, p))
     shapes = {"A": (len(form.states), len(form.states)),
               "B": (len(form.states), len(form.inputs)),
               "C": (len(form.outputs), len(form.states)),
               "D": (len(form.outputs), len(form.inputs)),
               "E": (len(form.states), len(form.states))}
-    return {k: np.asarray(fn(x0, u0, p), float).reshape(shapes[k])
-            for k, fn in _jacobians(form).items()}
+    fns = _jacobians(form)
+    out = {k: np.asarray(fns[k](x0, u0, p), float).reshape(shapes[k]) for k in shapes}
+    if exact:
+        rhs = np.asarray(fns["rhs"](x0, u0, p), float).reshape(-1)
+        xd0 = np.linalg.solve(out["E"], rhs)
+        out["A"] = out["A"] - np.asarray(fns["dE"](x0, u0, p, xd0), float).reshape(shapes["A"])
+    return out
 
 
 def eigenvalues(lin: dict[str, np.ndarray]) -> np.ndarray:
