@@ -212,3 +212,119 @@ def test_observer_form_api(thesis, rng):
         # each observer input adds to its own row of E·ẋ
         l = rng.normal(size=4)
         np.testing.assert_allclose(ob.rhs(x, u, l) - ob.rhs(x, u, np.zeros(4)), l, atol=1e-12)
+
+
+def eq_2_32_2_45(P, x, u, zd):
+    """DAE form as printed: ẋ (2.32-2.35) with the thesis's ż, and z (2.40-2.45)."""
+    a, m, f = P.arm, P.motor, P.friction
+    l1, l2, m1, m2, mm = a.l1, a.l2, a.m1, a.m2, a.mm
+    k1, k2, r1, r2, b1, b2 = m.k2_1, m.k2_2, m.ra_1, m.ra_2, f.b1, f.b2
+    x1, x2, x3, x4 = x
+    xd1 = (-24 * (((b2 + b1) * r1 + k1 ** 2) * r2 + r1 * k2 ** 2) * l2 ** 2 * m2 * x1
+           + 24 * (r2 * b2 + k2 ** 2) * l1 ** 2 * m1 * r1 * x2
+           + 2 * (r2 * k1 * u[0] - r1 * k2 * u[1]) * l1 ** 2 * l2 ** 2 * m1 * m2
+           - (zd[0] + 2 * zd[2] + 2 * zd[4]) * sin(x3) * l1 ** 3 * l2 ** 2 * m1 * m2 * r2 * r1
+           - (zd[1] + 2 * zd[3] + 2 * zd[5]) * cos(x3) * l1 ** 3 * l2 ** 2 * m1 * m2 * r2 * r1
+           ) / (2 * l1 ** 2 * l2 ** 2 * m1 * m2 * r2 * r1)
+    xd2 = -(24 * (l1 ** 2 * m1 * x2 - l2 ** 2 * m2 * x1) * (r2 * b2 + k2 ** 2)
+            + sin(x3 + x4) * l1 ** 2 * l2 ** 3 * m1 * m2 * r2 * zd[2]
+            + cos(x3 + x4) * l1 ** 2 * l2 ** 3 * m1 * m2 * r2 * zd[3]
+            - 2 * l1 ** 2 * l2 ** 2 * m1 * m2 * k2 * u[1]) / (2 * l1 ** 2 * l2 ** 2 * m1 * m2 * r2)
+    xd3 = 12 * x1 / (l1 ** 2 * m1)
+    xd4 = 12 * (l1 ** 2 * m1 * x2 - l2 ** 2 * m2 * x1) / (l1 ** 2 * l2 ** 2 * m1 * m2)
+    z = [6 * sin(x3) * x1 / l1, 6 * cos(x3) * x1 / l1,
+         6 * (sin(x3 + x4) * l1 * m1 * x2 + 2 * sin(x3) * l2 * m2 * x1) / (l1 * l2 * m1),
+         6 * (cos(x3 + x4) * l1 * m1 * x2 + 2 * cos(x3) * l2 * m2 * x1) / (l1 * l2 * m1),
+         12 * sin(x3) * mm * x1 / (l1 * m1), 12 * cos(x3) * mm * x1 / (l1 * m1)]
+    return np.array([xd1, xd2, xd3, xd4]), np.array(z)
+
+
+def test_dae_form_is_eq_2_32_to_2_45(thesis, rng):
+    import sympy as sp
+    form = dd2lm_forms()["forward"]
+    args = (list(form.states), list(form.inputs), [sp.Symbol(f"dz_{z.name}") for z in form.nonstates],
+            list(form.parameters))
+    dae = sp.lambdify(args, form.dae, "numpy")
+    zf = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
+    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    # thesis z = (m1 x1', m1 y1', m2 x2', m2 y2', mm xt1', mm yt1') with x velocities negated;
+    # ours (mx1, my1, mmx, mmy, mx2, my2) are the momenta along +x, +y
+    order, sign = [0, 1, 4, 5, 2, 3], np.array([-1, 1, -1, 1, -1, 1])
+    for _ in range(20):
+        x = rng.uniform(-3, 3, 4) * [0.01, 0.01, 1, 1]
+        u, zd = rng.uniform(-10, 10, 2), rng.uniform(-1, 1, 6)
+        xd, z = eq_2_32_2_45(thesis, x, u, zd)
+        ours_zd = (sign * zd)[order]
+        np.testing.assert_allclose(np.ravel(dae(x, u, ours_zd, p)), xd, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(np.ravel(zf(x, p)), (sign * z)[order], rtol=1e-12, atol=1e-14)
+
+
+def test_inverse_constrained_states_are_eq_6_18_to_6_33(thesis, rng):
+    """z and ż of the inverse model (figure 6.2) against eq 6.18-6.25 and 6.26-6.33."""
+    import sympy as sp
+    form = dd2lm_forms()["inverse"]
+    assert [s.name for s in form.states] == ["th1", "th2", "w1", "w2"]
+    assert [s.name for s in form.nonstates] == ["h1", "h2", "mx1", "my1", "mmx", "mmy", "mx2", "my2"]
+    args = (list(form.states), list(form.inputs), list(form.parameters))
+    zf = sp.lambdify(args, form.z, "numpy")
+    zdf = sp.lambdify(args, form.G * form.rhs, "numpy")
+    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    a = thesis.arm
+    l1, l2, m1, m2, mm = a.l1, a.l2, a.m1, a.m2, a.mm
+    # ours[k] = sign[k] * thesis[order[k]]: x-momenta are negated in the thesis
+    order = [0, 3, 1, 2, 6, 7, 4, 5]
+    sign = np.array([1, 1, -1, 1, -1, 1, -1, 1])
+    for _ in range(10):
+        x1, x2, x3, x4 = x = rng.uniform(-3, 3, 4)
+        u1, u2 = u = rng.uniform(-20, 20, 2)
+        s1, c1, s12, c12 = sin(x1), cos(x1), sin(x1 + x2), cos(x1 + x2)
+        z = [l1 ** 2 * m1 * x3 / 12, s1 * l1 * m1 * x3 / 2, c1 * l1 * m1 * x3 / 2,
+             (x3 + x4) * l2 ** 2 * m2 / 12,
+             ((x3 + x4) * s12 * l2 + 2 * s1 * l1 * x3) * m2 / 2,
+             ((x3 + x4) * c12 * l2 + 2 * c1 * l1 * x3) * m2 / 2,
+             s1 * l1 * mm * x3, c1 * l1 * mm * x3]
+        zd = [l1 ** 2 * m1 * u1 / 12, (s1 * u1 + c1 * x3 ** 2) * l1 * m1 / 2,
+              -(s1 * x3 ** 2 - c1 * u1) * l1 * m1 / 2, (u1 + u2) * l2 ** 2 * m2 / 12,
+              m2 / 2 * ((x3 + x4) ** 2 * c12 * l2 + 2 * s1 * l1 * u1 + (u1 + u2) * s12 * l2
+                        + 2 * c1 * l1 * x3 ** 2),
+              -m2 / 2 * ((x3 + x4) ** 2 * s12 * l2 - 2 * c1 * l1 * u1 + 2 * s1 * l1 * x3 ** 2
+                         - (u1 + u2) * c12 * l2),
+              (s1 * u1 + c1 * x3 ** 2) * l1 * mm, -(s1 * x3 ** 2 - c1 * u1) * l1 * mm]
+        np.testing.assert_allclose(np.ravel(zf(x, u, p)), sign * np.array(z)[order], atol=1e-12)
+        np.testing.assert_allclose(np.ravel(zdf(x, u, p)), sign * np.array(zd)[order], atol=1e-10)
+
+
+def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
+    """mass_bias from the generated inverse equals Pinocchio; the simulated arm agrees."""
+    from dd2lm_sim.plant import Plant
+    bg, pin_arm = BondGraphArm(thesis), PinocchioArm(thesis)
+    for q, v, _, _ in zip(*random_states(rng, 10)):
+        m11, m12, m22, c1, c2 = bg.mass_bias(*q, *v)
+        np.testing.assert_allclose([[m11, m12], [m12, m22]], pin_arm.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose([c1, c2], pin_arm.bias(q, v), atol=1e-12)
+    ends = []
+    for backend in ("pinocchio", "bondgraph"):
+        plant = Plant(thesis, backend=backend)
+        plant.reset(np.array([0.3, -0.5]), np.array([0.5, 1.0]))
+        for k in range(500):
+            plant.step(1e-3, np.array([3.0 * np.sin(5e-3 * k), -1.0]))
+        ends.append(np.r_[plant.q, plant.v])
+    np.testing.assert_allclose(ends[1], ends[0], atol=1e-12)
+
+
+def test_exact_linearisation_about_a_moving_point_matches_finite_differences(thesis):
+    form = dd2lm_forms()["forward"]
+    c = form.lambdify()
+    p = c.params(bind_parameters(load_model(), thesis))
+    x0, u0 = np.array([0.02, -0.01, 0.4, 1.2]), np.array([5.0, -2.0])
+    lin = linearise(form, x0, u0, p, exact=True)
+    h = 1e-6
+    fd = np.column_stack([(c.xdot(x0 + h * e, u0, p) - c.xdot(x0 - h * e, u0, p)) / (2 * h)
+                          for e in np.eye(4)])
+    np.testing.assert_allclose(np.linalg.solve(lin["E"], lin["A"]), fd, rtol=1e-6, atol=1e-6)
+    # the thesis's form (eq 5.16) differs off rest: E varies with th2 and the momenta
+    thesis_form = linearise(form, x0, u0, p)
+    assert not np.allclose(np.linalg.solve(thesis_form["E"], thesis_form["A"]), fd, atol=1e-3)
+    # at rest both agree
+    rest = [linearise(form, np.zeros(4), np.zeros(2), p, exact=e)["A"] for e in (False, True)]
+    np.testing.assert_allclose(rest[0], rest[1], atol=1e-15)

@@ -23,7 +23,10 @@ _GREEK_PREFIXES = (("dth", r"\dot{\theta}"), ("th", r"\theta"), ("wa", r"\omega_
 
 
 def latex_name(name: str, overrides=None) -> str:
-    """LaTeX of a symbol name: ``th1`` → ``\\theta_{1}``, ``wa2`` → ``\\omega_{a2}``, ``ra_1`` → ``\\mathit{ra}_{1}``."""
+    """LaTeX of a symbol name.
+
+    ``th1`` → ``\\theta_{1}``, ``wa2`` → ``\\omega_{a2}``, ``ra_1`` → ``\\mathit{ra}_{1}``.
+    """
     if overrides and name in overrides:
         return overrides[name]
     for prefix, tex in _GREEK_PREFIXES:
@@ -61,8 +64,10 @@ def generate_latex(exprs: ExpressionSet, standalone: bool = True, values: Mappin
     if exprs.doc:
         body.append(_escape(exprs.doc))
     body += ["", "\\subsection*{Vectors}", "\\begin{equation}"]
-    body.append(";\\quad ".join(f"{v} = {_column([names[s] for s in syms])}"
-                                for v, syms in exprs.vectors.items()))
+    columns = [f"{v} = {_column([names[s] for s in syms])}" for v, syms in exprs.vectors.items()]
+    columns += [f"{fn.latex or _tt(fn.name)} = {_column([latex_name(n, exprs.latex_names) for n in fn.labels])}"
+                for fn in exprs.functions if fn.labels]
+    body.append(";\\quad ".join(columns))
     body.append("\\end{equation}")
     if values:
         body += ["", "\\subsection*{Parameters}", "\\begin{tabular}{ll}"]
