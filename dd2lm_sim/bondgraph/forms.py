@@ -146,7 +146,9 @@ def state_space_form(model: BondGraph, name: str, observer_inputs=()) -> Form:
         raise ModelError(f"{model.source}: outputs depend on ż; use the inverse form")
     nj = len(model.joints)
     row = {n: i for i, n in enumerate(dae.outputs)}
-    pick = lambda names: sp.Matrix([dae.y[row[n]] for n in names]) if names else sp.zeros(0, 1)
+
+    def pick(names):
+        return sp.Matrix([dae.y[row[n]] for n in names]) if names else sp.zeros(0, 1)
     qn, vn = [f"_q{i}" for i in range(1, nj + 1)], [f"_v{i}" for i in range(1, nj + 1)]
     q, v = pick(qn), pick(vn)
     outputs = tuple(n for n in dae.outputs if n not in set(qn + vn))
