@@ -9,6 +9,7 @@ Run: ``python -m bench.bondgraph_derive``.
 from __future__ import annotations
 
 import time
+import timeit
 
 import numpy as np
 
@@ -58,13 +59,9 @@ def _inverse_call(model) -> None:
     params = load_params()
     backend, arm = BondGraphArm(params), PinocchioArm(params)
     q, v, a = np.array([0.1, 0.2]), np.array([0.3, 0.4]), np.array([1.0, 2.0])
-    n = 20000
-
-    def per_call(fn, *args):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fn(*args)
-        return (time.perf_counter() - t0) / n
+    def per_call(fn, *args, number=20000, repeat=5):
+        """Best time per call over ``repeat`` runs (the machine is shared)."""
+        return min(timeit.repeat(lambda: fn(*args), number=number, repeat=repeat)) / number
 
     t_pin = per_call(pin.rnea, arm.model, arm.data, q, v, a)
     t_raw = per_call(backend._rinv.fns.y, [0.1, 0.2, 0.3, 0.4], [1.0, 2.0])
