@@ -106,9 +106,38 @@ def _have_sim():
 
 
 @pytest.mark.skipif(not _have_sim(), reason="the simulated arm (branch sim) has not landed")
-def test_scenarios_run_on_the_simulated_hardware(params):
-    report, [r] = run_scenario("test1-smooth-observed", params,
-                               ScenarioOptions(arm="daq", form="appendix-b", duration=4.0))
+def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(params):
+    """Tests 1-2 as run on the arm: DAQ with quantised pots and tachometers, 34 Hz, Euler observer."""
+    opts = ScenarioOptions(arm="daq", form="appendix-b", rate=34.0)
+    (_, [obs]), (_, [meas]) = (run_scenario("test1-smooth-observed", params, opts),
+                               run_scenario("test2-smooth-measured", params, opts))
+    m_obs, m_meas = metrics(obs), metrics(meas)
+    assert obs.spec.arm.kind == "daq" and obs.spec.rate == 34.0
+    assert max(m_obs["max_position_error_rad"]) < 0.5
+    assert max(m_obs["saturated_fraction"]) == 0.0
+    assert m_meas["saturated_fraction"][1] > 0.03
+    assert m_meas["rms_voltage_V"][1] > 3 * m_obs["rms_voltage_V"][1]
+
+
+def test_tachometer_filter_quiets_the_measured_loop(params):
+    """The 10 Hz Butterworth (§3.3) takes the chatter out of PD on measured velocities."""
+    report, [r] = run_scenario("test2-filtered", params, ScenarioOptions(form="appendix-b", duration=4.0))
     m = report["runs"][0]["metrics"]
-    assert max(m["max_position_error_rad"]) < 1.05
-    assert max(m["saturated_fraction"]) < 0.05
+    raw = r.spec.arm.noise.v[1]
+    assert m["rms_measured_velocity_noise_rad_s"][1] < raw / 3   # what the controller saw
+    assert max(m["saturated_fraction"]) < 0.01
+    assert _reversals_per_second(r, 1) < 2
+
+
+def test_differentiated_velocity_is_the_backward_difference_of_measured_position(params):
+    from dd2lm_control.controllers import make_controller
+    from dd2lm_control.experiments import RunSpec, run
+    from dd2lm_control.experiments.arms import ArmSpec, MeasurementNoise
+    from dd2lm_control.trajectories import make_profile
+
+    spec = RunSpec("diff", make_profile("smooth"), make_controller("pd_velocity_ff", params),
+                   arm=ArmSpec(noise=MeasurementNoise()), rate=100.0, duration=3.0,
+                   differentiate=(False, True))
+    r = run(spec, params)
+    np.testing.assert_allclose(r.v_meas[1:, 1], np.diff(r.q_meas[:, 1]) * 100.0, rtol=1e-12, atol=1e-9)
+    assert np.abs(r.v_meas[:, 0] - r.v[:, 0]).std() < 0.1     # joint 1 still reads its tachometer

@@ -4,7 +4,13 @@ Each sample k at t = k·dt: read the measurements y_k, take the observer's
 estimate x̂_k, compute the voltages from the feedback state, apply them for
 dt, then advance the observer with (y_k, applied volts). The feedback state
 is the ``true`` arm state, the ``measured`` one, or ``observed`` (measured
-positions, observed velocities, as in §5.4.1).
+positions, observed velocities, as in §5.4.1). With ``velocity_filter_hz``
+the measured velocities pass a second-order Butterworth low-pass first (the
+tachometer filter of §3.3, the anti-aliasing filters of appendix C) on
+their way to the controller and the observer; a joint flagged in
+``differentiate`` measures its velocity as the backward difference of its
+measured position instead of by tachometer (the thesis's second link in
+test 2 and in §6.4.3).
 """
 from __future__ import annotations
 
@@ -31,16 +37,20 @@ class RunSpec:
     v0: tuple[float, float] = (0.0, 0.0)
     observer_q0: tuple[float, float] | None = None
     observer_v0: tuple[float, float] | None = None
-    rate: float = 1000.0
+    rate: float | None = 1000.0  # [Hz]; None: 1 kHz
     duration: float | None = None
     seed: int = 0
-    overrides: dict | None = None  # arm-parameter overrides for this run (the controller keeps its own)
+    velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
+    differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt (§5.4.2 test 2)
+    overrides: dict | None = None  # arm-parameter overrides for this run (controller and observer keep theirs)
 
     def __post_init__(self):
         if self.feedback not in FEEDBACK:
             raise ValueError(f"feedback '{self.feedback}' is not one of {', '.join(FEEDBACK)}")
         if self.feedback == "observed" and self.observer is None:
             raise ValueError(f"run '{self.label}': observed feedback needs an observer")
+        if self.rate is None:
+            self.rate = 1000.0
         if not (np.isfinite(self.rate) and self.rate > 0):
             raise ValueError(f"rate = {self.rate} must be a sample rate > 0 Hz")
 
@@ -65,16 +75,14 @@ class RunResult:
     observer_gain: object = None
 
 
-def run(spec: RunSpec, params, backend: str = "pinocchio") -> RunResult:
+def run(spec: RunSpec, params) -> RunResult:
     """Simulate ``spec`` and return its time series."""
     from ..observer import Observer
 
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
     n = int(round(duration / dt)) + 1
-    if spec.overrides:
-        params = params.replace(**spec.overrides)
-    arm = build_arm(spec.arm, params, backend, spec.seed)
+    arm = build_arm(spec.arm, params.replace(**spec.overrides) if spec.overrides else params, spec.seed)
     observer = Observer(params, **spec.observer) if spec.observer is not None else None
     controller = spec.controller
     controller.reset()
@@ -84,14 +92,28 @@ def run(spec: RunSpec, params, backend: str = "pinocchio") -> RunResult:
                        spec.v0 if spec.observer_v0 is None else spec.observer_v0)
     rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua")}
     t_axis = np.arange(n) * dt
+    est = observer.estimate() if observer is not None else None
+    lowpass = None
+    if spec.velocity_filter_hz:
+        from ..filters import ButterworthLowPass
+        lowpass = ButterworthLowPass(spec.velocity_filter_hz, spec.rate)
+        lowpass.reset(np.asarray(spec.v0, float))
+    diff_joints = [j for j in (0, 1) if spec.differentiate[j]]
+    q_prev = np.asarray(spec.q0, float)
     try:
         for k in range(n):
-            t = t_axis[k]
-            true = arm.true_state()
-            meas = arm.measure()
+            t = float(t_axis[k])
+            true, meas = arm.read()
+            if diff_joints:
+                v = meas.v.copy()
+                for j in diff_joints:
+                    v[j] = (meas.q[j] - q_prev[j]) / dt
+                q_prev = meas.q
+                meas = JointState(meas.q, v)
+            if lowpass is not None:
+                meas = JointState(meas.q, lowpass.step(meas.v))
             ref = spec.profile.sample(t)
             if observer is not None:
-                est = observer.estimate()
                 rec["qo"][k], rec["vo"][k] = est.q, est.v
             if spec.feedback == "true":
                 fb = true
@@ -102,7 +124,7 @@ def run(spec: RunSpec, params, backend: str = "pinocchio") -> RunResult:
             u = controller.update(t, fb, ref)
             applied = arm.step(dt, u)
             if observer is not None:
-                observer.update(dt, meas, applied)
+                est = observer.update(dt, meas, applied)
             rec["q"][k], rec["v"][k] = true.q, true.v
             rec["qm"][k], rec["vm"][k] = meas.q, meas.v
             rec["qr"][k], rec["vr"][k], rec["ar"][k] = ref.q, ref.v, ref.a

@@ -12,6 +12,7 @@ from typing import Callable
 
 from .. import gains as G
 from ..controllers import make_controller
+from ..filters import TACHOMETER_CUTOFF_HZ
 from ..trajectories import make_profile
 from .arms import QUIET, ArmSpec, MeasurementNoise
 from .loop import RunSpec
@@ -23,11 +24,14 @@ class ScenarioOptions:
     arm: str | None = None          # 'model' or 'daq'; None: the scenario's own choice
     form: object = "bondgraph"      # observer form: 'bondgraph', 'appendix-b' or a form object
     backend: str = "pinocchio"      # inverse-model backend of the controllers
-    rate: float = 1000.0            # sample rate [Hz]
+    rate: float | None = None       # sample rate [Hz]; None: the scenario's (1 kHz unless it says)
     seed: int = 0
     duration: float | None = None   # [s]; None: the profile's duration
+    differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt
 
 
+DEFAULT_RATE_HZ = 1000.0  # the ROS stack's loop rate
+ARM_OBSERVER_POLES = (-10.0, -10.0, -10.0, -10.0)  # §5.4.2: the poles used on the arm
 NOISY = MeasurementNoise()  # defaults: the arm's measurement noise from t = 0
 
 
@@ -37,9 +41,10 @@ def _arm(opts: ScenarioOptions, kind: str = "model", friction: str = "viscous",
 
 
 def _run(opts: ScenarioOptions, **kw) -> RunSpec:
-    kw.setdefault("rate", opts.rate)
+    kw.setdefault("rate", DEFAULT_RATE_HZ if opts.rate is None else opts.rate)
     kw.setdefault("seed", opts.seed)
     kw.setdefault("duration", opts.duration)
+    kw.setdefault("differentiate", opts.differentiate)
     return RunSpec(**kw)
 
 
@@ -58,17 +63,26 @@ def observer_convergence(params, opts: ScenarioOptions) -> list[RunSpec]:
     return runs
 
 
-def _chapter5_test(profile: str, feedback: str):
+def observer_poles_34hz(params, opts: ScenarioOptions) -> list[RunSpec]:
+    """Figure 5.11: the Euler observer at the arm's 34 Hz, poles −10/−20/−40, stiction in the arm."""
+    return [_run(opts, label=f"poles {p:g}", profile=make_profile("smooth"), feedback="true",
+                 controller=make_controller("independent_joint", params, opts.backend),
+                 arm=_arm(opts, friction="stiction", noise=NOISY),
+                 observer={"poles": (p,) * 4, "integrator": "euler", "form": opts.form},
+                 rate=34.0 if opts.rate is None else opts.rate)
+            for p in (-10.0, -20.0, -40.0)]
+
+
+def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
     def build(params, opts: ScenarioOptions) -> list[RunSpec]:
-        return [_run(opts, label=f"{feedback} velocities", profile=make_profile(profile),
-                     feedback=feedback,
+        label = f"{feedback} velocities" + (f" filtered at {filter_hz:g} Hz" if filter_hz else "")
+        return [_run(opts, label=label, profile=make_profile(profile),
+                     feedback=feedback, velocity_filter_hz=filter_hz,
                      controller=make_controller("independent_joint", params, opts.backend, **G.TABLE_5_1),
                      arm=_arm(opts, friction="stiction", noise=NOISY),
-                     observer={"poles": G_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
+                     observer={"poles": ARM_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
     return build
 
-
-G_OBSERVER_POLES = (-10.0, -10.0, -10.0, -10.0)  # §5.4.2: the poles used on the arm
 
 
 def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
@@ -96,6 +110,8 @@ def _comparison(profile: str):
 SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec]]]] = {
     "observer-convergence": ("observer from [0,0,1,-1], poles -5/-10/-40, noise from 2.5 s (figs 5.5-5.7)",
                              observer_convergence),
+    "observer-poles-34hz": ("Euler observer at 34 Hz, poles -10/-20/-40, unmodelled stiction (fig 5.11)",
+                            observer_poles_34hz),
     "test1-smooth-observed": ("PD at table 5.1 gains, smooth set points, observed velocities (ch5 test 1)",
                               _chapter5_test("smooth", "observed")),
     "test2-smooth-measured": ("PD at table 5.1 gains, smooth set points, measured velocities (ch5 test 2)",
@@ -104,6 +120,8 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
                               _chapter5_test("square", "observed")),
     "test4-square-measured": ("PD at table 5.1 gains, square set points, measured velocities (ch5 test 4)",
                               _chapter5_test("square", "measured")),
+    "test2-filtered": ("test 2 with the velocities through the 10 Hz tachometer filter (§3.3, app. C)",
+                       _chapter5_test("smooth", "measured", TACHOMETER_CUTOFF_HZ)),
     "ct-no-feedback": ("computed torque with zero gains from a (1, -1) rad error (fig 6.5)",
                        _computed_torque_sim(0.0, 0.0, QUIET, "true")),
     "ct-feedback": ("computed torque, kp=25 kv=10, from a (1, -1) rad error (figs 6.6-6.7)",
