@@ -1,6 +1,6 @@
 """Real-time factor of the simulated arm alone: 10 s at 1 kHz with RK4.
 
-    python -m bench.plant_rt [--seconds 10] [--repeats 3]
+    python -m bench.plant_rt [--seconds 10] [--repeats 3] [--backend NAME ...] [--integrator rk4|euler ...]
 
 The plant runs the full model (stiction with stick/slip location on both
 joints, amplifier voltage and current limits, back-emf) under a saturating
@@ -15,6 +15,7 @@ import math
 import time
 
 TARGET = 100.0
+BACKEND_CHOICES = ("closed_form", "bondgraph", "pinocchio")
 
 
 def drive(n: int, dt: float) -> list[tuple[float, float]]:
@@ -44,17 +45,20 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated time [s]")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--backend", action="append", choices=BACKEND_CHOICES,
+                    help="rigid-body backend(s) to time (repeatable; default: all)")
+    ap.add_argument("--integrator", action="append", choices=("rk4", "euler"),
+                    help="integrator(s) to time (repeatable; default: rk4 and euler)")
     args = ap.parse_args(argv)
     from dd2lm_sim.params import load_params
     params = load_params()
     print(f"plant alone, {args.seconds:g} s at 1 kHz, target {TARGET:g}x real time "
           "(CPU time; wall time in brackets, lower when the cores are shared)")
-    for backend, integrator, repeats in [("closed_form", "rk4", args.repeats),
-                                         ("closed_form", "euler", args.repeats),
-                                         ("pinocchio", "rk4", 1)]:
-        cpu, wall = real_time_factor(params, backend, integrator, args.seconds, repeats)
-        print(f"  {backend:12s} {integrator:5s}: {cpu:7.1f}x real time [{wall:6.1f}x], "
-              f"ratio to target {cpu / TARGET:5.2f}, {1e3 / cpu:6.2f} us/step")
+    for backend in args.backend or BACKEND_CHOICES:
+        for integrator in args.integrator or ("rk4", "euler"):
+            cpu, wall = real_time_factor(params, backend, integrator, args.seconds, args.repeats)
+            print(f"  {backend:12s} {integrator:5s}: {cpu:7.1f}x real time [{wall:6.1f}x], "
+                  f"ratio to target {cpu / TARGET:5.2f}, {1e3 / cpu:6.2f} us/step")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,9 @@ Prints the real-time factor (simulated seconds per second of this process's
 CPU time, so a loaded machine does not distort it; wall time is shown too) for
 each observer form and integrator, its ratio to the 20× target, and the
 per-sample cost of each stage.
-Run: ``python -m bench.scenario_rt``.
+Run: ``python -m bench.scenario_rt [--backend NAME] [--form NAME ...]
+[--integrator euler|rk4 ...]``: ``--backend`` is the rigid-body model of both
+the plant and the controller's inverse model.
 """
 from __future__ import annotations
 
@@ -21,7 +23,11 @@ DURATION_S = 5.0
 RATE_HZ = 1000.0
 
 
-def _spec(params, form: str, integrator: str):
+BACKEND_CHOICES = ("closed_form", "bondgraph", "pinocchio")
+FORM_CHOICES = ("appendix-b", "bondgraph")
+
+
+def _spec(params, form, integrator: str, backend: str):
     from dd2lm_control import gains as G
     from dd2lm_control.controllers import make_controller
     from dd2lm_control.experiments import RunSpec
@@ -29,8 +35,8 @@ def _spec(params, form: str, integrator: str):
     from dd2lm_control.trajectories import make_profile
 
     return RunSpec("bench", make_profile("demanding"),
-                   make_controller("computed_torque", params, "closed_form", **G.TABLE_6_1_COMPUTED_TORQUE),
-                   feedback="observed", arm=ArmSpec(noise=MeasurementNoise()),
+                   make_controller("computed_torque", params, backend, **G.TABLE_6_1_COMPUTED_TORQUE),
+                   feedback="observed", arm=ArmSpec(backend=backend, noise=MeasurementNoise()),
                    observer={"poles": (-10.0,) * 4, "integrator": integrator, "form": form},
                    rate=RATE_HZ, duration=DURATION_S)
 
@@ -43,7 +49,17 @@ def _per_call_us(fn, n: int = 3000) -> float:
     return (time.process_time() - t0) / n * 1e6
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--backend", default="closed_form", choices=BACKEND_CHOICES,
+                    help="rigid-body model of the plant and of computed torque")
+    ap.add_argument("--form", action="append", choices=FORM_CHOICES,
+                    help="observer form(s) to time (repeatable; default: all)")
+    ap.add_argument("--integrator", action="append", choices=("euler", "rk4"),
+                    help="observer integrator(s) (repeatable; default: euler and rk4)")
+    args = ap.parse_args(argv)
     from dd2lm_control.experiments import run
     from dd2lm_control.experiments.arms import ModelArm
     from dd2lm_control.signals import JointState
@@ -52,23 +68,17 @@ def main() -> None:
     from dd2lm_control.observer import observer_form
 
     params = load_params()
-    forms = {name: observer_form(params, name) for name in ("appendix-b", "bondgraph")}  # setup, untimed
-    for form, integrator in (("appendix-b", "euler"), ("appendix-b", "rk4"), ("bondgraph", "euler")):
-        spec = _spec(params, forms[form], integrator)
-        run(_spec(params, forms[form], integrator), params)   # warm-up (first-call caches)
-        t0, c0 = time.perf_counter(), time.process_time()
-        result = run(spec, params)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        rtf = DURATION_S / cpu
-        rms = np.sqrt(np.mean((result.q_ref - result.q) ** 2, axis=0))
-        print(f"observer {form:10s} {integrator:5s}: {DURATION_S:g} s at {RATE_HZ:g} Hz in {cpu:.2f} s CPU "
-              f"({wall:.2f} s wall), real-time factor {rtf:.1f}x on CPU time "
-              f"(target {TARGET_RTF:g}x, ratio {rtf / TARGET_RTF:.2f}); rms error {rms[0]:.4f}/{rms[1]:.4f} rad")
+    names = args.form or FORM_CHOICES
+    forms = {name: observer_form(params, name) for name in names}  # setup, untimed
+    print(f"plant and computed torque: backend {args.backend}")
+    for form in names:
+        for integrator in args.integrator or ("euler", "rk4"):
+            _time_run(run, params, form, forms[form], integrator, args.backend)
 
-    spec = _spec(params, forms["appendix-b"], "euler")
+    spec = _spec(params, forms[names[0]], "euler", args.backend)
     from dd2lm_control.observer import Observer
 
-    arm = ModelArm(params)
+    arm = ModelArm(params, backend=args.backend)
     arm.reset((0.0, 0.0), (0.0, 0.0))
     obs = Observer(params, **spec.observer)
     obs.reset((0.0, 0.0), (0.0, 0.0))
@@ -78,7 +88,7 @@ def main() -> None:
     stages = {
         "plant RK4 step": lambda i: arm.step(1e-3, u),
         "measurement": lambda i: arm.measure(),
-        "observer update (Euler)": lambda i: obs.update(1e-3, state, u),
+        f"observer update ({names[0]}, Euler)": lambda i: obs.update(1e-3, state, u),
         "computed torque update": lambda i: spec.controller.update(i * 1e-3, state, ref),
         "profile sample": lambda i: spec.profile.sample(i * 1e-3),
     }
@@ -89,6 +99,19 @@ def main() -> None:
         print(f"  {name:26s} {us:7.1f} µs")
     print(f"  {'sum of stages':26s} {total:7.1f} µs per sample "
           f"(the 20x target allows {1e6 / RATE_HZ / TARGET_RTF:.0f} µs)")
+
+
+def _time_run(run, params, name, form, integrator, backend) -> None:
+    spec = _spec(params, form, integrator, backend)
+    run(_spec(params, form, integrator, backend), params)   # warm-up (first-call caches)
+    t0, c0 = time.perf_counter(), time.process_time()
+    result = run(spec, params)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    rtf = DURATION_S / cpu
+    rms = np.sqrt(np.mean((result.q_ref - result.q) ** 2, axis=0))
+    print(f"observer {name:10s} {integrator:5s}: {DURATION_S:g} s at {RATE_HZ:g} Hz in {cpu:.2f} s CPU "
+          f"({wall:.2f} s wall), real-time factor {rtf:.1f}x on CPU time "
+          f"(target {TARGET_RTF:g}x, ratio {rtf / TARGET_RTF:.2f}); rms error {rms[0]:.4f}/{rms[1]:.4f} rad")
 
 
 if __name__ == "__main__":

@@ -2,10 +2,9 @@
 
 The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
 ``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
-:data:`BACKENDS` maps backend names to factories; ``pinocchio`` is always
-available; ``bondgraph`` derives the model from config/models/dd2lm.yaml;
-``closed_form`` is the hand derivation in plain scalar Python
-(:mod:`dd2lm_sim.closed_form`). A backend whose ``friction`` attribute names
+:data:`BACKENDS` maps backend names to factories: ``bondgraph`` (the
+default everywhere) is the generated code of config/models/dd2lm.yaml;
+``pinocchio`` (RNEA/ABA) is the independent cross-check. A backend whose ``friction`` attribute names
 the law in use and that offers ``inverse_torque_viscous``/``forward_voltage``
 (the bond graph holds the motors and R:b) is used whole for that friction law.
 """
@@ -30,14 +29,8 @@ def _bondgraph(params: Params):
     return BondGraphArm(params)
 
 
-def _closed_form(params: Params):
-    from .closed_form import ClosedFormArm
-    return ClosedFormArm(params)
-
-
-BACKENDS: dict[str, Callable[[Params], object]] = {"pinocchio": _pinocchio,
-                                                   "bondgraph": _bondgraph,
-                                                   "closed_form": _closed_form}
+BACKENDS: dict[str, Callable[[Params], object]] = {"bondgraph": _bondgraph,
+                                                   "pinocchio": _pinocchio}
 
 
 def rigid_backend(name: str, params: Params):
@@ -48,6 +41,64 @@ def rigid_backend(name: str, params: Params):
         raise ValueError(f"unknown dynamics backend '{name}'; choose one of "
                          f"{', '.join(sorted(BACKENDS))}") from None
     return factory(params)
+
+
+def scalar_mass_bias(backend):
+    """A ``mass_bias(q1, q2, v1, v2) -> (M11, M12, M22, c1, c2)`` for any backend [kg·m², N·m].
+
+    Uses the backend's own scalar ``mass_bias`` if it has one, else
+    ``mass_matrix``/``bias``, else three ``inverse`` calls (M·e_j with q̇ = 0,
+    and c with q̈ = 0; valid because the arm moves in a horizontal plane).
+    """
+    own = getattr(backend, "mass_bias", None)
+    if callable(own):
+        return own
+    from .rigid_body import PinocchioArm
+    if isinstance(backend, PinocchioArm):
+        return _pinocchio_mass_bias(backend)
+    if hasattr(backend, "mass_matrix") and hasattr(backend, "bias"):
+        def via_matrices(q1, q2, v1, v2):
+            q = np.array([q1, q2])
+            m = backend.mass_matrix(q)
+            c = backend.bias(q, np.array([v1, v2]))
+            return (float(m[0, 0]), float(m[0, 1]), float(m[1, 1]), float(c[0]), float(c[1]))
+        return via_matrices
+    zero, e1, e2 = np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0])
+
+    def via_inverse(q1, q2, v1, v2):
+        q = np.array([q1, q2])
+        col1 = backend.inverse(q, zero, e1)
+        col2 = backend.inverse(q, zero, e2)
+        c = backend.inverse(q, np.array([v1, v2]), zero)
+        return (float(col1[0]), float(col2[0]), float(col2[1]), float(c[0]), float(c[1]))
+    return via_inverse
+
+
+def state_mass_bias(backend):
+    """``mass_bias(s)`` of the state tuple s = (q1, q2, v1, v2), for the plant's hot path.
+
+    The backend's ``state_mass_bias`` (the bond graph's generated function,
+    one call of plain floats) if it has one, else :func:`scalar_mass_bias` unpacked.
+    """
+    own = getattr(backend, "state_mass_bias", None)
+    if callable(own):
+        return own
+    scalar = scalar_mass_bias(backend)
+    return lambda s: scalar(*s)
+
+
+def _pinocchio_mass_bias(arm):
+    """CRBA (upper triangle) and the nonlinear effects straight from Pinocchio."""
+    import pinocchio as pin
+    model, data = arm.model, arm.data
+    q, v = np.zeros(2), np.zeros(2)
+
+    def via_pinocchio(q1, q2, v1, v2):
+        q[0], q[1], v[0], v[1] = q1, q2, v1, v2
+        m = pin.crba(model, data, q)
+        c = pin.nonLinearEffects(model, data, q, v)
+        return (float(m[0, 0]), float(m[0, 1]), float(m[1, 1]), float(c[0]), float(c[1]))
+    return via_pinocchio
 
 
 class ArmModel:

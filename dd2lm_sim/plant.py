@@ -19,8 +19,7 @@ import math
 import numpy as np
 
 from .amplifier import CurrentReserve
-from .arm_model import rigid_backend
-from .closed_form import ClosedFormArm, scalar_mass_bias
+from .arm_model import rigid_backend, state_mass_bias
 from .friction import joint_frictions
 from .integrators import check_integrator, fixed_step, ivp_segment
 from .params import Params
@@ -34,8 +33,8 @@ class Plant:
     """State (q, q̇) of the two links driven by the amplifiers' demanded voltages.
 
     ``friction``: one model name or a pair per joint; ``backend``: any name
-    in :data:`dd2lm_sim.arm_model.BACKENDS` (``closed_form`` is the fast
-    scalar path, ``pinocchio`` and ``bondgraph`` the cross-checks);
+    in :data:`dd2lm_sim.arm_model.BACKENDS` (``bondgraph``, the generated
+    model, is the default and the fast path; ``pinocchio`` the cross-check);
     ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
     ``substeps``: fixed steps per ``step`` call (raised automatically to
     keep h ≤ la/(4·ra) when inductance is modelled; solve_ivp picks its
@@ -44,7 +43,7 @@ class Plant:
     ``solve_ivp``.
     """
 
-    def __init__(self, params: Params, friction="viscous", backend: str = "closed_form",
+    def __init__(self, params: Params, friction="viscous", backend: str = "bondgraph",
                  integrator: str = "rk4", substeps: int = 1, track_energy: bool = False,
                  ivp_options: dict | None = None):
         if not isinstance(substeps, int) or substeps < 1:
@@ -56,11 +55,9 @@ class Plant:
         self.integrator = check_integrator(integrator)
         self.substeps = substeps
         self.layout = Layout(params.motor.inductance, track_energy)
-        self._mass_bias = scalar_mass_bias(self.rigid)
-        inline = ((self.rigid.alpha, self.rigid.beta, self.rigid.h)
-                  if isinstance(self.rigid, ClosedFormArm) else None)
+        self._mass_bias = state_mass_bias(self.rigid)
         self._rhs, self._electrical, self._holding = make_equations(
-            params, self.frictions, self._mass_bias, self.layout, inline)
+            params, self.frictions, self._mass_bias, self.layout)
         self._last_dt, self._n = None, 1
         self._step = (fixed_step(integrator, self.layout.size)
                       if integrator != "solve_ivp" else None)
@@ -137,7 +134,7 @@ class Plant:
 
     def kinetic_energy(self) -> float:
         """Kinetic energy of the links [J]."""
-        m11, m12, m22, _, _ = self._mass_bias(self._x[0], self._x[1], 0.0, 0.0)
+        m11, m12, m22, _, _ = self._mass_bias((self._x[0], self._x[1], 0.0, 0.0))
         v1, v2 = self._x[2], self._x[3]
         return 0.5 * (m11 * v1 * v1 + 2.0 * m12 * v1 * v2 + m22 * v2 * v2)
 

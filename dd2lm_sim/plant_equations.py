@@ -17,8 +17,6 @@ own row of the dynamics.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import cos, sin
-
 from .amplifier import amplifier_output
 
 
@@ -45,14 +43,15 @@ class Layout:
         return self.reserve + 2 + (3 if self.track_energy else 0)
 
 
-def make_equations(params, frictions, mass_bias, layout: Layout, inline=None):
+def make_equations(params, frictions, mass_bias, layout: Layout):
     """Build ``rhs(x, m)``, ``electrical(x, m)`` and ``holding(x, m)`` closures.
 
+    ``mass_bias((q1, q2, v1, v2)) -> (M11, M12, M22, c1, c2)`` [kg·m², N·m]
+    is the rigid body (one call per evaluation: the generated bond-graph
+    function, see :func:`dd2lm_sim.arm_model.state_mass_bias`).
     ``electrical`` returns (ua1, ua2, i1, i2): applied armature voltages [V]
     and currents [A]. ``holding`` returns the friction torques [N·m] that
     keep the stuck joints at rest (0.0 for a joint that is not stuck).
-    ``inline`` = (α, β, h) of :mod:`dd2lm_sim.closed_form` lets ``rhs``
-    evaluate the closed-form dynamics without calling ``mass_bias``.
     """
     k21, k22 = params.motor.k2
     ra1, ra2 = params.motor.ra
@@ -81,7 +80,7 @@ def make_equations(params, frictions, mass_bias, layout: Layout, inline=None):
             return 0.0, 0.0
         v1, v2 = x[2], x[3]
         _, _, i1, i2 = electrical(x, m)
-        m11, m12, m22, c1, c2 = mass_bias(x[0], x[1], v1, v2)
+        m11, m12, m22, c1, c2 = mass_bias((x[0], x[1], v1, v2))
         t1 = k21 * i1 - c1
         t2 = k22 * i2 - c2
         if s1 and s2:
@@ -92,10 +91,8 @@ def make_equations(params, frictions, mass_bias, layout: Layout, inline=None):
         a1 = (t1 - b1 * v1 - m[4]) / m11
         return 0.0, t2 - m12 * a1
 
-    # rhs repeats electrical() and the closed-form mass_bias inline: it runs four
-    # times per RK4 step, and each Python call costs as much as the arithmetic.
-    closed = inline is not None
-    alpha, beta, h = inline if closed else (0.0, 0.0, 0.0)
+    # rhs repeats electrical() inline: it runs four times per RK4 step, and each
+    # Python call costs as much as the arithmetic.
 
     def rhs(x, m):
         u1, u2, s1, s2, cf1, cf2, il1, il2, rd1, rd2 = m
@@ -127,16 +124,7 @@ def make_equations(params, frictions, mass_bias, layout: Layout, inline=None):
         else:
             i1 = (ua1 - e1) / ra1
             i2 = (ua2 - e2) / ra2
-        if closed:
-            c = h * cos(x[1])
-            sn = h * sin(x[1])
-            m22 = beta
-            m12 = beta + c
-            m11 = alpha + beta + c + c
-            c1 = -sn * (2.0 * v1 * v2 + v2 * v2)
-            c2 = sn * v1 * v1
-        else:
-            m11, m12, m22, c1, c2 = mass_bias(x[0], x[1], v1, v2)
+        m11, m12, m22, c1, c2 = mass_bias((x[0], x[1], v1, v2))
         fr1 = b1 * v1 + cf1
         fr2 = b2 * v2 + cf2
         t1 = k21 * i1 - fr1 - c1

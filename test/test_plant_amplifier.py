@@ -103,17 +103,17 @@ def test_bad_input_names_the_field(params):
 
 @pytest.mark.parametrize("inductance", [False, True])
 def test_hot_path_matches_the_reference_pieces(params, rng, inductance):
-    """rhs inlines amplifier_output and the closed-form dynamics: check it against them."""
-    from dd2lm_sim.closed_form import ClosedFormArm
+    """rhs inlines amplifier_output and calls the generated M, c: check it against
+    amplifier_output, the hand-derived dynamics (test oracle) and a linear solve."""
+    from arm_closed_form import coriolis, mass_matrix
+    from dd2lm_sim.arm_model import rigid_backend, state_mass_bias
     from dd2lm_sim.friction import joint_frictions
     from dd2lm_sim.plant_equations import Layout, make_equations
     p = params.replace(inductance=inductance)
-    arm = ClosedFormArm(p)
     layout = Layout(inductance, True)
     fr = joint_frictions(("stiction", "viscous"), p)
-    fast = make_equations(p, fr, arm.mass_bias, layout, (arm.alpha, arm.beta, arm.h))
-    slow = make_equations(p, fr, arm.mass_bias, layout, None)
-    ra = p.motor.ra
+    rhs, electrical, _ = make_equations(p, fr, state_mass_bias(rigid_backend("bondgraph", p)), layout)
+    ra, k2, b2 = p.motor.ra, p.motor.k2, p.friction.b2
     for _ in range(200):
         x = [0.0] * layout.size
         x[0:4] = rng.uniform(-1, 1, 4) * [3, 3, 60, 60]
@@ -123,9 +123,12 @@ def test_hot_path_matches_the_reference_pieces(params, rng, inductance):
         m = (*rng.uniform(-40, 40, 2), False, False, 0.04, 0.0,
              *(float(v) for v in rng.choice([2.0, 10.0], 2)),
              *(bool(v) for v in rng.choice([False, True], 2)))
-        out = fast[0](x, m)
-        np.testing.assert_allclose(out, slow[0](x, m), rtol=1e-13, atol=1e-13)
-        ua1, ua2, i1, i2 = fast[1](x, m)  # the reference: amplifier_output
+        out = rhs(x, m)
+        ua1, ua2, i1, i2 = electrical(x, m)  # the reference: amplifier_output
+        q, v = np.array(x[0:2]), np.array(x[2:4])
+        torque = np.array([k2[0] * i1 - fr[0].slope * v[0] - 0.04, k2[1] * i2 - b2 * v[1]])
+        accel = np.linalg.solve(mass_matrix(p, q), torque - coriolis(p, q, v))
+        np.testing.assert_allclose(out[0:4], [*v, *accel], rtol=1e-11, atol=1e-11)
         np.testing.assert_allclose(out[layout.reserve:layout.reserve + 2],
                                    [2.0 - abs(i1), 2.0 - abs(i2)], rtol=1e-13, atol=1e-13)
         e = layout.energy

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dd2lm_sim.closed_form import ClosedFormArm
+from arm_closed_form import mass_matrix
 from dd2lm_sim.plant import Plant
 from dd2lm_sim.rigid_body import PinocchioArm
 
@@ -42,7 +42,7 @@ def test_stiction_holds_below_and_releases_above(params, integrator):
 def test_sliding_link_stops_at_the_closed_form_time_and_stays(params):
     """I·ω̇ = −(B + k2²/ra)·ω − f1 with 0 V demand; stops at t* = I/c·ln(1 + c·ω0/f1)."""
     p = params.replace(**LOCK)
-    inertia = ClosedFormArm(p).mass_matrix([0.0, 0.4])[0, 0]
+    inertia = mass_matrix(p, [0.0, 0.4])[0, 0]
     c = p.friction.B_1 + p.motor.k2_1 ** 2 / p.motor.ra_1
     w0, f1 = 1.5, p.friction.f1_1
     t_stop = inertia / c * np.log(1 + c * w0 / f1)
@@ -73,7 +73,7 @@ def test_exponential_decay_against_closed_form(params, model, joint):
     p = params.replace(**lock)
     friction = [model, model]
     friction[1 - joint] = "stiction"
-    m = ClosedFormArm(p).mass_matrix([0.0, 0.7])
+    m = mass_matrix(p, [0.0, 0.7])
     inertia = m[joint, joint] if joint == 1 else m[0, 0]
     b = p.friction.b[joint] if model == "viscous" else 0.0
     c = b + p.motor.k2[joint] ** 2 / p.motor.ra[joint]

@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from arm_closed_form import ClosedFormArm
+from dd2lm_sim.arm_model import BACKENDS
 from dd2lm_sim.plant import Plant
 
 
@@ -15,7 +17,7 @@ def drive(t):
     return (30.0 * np.sin(2 * np.pi * 2 * t), 12.0 * np.sin(2 * np.pi * 2 * t + 1.0))
 
 
-def run(params, integrator, friction, n, dt=1e-3, substeps=1, backend="closed_form"):
+def run(params, integrator, friction, n, dt=1e-3, substeps=1, backend="bondgraph"):
     plant = Plant(params, friction=friction, integrator=integrator, substeps=substeps,
                   backend=backend)
     plant.reset(q=(0.1, -0.3), v=(0.5, -1.0))
@@ -59,12 +61,14 @@ def test_convergence_order(params, integrator, order):
 
 
 @pytest.mark.parametrize("backend", ["pinocchio", "bondgraph"])
-def test_other_backends_agree(params, backend):
-    """The plant on Pinocchio and on the bond-graph model (three inverse() calls per
-    evaluation) follows the closed-form run through stick/slip and saturation."""
-    fast, _ = run(params, "rk4", ("stiction", "viscous"), 300)
-    slow, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend=backend)
-    np.testing.assert_allclose(fast, slow, atol=1e-11)
+def test_backends_follow_the_hand_derivation(params, backend, monkeypatch):
+    """The plant on the bond-graph model (the default, generated M and c) and on
+    Pinocchio follows a run on the hand derivation (test oracle) through stick/slip
+    and saturation."""
+    monkeypatch.setitem(BACKENDS, "hand", ClosedFormArm)
+    ref, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend="hand")
+    got, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend=backend)
+    np.testing.assert_allclose(got, ref, atol=1e-11)
 
 
 def test_euler_runs_the_same_model(params):

@@ -31,6 +31,9 @@ class BondGraphArm:
         self._inv = load_form("inverse", params, model_path)
         self._rinv = load_form("rigid_inverse", params, model_path)
         self._fwd_map, self._trq_map = JointMap(self._fwd), JointMap(self._trq)
+        #: mass_bias((q1, q2, v1, v2)) -> (M11, M12, M22, c1, c2): the generated
+        #: ∂y/∂a and y(a = 0) of the rigid inverse model, the plant's hot path
+        self.state_mass_bias = self._rinv.fns.mass_bias
         v = self._fwd.values
         self.k2 = np.array([v["k2_1"], v["k2_2"]])
         self.ra = np.array([v["ra_1"], v["ra_2"]])
@@ -40,17 +43,17 @@ class BondGraphArm:
         return self._rinv.y(_floats(q) + _floats(v), a)
 
     def mass_bias(self, q1, q2, v1, v2) -> tuple[float, float, float, float, float]:
-        """(M11, M12, M22, c1, c2) of the rigid body, floats in and out (for the plant).
+        """(M11, M12, M22, c1, c2) of the rigid body [kg·m², N·m], floats in and out."""
+        return self.state_mass_bias((q1, q2, v1, v2))
 
-        From the generated inverse model, which is M(q)·a + c(q, v): the
-        columns of M are y(q, 0, e_j) − y(q, 0, 0) and c = y(q, v, 0).
-        """
-        y = self._rinv.fns.y
-        rest = y((q1, q2, 0.0, 0.0), (0.0, 0.0))
-        col1 = y((q1, q2, 0.0, 0.0), (1.0, 0.0))
-        col2 = y((q1, q2, 0.0, 0.0), (0.0, 1.0))
-        c = y((q1, q2, v1, v2), (0.0, 0.0))
-        return (col1[0] - rest[0], col2[0] - rest[0], col2[1] - rest[1], c[0], c[1])
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia matrix M(q) [kg·m²]."""
+        m11, m12, m22, _, _ = self.state_mass_bias((float(q[0]), float(q[1]), 0.0, 0.0))
+        return np.array([[m11, m12], [m12, m22]])
+
+    def bias(self, q, v) -> np.ndarray:
+        """Coriolis and centrifugal torques c(q, q̇) [N·m]."""
+        return np.array(self.state_mass_bias(tuple(_floats(q) + _floats(v)))[3:])
 
     def forward(self, q, v, tau) -> np.ndarray:
         """Rigid-body joint accelerations for torques tau [rad/s²]."""

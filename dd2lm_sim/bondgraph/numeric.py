@@ -16,7 +16,7 @@ import numpy as np
 from . import cache
 from .generated import model_bytes, parameter_values
 
-VARIANT = "numeric: + joint_velocity_jacobian"
+VARIANT = "numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias"
 
 
 def _source(form_name: str, path: Path, key: str) -> str:
@@ -40,8 +40,32 @@ def _source(form_name: str, path: Path, key: str) -> str:
             vectors.update(q=qs, v=vs)
             extra.append(Function("state_from_joint", ("q", "v"), X,
                                   "states x for joint angles q [rad] and velocities v [rad/s]"))
+        if form_name == "rigid_inverse":
+            extra.append(_mass_bias(form))
         exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
     return generate_module(exprs, key)
+
+
+def _mass_bias(form):
+    """``mass_bias(x)``: M(q)'s upper triangle row by row, then c(q, v), of y = M(q)·a + c(q, v).
+
+    The rigid inverse model is linear in the accelerations a (its inputs), so
+    M = ∂y/∂a and c = y(a = 0) exactly; for two joints the result is
+    (M11, M12, M22, c1, c2) [kg·m², N·m], what the plant's hot path needs in one call.
+    """
+    import sympy as sp
+
+    from .exprset import Function
+    from .trig_reduce import reduce_trig
+
+    M = form.y.jacobian(form.inputs).applyfunc(reduce_trig)
+    if M.free_symbols & set(form.inputs):
+        raise ValueError(f"{form.name}: outputs are not linear in the accelerations")
+    c = form.y.xreplace({a: 0 for a in form.inputs}).applyfunc(reduce_trig)
+    n = M.rows
+    upper = [M[i, j] for i in range(n) for j in range(i, n)]
+    return Function("mass_bias", ("x",), sp.Matrix(upper + list(c)),
+                    "upper triangle of M(q) by rows, then c(q, v) [kg*m^2, N*m]")
 
 
 def _state_from_joint(form):
