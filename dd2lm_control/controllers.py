@@ -16,7 +16,9 @@ runs in the offline simulation loop and inside the ROS node.
   R̂⁻¹(θ, θ̇, θ̈*) (eq 6.3), V = ra/k2·τ + k2·θ̇ (eq 6.36); kp [1/s²], kv [1/s].
 
 The inverse model is :class:`dd2lm_sim.arm_model.ArmModel` with a switchable
-rigid-body backend (``pinocchio`` or ``bondgraph``).
+rigid-body backend: ``bondgraph`` (the default: the generated eq 6.34-6.36 of
+the bond-graph file, motors and viscous friction included) or ``pinocchio``
+(RNEA, the cross-check).
 """
 from __future__ import annotations
 
@@ -48,7 +50,7 @@ class Controller:
     name = "controller"
     defaults: Mapping[str, tuple[float, float]] = {}
 
-    def __init__(self, params, backend: str = "pinocchio", kp=None, kv=None,
+    def __init__(self, params, backend: str = "bondgraph", kp=None, kv=None,
                  v_max: float | None = None):
         self.params = params
         self.backend = backend
@@ -104,7 +106,7 @@ class PDVelocityFeedForward(Controller):
 class _ModelBased(Controller):
     """A controller that runs the inverse model (eq 6.34-6.36)."""
 
-    def __init__(self, params, backend: str = "pinocchio", kp=None, kv=None,
+    def __init__(self, params, backend: str = "bondgraph", kp=None, kv=None,
                  v_max: float | None = None, friction: str = "viscous"):
         from dd2lm_sim.arm_model import ArmModel
 
@@ -157,8 +159,10 @@ def _inverse_voltage(model):
     is computed per joint without the generic array path, which costs more
     than the rigid-body model itself at 1 kHz.
     """
-    if model.friction != "viscous" or getattr(model.rigid, "friction", None) == model.friction:
+    if model.friction != "viscous":
         return model.inverse_voltage
+    if getattr(model.rigid, "friction", None) == model.friction:
+        return model.rigid.inverse_voltage   # the whole model (bond graph: motors and R:b)
     inverse = model.rigid.inverse
     (b1, b2), (k1, k2) = model.params.friction.b, model.params.motor.k2
     g1, g2 = model.params.motor.ra_1 / k1, model.params.motor.ra_2 / k2
@@ -178,7 +182,7 @@ CONTROLLERS: dict[str, tuple[str, Callable[..., Controller]]] = {
 }
 
 
-def make_controller(name: str, params, backend: str = "pinocchio", **gains) -> Controller:
+def make_controller(name: str, params, backend: str = "bondgraph", **gains) -> Controller:
     """Build the controller called ``name`` (see :data:`CONTROLLERS`).
 
     ``gains`` are ``kp``, ``kv`` (one number or a joint pair), ``v_max`` [V]

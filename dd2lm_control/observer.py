@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import mul
 from typing import Sequence
 
 import numpy as np
@@ -152,6 +153,9 @@ class Observer:
         solve = getattr(self.form, "xdot", None)
         self._xdot = solve if solve is not None else (
             lambda x, u, l: np.linalg.solve(self.form.E(x), self.form.rhs(x, u, l)))
+        plain = getattr(self.form, "plain_functions", None)
+        self._plain = plain() if plain is not None else None
+        self._T_rows = tuple(tuple(float(t) for t in row) for row in np.real(self._T))
 
     def reset(self, q, v) -> None:
         """Start the estimate at joint angles q [rad] and velocities v [rad/s]."""
@@ -165,6 +169,9 @@ class Observer:
     def update(self, dt: float, measured: JointState, applied_volts) -> JointState:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt = {dt} must be a sample time > 0 s")
+        if self._plain is not None:
+            self._update_plain(dt, measured, applied_volts)
+            return self.estimate()
         q, v = measured.q, measured.v
         y = self._y
         for k, read in enumerate(self._read):
@@ -180,6 +187,32 @@ class Observer:
             k4 = f(x + dt * k3, u, y)
             self.x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return self.estimate()
+
+    def _update_plain(self, dt: float, measured: JointState, applied_volts) -> None:
+        """:meth:`update` in plain floats, for forms with ``plain_functions`` (same equations)."""
+        xdot, outputs = self._plain
+        q, v = measured.q.tolist(), measured.v.tolist()
+        y = [read(q, v) for read in self._read]
+        u = np.asarray(applied_volts, float).tolist()
+        index, T = self._index, self._T_rows
+
+        def f(x):
+            yh = outputs(x, u)
+            e = [yk - yh[i] for yk, i in zip(y, index)]
+            return xdot(x, u, [sum(map(mul, row, e)) for row in T])
+
+        x = self.x.tolist()
+        if self.integrator == "euler":
+            x = [a + dt * b for a, b in zip(x, f(x))]
+        else:
+            h = 0.5 * dt
+            k1 = f(x)
+            k2 = f([a + h * b for a, b in zip(x, k1)])
+            k3 = f([a + h * b for a, b in zip(x, k2)])
+            k4 = f([a + dt * b for a, b in zip(x, k3)])
+            d6 = dt / 6.0
+            x = [a + d6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        self.x = np.array(x)
 
     def estimate(self) -> JointState:
         q, v = self.form.joint_from_state(self.x)

@@ -218,7 +218,7 @@ class FeasibilityReport:
         return bool(np.all(self.peak_voltage <= self.v_max))
 
 
-def check_feasible(profile: JointProfile, params, backend: str = "pinocchio",
+def check_feasible(profile: JointProfile, params, backend: str = "bondgraph",
                    friction: str = "viscous", dt: float = 1e-3, warn: bool = True) -> FeasibilityReport:
     """Voltages the inverse model (eq 6.34-6.36) needs to follow ``profile``.
 

@@ -33,7 +33,7 @@ class SimOptions:
     seed: int = 0
     noise: bool = True
     friction: str = "stiction"
-    backend: str = "closed_form"
+    backend: str = "bondgraph"
     integrator: str = "rk4"
     substeps: int = 1
 

@@ -104,7 +104,7 @@ def _pinocchio_mass_bias(arm):
 class ArmModel:
     """Inverse and forward dynamics of the arm with motors (eq 6.34–6.36)."""
 
-    def __init__(self, params: Params, backend: str = "pinocchio", friction: str = "viscous"):
+    def __init__(self, params: Params, backend: str = "bondgraph", friction: str = "viscous"):
         self.params = params
         self.friction = check_model(friction)
         self.rigid = rigid_backend(backend, params)

@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
     print("dd2lm demo: the ROS 2 stack is not built yet; running the open-loop "
           "inverse/forward model job instead.")
     params = params_from_args(args)
-    model = ArmModel(params, "pinocchio", "viscous")
+    model = ArmModel(params, "bondgraph", "viscous")
     w = 2 * np.pi / args.duration
     amp = np.array([1.0, -1.0])
 

@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     for mode, doc in docs.items():
         p = modes.add_parser(mode, help=doc, description=doc)
         p.add_argument("csv", metavar="IN.csv", help="input CSV with a header ('-' for stdin)")
-        p.add_argument("--backend", default="pinocchio", choices=sorted(BACKENDS),
+        p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS),
                        help="rigid-body model (default: pinocchio)")
         p.add_argument("--friction", default="viscous", choices=FRICTION_MODELS,
                        help="joint friction law (default: viscous, as eq 6.34-6.35)")

@@ -44,7 +44,7 @@ def register(sub) -> None:
     p.add_argument("--friction", default="stiction", type=_friction,
                    help="none|viscous|stiction, or one per joint 'stiction,viscous' "
                         "(default: stiction)")
-    p.add_argument("--backend", default="closed_form", choices=sorted(BACKENDS))
+    p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS))
     p.add_argument("--integrator", default="rk4", choices=INTEGRATORS)
     p.add_argument("--substeps", type=int, default=1, help="fixed steps per row (default 1)")
     p.add_argument("--q0", type=lambda s: _pair(s, "--q0"), default=(0.0, 0.0),

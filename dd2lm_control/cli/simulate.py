@@ -28,8 +28,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
                    help="observer model: the generated bond-graph form or appendix B by hand "
                         "(default: bondgraph)")
-    p.add_argument("--backend", default="pinocchio",
-                   help="inverse-model backend of the controllers: pinocchio or bondgraph")
+    p.add_argument("--backend", default="bondgraph",
+                   help="inverse-model backend of the controllers: bondgraph (generated) or pinocchio")
     p.add_argument("--rate", type=float, default=None,
                    help="sample rate [Hz] (default: the scenario's, 1000 unless it says)")
     p.add_argument("--duration", type=float, default=None, help="seconds to run (default: the profile's)")

@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="simulation mode (default: open-loop)")
     p.add_argument("--friction", nargs="+", choices=FRICTIONS, default=["stiction"], metavar="MODEL",
                    help="friction model(s) to simulate: none, viscous, stiction (default: stiction)")
-    p.add_argument("--backend", default="pinocchio", choices=sorted(BACKENDS), help="rigid-body model")
+    p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS), help="rigid-body model")
     p.add_argument("--max-step", type=float, default=1e-3, metavar="S",
                    help="largest integration step (default: 0.001 s)")
     p.add_argument("--controller", default=None, help="closed loop: controller name (default: the bag's)")

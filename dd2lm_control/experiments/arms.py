@@ -50,7 +50,7 @@ QUIET = MeasurementNoise(q=(0.0, 0.0), v=(0.0, 0.0))
 class ModelArm:
     """The simulated plant measured ideally, plus optional white noise; see module doc."""
 
-    def __init__(self, params, backend: str = "closed_form", friction: str = "viscous",
+    def __init__(self, params, backend: str = "bondgraph", friction: str = "viscous",
                  noise: MeasurementNoise = QUIET, seed: int = 0, substeps: int = 1):
         from dd2lm_sim.plant import Plant
 
@@ -90,7 +90,7 @@ class ModelArm:
 class DaqArm:
     """The simulated hardware behind its DAQ (contract in docs/architecture.md)."""
 
-    def __init__(self, params, backend: str = "closed_form", friction: str = "stiction",
+    def __init__(self, params, backend: str = "bondgraph", friction: str = "stiction",
                  noise: bool = True, seed: int = 0, substeps: int = 1):
         try:
             from dd2lm_hw.calibration import Calibration
@@ -130,7 +130,7 @@ class ArmSpec:
     """Which arm a run uses and how: kind 'model' or 'daq', friction, noise, plant backend."""
     kind: str = "model"
     friction: str = "viscous"
-    backend: str = "closed_form"
+    backend: str = "bondgraph"
     noise: MeasurementNoise = field(default_factory=lambda: QUIET)
     substeps: int = 1
 

@@ -23,7 +23,7 @@ class ScenarioOptions:
     """Choices a user makes for any scenario (``dd2lm simulate`` options)."""
     arm: str | None = None          # 'model' or 'daq'; None: the scenario's own choice
     form: object = "bondgraph"      # observer form: 'bondgraph', 'appendix-b' or a form object
-    backend: str = "pinocchio"      # inverse-model backend of the controllers
+    backend: str = "bondgraph"      # inverse-model backend of the controllers (or pinocchio)
     rate: float | None = None       # sample rate [Hz]; None: the scenario's (1 kHz unless it says)
     seed: int = 0
     duration: float | None = None   # [s]; None: the profile's duration

@@ -40,8 +40,8 @@ def specs() -> list[Spec]:
     out = [
         Spec("controller", "independent_joint", "control law; may be changed while running "
              "(bumpless)", choices=tuple(CONTROLLERS)),
-        Spec("model_backend", "pinocchio", "inverse model of the model-based laws",
-             choices=("bondgraph", "pinocchio", "closed_form"), read_only=True),
+        Spec("model_backend", "bondgraph", "inverse model of the model-based laws",
+             choices=("bondgraph", "pinocchio"), read_only=True),
         Spec("velocity_source", "measured", "where the feedback velocity comes from",
              choices=VELOCITY_SOURCES, read_only=True),
         Spec("velocity_filter_hz", 0.0, "Butterworth low-pass cut-off on the feedback "

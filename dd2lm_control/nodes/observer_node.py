@@ -25,7 +25,7 @@ NAME = "dd2lm_observer"
 def specs() -> list[Spec]:
     from ..observer import FORMS, INTEGRATORS
     return [
-        Spec("form", "appendix-b", "observer model: the generated bond-graph form or the "
+        Spec("form", "bondgraph", "observer model: the generated bond-graph form or the "
              "thesis's appendix B transcription", choices=FORMS, read_only=True),
         Spec("poles", [-10.0, -10.0, -10.0, -10.0], "observer error poles (eq 5.26)", "1/s",
              -1e4, -1e-6, length=4, read_only=True),

@@ -37,6 +37,8 @@ class BondGraphArm:
         v = self._fwd.values
         self.k2 = np.array([v["k2_1"], v["k2_2"]])
         self.ra = np.array([v["ra_1"], v["ra_2"]])
+        self._inv_y = self._inv.fns.y
+        self._volts = (v["ra_1"] / v["k2_1"], v["ra_2"] / v["k2_2"], v["k2_1"], v["k2_2"])
 
     def inverse(self, q, v, a) -> np.ndarray:
         """Rigid-body joint torques for accelerations a [N·m]."""
@@ -68,6 +70,15 @@ class BondGraphArm:
         return self._fwd.joint_acceleration(self._fwd_map.state(q, v), u)
 
     def inverse_voltage(self, q, v, a) -> np.ndarray:
-        """Motor voltages [V] for accelerations a (eq 6.36 on the derived torques)."""
-        from dd2lm_sim.motor import voltage_from_torque
-        return voltage_from_torque(self.inverse_torque_viscous(q, v, a), v, self.k2, self.ra)
+        """Motor voltages [V] for accelerations a: eq 6.36, V = ra/k2·τ + k2·θ̇, on the
+        derived torques of eq 6.34-6.35 (plain floats: the controllers' per-sample path)."""
+        q1, q2 = _plain(q)
+        v1, v2 = _plain(v)
+        t1, t2 = self._inv_y((q1, q2, v1, v2), a)
+        g1, g2, k1, k2 = self._volts
+        return np.array((g1 * t1 + k1 * v1, g2 * t2 + k2 * v2))
+
+
+def _plain(v):
+    """A short vector as Python floats (ndarray.tolist is the fast way out of numpy)."""
+    return v.tolist() if type(v) is np.ndarray else v

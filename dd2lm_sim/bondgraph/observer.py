@@ -32,6 +32,12 @@ class ObserverForm:
         self._rows = [every.index(o) for o in chosen]
         self._map = JointMap(self._fwd)
         self._lin = None
+        fns = self._obs.fns
+        self._xdot = getattr(fns, "xdot", None)
+        self._y = fns.y
+        self._zeros = (0.0,) * self._n_l
+        self._angles = tuple(self._fwd.angle_index)
+        self._velocities = self._fwd.fns.joint_velocities
 
     def E(self, x) -> np.ndarray:
         return self._obs.E(x)
@@ -41,10 +47,37 @@ class ObserverForm:
         return self._obs.rhs(x, np.r_[u, l])
 
     def xdot(self, x, u, l) -> np.ndarray:
-        return np.linalg.solve(self.E(x), self.rhs(x, u, l))
+        """ẋ of E(x)·ẋ = f(x, u) + l: the generated explicit ẋ when the form has one."""
+        if self._xdot is None:
+            return np.linalg.solve(self.E(x), self.rhs(x, u, l))
+        return np.array(self._xdot(_plain(x), (*_plain(u), *_plain(l))))
 
     def outputs(self, x, u) -> np.ndarray:
-        return self._obs.y(x, np.r_[u, np.zeros(self._n_l)])[self._rows]
+        """The selected outputs ŷ(x, u)."""
+        y = self._y(_plain(x), (*_plain(u), *self._zeros))
+        return np.array([y[i] for i in self._rows])
+
+    def plain_functions(self):
+        """``(xdot(x, u, l), outputs(x, u))`` on sequences of floats, returning tuples.
+
+        The observer's per-sample path: the generated functions without numpy
+        (outputs in ``output_names`` order); None when the form has no explicit ẋ.
+        """
+        if self._xdot is None:
+            return None
+        gen_xdot, gen_y, zeros, rows = self._xdot, self._y, self._zeros, self._rows
+
+        def xdot(x, u, l):
+            return gen_xdot(x, (*u, *l))
+
+        if rows == list(range(len(self._obs.output_names))):
+            def outputs(x, u):
+                return gen_y(x, (*u, *zeros))
+        else:
+            def outputs(x, u):
+                y = gen_y(x, (*u, *zeros))
+                return tuple(y[i] for i in rows)
+        return xdot, outputs
 
     def linearize(self, x0, u0) -> dict[str, np.ndarray]:
         """A, B, C, D, E of the forward model at (x0, u0); C, D for the chosen outputs."""
@@ -61,9 +94,16 @@ class ObserverForm:
         return self._map.state(q, v)
 
     def joint_from_state(self, x) -> tuple[np.ndarray, np.ndarray]:
-        return self._map.joint(x)
+        """Joint angles [rad] and velocities [rad/s] of the states x."""
+        x = _plain(x)
+        return np.array([x[i] for i in self._angles]), np.array(self._velocities(x))
 
 
 def observer_model(params, model=None, outputs=None) -> ObserverForm:
     """Observer form of ``model`` (default: the DD2lm file) for ``params``."""
     return ObserverForm(params, model, outputs)
+
+
+def _plain(v):
+    """A short vector as Python floats (ndarray.tolist is the fast way out of numpy)."""
+    return v.tolist() if type(v) is np.ndarray else v
