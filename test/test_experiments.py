@@ -8,7 +8,7 @@ from dd2lm_control.bag import read_topics
 from dd2lm_control.cli.main import main
 from dd2lm_control.experiments import SCENARIOS, ScenarioOptions, metrics, run_scenario
 
-OPTS = ScenarioOptions(form="appendix-b")
+OPTS = ScenarioOptions()
 
 
 def _reversals_per_second(result, joint):
@@ -58,7 +58,7 @@ def test_computed_torque_without_feedback_keeps_its_initial_error(params):
 
 
 def test_simulate_cli_writes_bag_plots_and_metrics(tmp_path, capsys):
-    code = main(["simulate", "--scenario", "ct-feedback", "--form", "appendix-b", "--duration", "1.0",
+    code = main(["simulate", "--scenario", "ct-feedback", "--duration", "1.0",
                  "--rate", "500", "--out", str(tmp_path), "--json"])
     assert code == 0
     report = json.loads(capsys.readouterr().out)
@@ -108,7 +108,7 @@ def _have_sim():
 @pytest.mark.skipif(not _have_sim(), reason="the simulated arm (branch sim) has not landed")
 def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(params):
     """Tests 1-2 as run on the arm: DAQ with quantised pots and tachometers, 34 Hz, Euler observer."""
-    opts = ScenarioOptions(arm="daq", form="appendix-b", rate=34.0)
+    opts = ScenarioOptions(arm="daq", rate=34.0)
     (_, [obs]), (_, [meas]) = (run_scenario("test1-smooth-observed", params, opts),
                                run_scenario("test2-smooth-measured", params, opts))
     m_obs, m_meas = metrics(obs), metrics(meas)
@@ -121,7 +121,7 @@ def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(params):
 
 def test_tachometer_filter_quiets_the_measured_loop(params):
     """The 10 Hz Butterworth (§3.3) takes the chatter out of PD on measured velocities."""
-    report, [r] = run_scenario("test2-filtered", params, ScenarioOptions(form="appendix-b", duration=4.0))
+    report, [r] = run_scenario("test2-filtered", params, ScenarioOptions(duration=4.0))
     m = report["runs"][0]["metrics"]
     raw = r.spec.arm.noise.v[1]
     assert m["rms_measured_velocity_noise_rad_s"][1] < raw / 3   # what the controller saw

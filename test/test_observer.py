@@ -11,14 +11,6 @@ from dd2lm_control.thesis_observer import AppendixBObserverForm
 from dd2lm_sim.arm_model import ArmModel
 from dd2lm_sim.params import load_params
 
-try:
-    import dd2lm_sim.bondgraph.observer  # noqa: F401
-    HAVE_BONDGRAPH = True
-except ImportError:
-    HAVE_BONDGRAPH = False
-needs_bondgraph = pytest.mark.skipif(not HAVE_BONDGRAPH,
-                                     reason="dd2lm_sim.bondgraph (branch bondgraph) has not landed")
-
 
 def test_appendix_b_form_is_the_arm_pinocchio_computes(params, rng):
     form = AppendixBObserverForm(params)
@@ -71,7 +63,7 @@ def test_unobservable_outputs_and_bad_poles_are_rejected(params):
 @pytest.fixture(scope="module")
 def convergence():
     params = load_params()
-    _, results = run_scenario("observer-convergence", params, ScenarioOptions(form="appendix-b"))
+    _, results = run_scenario("observer-convergence", params, ScenarioOptions())
     return results
 
 
@@ -113,7 +105,7 @@ def test_euler_and_rk4_agree_at_1khz(params):
     est = {}
     model = ArmModel(params, "pinocchio", "viscous")
     for integrator in ("euler", "rk4"):
-        obs = Observer(params, integrator=integrator, form="appendix-b")
+        obs = Observer(params, integrator=integrator)
         obs.reset((0.5, -0.5), (0.0, 0.0))
         q, v, u, dt = np.zeros(2), np.zeros(2), np.array([3.0, -1.0]), 1e-3
         for _ in range(1500):
@@ -125,7 +117,6 @@ def test_euler_and_rk4_agree_at_1khz(params):
     np.testing.assert_allclose(est["euler"].v, est["rk4"].v, atol=5e-3)
 
 
-@needs_bondgraph
 def test_bondgraph_form_matches_appendix_b(params, rng):
     generated, hand = observer_form(params, "bondgraph"), AppendixBObserverForm(params)
     assert tuple(generated.state_names) == hand.state_names
@@ -144,12 +135,41 @@ def test_bondgraph_form_matches_appendix_b(params, rng):
     np.testing.assert_allclose(g1.T, g2.T, rtol=1e-6, atol=1e-9)
 
 
-@needs_bondgraph
 def test_observer_on_the_bondgraph_form_converges(params):
     _, results = run_scenario("observer-convergence", params, ScenarioOptions(form="bondgraph", duration=2.5))
     for r in results:
         t_c = _implied_time(r.observer_gain.requested)
         assert np.abs(r.q_obs - r.q)[r.t >= t_c].max() < 0.02
+
+
+class _NumpyOnly:
+    """The bond-graph form without ``plain_functions``: the observer's generic numpy path."""
+
+    def __init__(self, form):
+        self._form = form
+
+    def __getattr__(self, name):
+        if name == "plain_functions":
+            raise AttributeError(name)
+        return getattr(self._form, name)
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_plain_float_path_equals_the_numpy_path_and_appendix_b(params, rng, integrator):
+    """The default observer (generated form, plain floats) against the same equations
+    through numpy and against appendix B's hand transcription, over a noisy run."""
+    generated = observer_form(params, "bondgraph")
+    observers = [Observer(params, integrator=integrator, form=f)
+                 for f in (generated, _NumpyOnly(generated), AppendixBObserverForm(params))]
+    assert observers[0]._plain is not None and observers[1]._plain is None
+    for obs in observers:
+        obs.reset((0.2, -0.1), (0.5, 0.0))
+    for k in range(300):
+        meas = JointState(rng.uniform(-1, 1, 2), rng.uniform(-3, 3, 2))
+        u = rng.uniform(-24, 24, 2)
+        est = [obs.update(1e-3, meas, u) for obs in observers]
+        for e in est[1:]:
+            np.testing.assert_allclose(np.r_[e.q, e.v], np.r_[est[0].q, est[0].v], rtol=1e-9, atol=1e-10)
 
 
 def test_structured_solve_equals_the_generic_one(params, rng):
@@ -164,7 +184,7 @@ def test_structured_solve_equals_the_generic_one(params, rng):
 def test_faster_poles_reject_unmodelled_stiction_at_34hz(params):
     """Figure 5.11: at the arm's 34 Hz with Euler, poles at −20 estimate the second
     velocity better than at −10, whose slow correction lets stiction bias it."""
-    report, results = run_scenario("observer-poles-34hz", params, ScenarioOptions(form="appendix-b"))
+    report, results = run_scenario("observer-poles-34hz", params, ScenarioOptions())
     assert all(r.spec.rate == 34.0 for r in results)
     err = {r.spec.label: report["runs"][i]["metrics"]["rms_velocity_estimate_error_rad_s"][1]
            for i, r in enumerate(results)}

@@ -27,7 +27,7 @@ def test_observer_filters_the_second_tachometer(noisy_run, tmp_path, capsys):
     from dd2lm_control.bag import read_topics
     path, t, v_true = noisy_run
     out = tmp_path / "out"
-    code = main(["replay-observer", str(path), "--form", "appendix-b", "--poles=-10,-10,-10,-10",
+    code = main(["replay-observer", str(path), "--poles=-10,-10,-10,-10",
                  "--poles=-20,-20,-20,-20", "--out", str(out), "--json"])
     text = capsys.readouterr()
     assert code == 0, text.err
@@ -50,7 +50,7 @@ def test_fast_poles_fail_at_the_thesis_rate(noisy_run, params):
     rec = arm_record_from_bag(path)
     err = {}
     for pole in (-20.0, -40.0):
-        r = replay_observer(rec, Observer(params, poles=(pole,) * 4, form="appendix-b"), rate=34.0)
+        r = replay_observer(rec, Observer(params, poles=(pole,) * 4), rate=34.0)
         truth = np.interp(r.t, t, v_true[:, 1])
         err[pole] = np.sqrt(np.mean((r.v_obs[5:, 1] - truth[5:]) ** 2))
     assert err[-40.0] > 1.5 * err[-20.0]

@@ -21,7 +21,7 @@ def test_sweep_in_parallel_matches_a_serial_run(params, tmp_path, capsys):
     pytest.importorskip("dd2lm_control.experiments", reason="scenarios come from the control part (branch control)")
     from dd2lm_control.experiments import ScenarioOptions
     from dd2lm_control.robustness import _evaluate
-    code = main(["robustness", "--scenario", "test2-smooth-measured", "--form", "appendix-b", "--duration", "3",
+    code = main(["robustness", "--scenario", "test2-smooth-measured", "--duration", "3",
                  "--parameters", "m2", "k2_2", "--jobs", "2", "--json", "--out", str(tmp_path)])
     text = capsys.readouterr()
     assert code == 0, text.err
@@ -30,7 +30,7 @@ def test_sweep_in_parallel_matches_a_serial_run(params, tmp_path, capsys):
         ("nominal", 1.0), ("m2", 0.5), ("m2", 2.0), ("k2_2", 0.5), ("k2_2", 2.0)]
     for r in rows[1:]:      # every change to the second link or motor moves the second link
         assert r["rms_from_nominal"][1] > 1e-3
-    options = ScenarioOptions(rate=100.0, duration=3.0, form="appendix-b")
+    options = ScenarioOptions(rate=100.0, duration=3.0)
     serial = _evaluate(("test2-smooth-measured", options, params, "k2_2", 0.5, None))
     assert serial.rms_error.tolist() == pytest.approx(rows[3]["rms_error"], rel=1e-12)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["robustness.json", "robustness_1.png"]

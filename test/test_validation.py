@@ -147,7 +147,7 @@ def test_thesis_findings_on_a_scenario_bag(params, tmp_path):
     model hardly matters (figures 4.16-4.23); open loop, only the right one follows (figure 4.24)."""
     from dd2lm_control.experiments import ScenarioOptions, run_scenario
     report, _ = run_scenario("test2-smooth-measured", params,
-                             ScenarioOptions(rate=100.0, duration=6.0, form="appendix-b"), tmp_path, plots=False)
+                             ScenarioOptions(rate=100.0, duration=6.0), tmp_path, plots=False)
     bag = next(f for f in report["runs"][0]["files"] if f.endswith("bag"))
     rec = arm_record_from_bag(bag)
     from dd2lm_control.cli.validate import controller_for
