@@ -4,8 +4,9 @@
 
 The plant runs the full model (stiction with stick/slip location on both
 joints, amplifier voltage and current limits, back-emf) under a saturating
-reversing drive, with the closed-form scalar backend (the hot path) and with
-Pinocchio (the cross-check). Prints simulated seconds per CPU second (and per wall second) and
+reversing drive, on the generated bond-graph model (the default backend: one
+generated ``mass_bias`` call per evaluation) and on Pinocchio (the
+cross-check), each with RK4 and Euler. Prints simulated seconds per CPU second (and per wall second) and
 the ratio to the 100× target (ratio ≥ 1 meets it); best of ``--repeats``.
 """
 from __future__ import annotations
@@ -15,7 +16,7 @@ import math
 import time
 
 TARGET = 100.0
-BACKEND_CHOICES = ("closed_form", "bondgraph", "pinocchio")
+BACKEND_CHOICES = ("bondgraph", "pinocchio")
 
 
 def drive(n: int, dt: float) -> list[tuple[float, float]]:

@@ -1,6 +1,6 @@
 """One closed-loop scenario end to end: real-time factor against the 20× target.
 
-5 s at 1 kHz of the simulated plant (RK4, closed-form backend) + the
+5 s at 1 kHz of the simulated plant (RK4, bond-graph backend by default) + the
 nonlinear observer (poles −10, fed back θ1, θ2, ω1) + computed torque
 (table 6.1 gains) on the demanding profile, with observed velocities in the
 loop, as ``dd2lm_control.experiments.run`` runs it (no bag, no plots).
@@ -23,8 +23,8 @@ DURATION_S = 5.0
 RATE_HZ = 1000.0
 
 
-BACKEND_CHOICES = ("closed_form", "bondgraph", "pinocchio")
-FORM_CHOICES = ("appendix-b", "bondgraph")
+BACKEND_CHOICES = ("bondgraph", "pinocchio")
+FORM_CHOICES = ("bondgraph", "appendix-b")
 
 
 def _spec(params, form, integrator: str, backend: str):
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--backend", default="closed_form", choices=BACKEND_CHOICES,
+    ap.add_argument("--backend", default="bondgraph", choices=BACKEND_CHOICES,
                     help="rigid-body model of the plant and of computed torque")
     ap.add_argument("--form", action="append", choices=FORM_CHOICES,
                     help="observer form(s) to time (repeatable; default: all)")

@@ -13,8 +13,10 @@ E⁻¹A − L·C with :func:`scipy.signal.place_poles`, then T = E·L, as
 θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use.
 
 The model is an "observer form" object (contract in docs/architecture.md):
-the generated bond-graph form (``dd2lm_sim.bondgraph.observer.observer_model``) or
-the hand transcription of appendix B (:mod:`dd2lm_control.thesis_observer`).
+the generated bond-graph form (``dd2lm_sim.bondgraph.observer.observer_model``,
+the default; its ``plain_functions`` let ``update`` run in plain floats) or
+the hand transcription of appendix B (:mod:`dd2lm_control.thesis_observer`,
+the tests' cross-check).
 """
 from __future__ import annotations
 

@@ -8,7 +8,7 @@ from dd2lm_control.experiments.arms import ModelArm
 from dd2lm_control.gains import critically_damped_kv, gains_for_bandwidth
 from dd2lm_control.signals import JointState, Reference
 from dd2lm_control.trajectories import make_profile
-from dd2lm_sim.arm_model import BACKENDS, ArmModel
+from dd2lm_sim.arm_model import ArmModel
 
 STATE = JointState(np.array([0.2, -0.4]), np.array([0.5, -1.0]))
 REF = Reference(np.array([0.3, -0.1]), np.array([0.7, 0.2]), np.array([1.5, -2.0]))
@@ -131,11 +131,18 @@ def test_bumpless_switch_has_no_voltage_step(params):
     assert np.abs(smooth_err[-1]).max() < 0.01
 
 
-@pytest.mark.skipif("bondgraph" not in BACKENDS, reason="the bond-graph backend (branch bondgraph) has not landed")
-def test_inverse_model_backends_agree(params, rng):
+def test_inverse_model_backends_agree_with_eq_6_34(params, rng):
+    """Computed torque on the generated model (default) and on Pinocchio gives the
+    voltages of eq 6.34-6.36 written out by hand (test oracle)."""
+    from arm_closed_form import thesis_inverse
+    bg_ct = make_controller("computed_torque", params)
     pin_ct = make_controller("computed_torque", params, backend="pinocchio")
-    bg_ct = make_controller("computed_torque", params, backend="bondgraph")
+    assert bg_ct.backend == "bondgraph"
+    k2, ra = np.array(params.motor.k2), np.array(params.motor.ra)
     for _ in range(20):
         s = JointState(rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2))
         r = Reference(rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2), rng.uniform(-20, 20, 2))
-        np.testing.assert_allclose(bg_ct.law(0.0, s, r), pin_ct.law(0.0, s, r), rtol=1e-9, atol=1e-9)
+        a = r.a + np.array(bg_ct.kv) * (r.v - s.v) + np.array(bg_ct.kp) * (r.q - s.q)
+        expected = ra / k2 * thesis_inverse(params, s.q, s.v, a) + k2 * s.v
+        np.testing.assert_allclose(bg_ct.law(0.0, s, r), expected, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(pin_ct.law(0.0, s, r), expected, rtol=1e-9, atol=1e-9)
