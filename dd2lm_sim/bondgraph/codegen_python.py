@@ -7,7 +7,8 @@ returns a named tuple of closures, one per function. A closure unpacks its
 input vectors into local floats and evaluates the expressions with common
 sub-expressions eliminated (:func:`sympy.cse`); it returns a float, a flat
 tuple (vectors) or a tuple of rows (matrices). Tuples or lists of floats are
-the fast inputs; numpy arrays are accepted and converted with ``tolist()``.
+the fast inputs (unpacked as they are); numpy arrays are accepted and
+converted with ``tolist()``, anything else with ``tuple()``.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from .exprset import ExpressionSet
 
 #: Bumped whenever the generated text changes for the same input (part of the cache key).
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 
 #: names the generated module defines or imports (a symbol never takes one of them)
 _MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM", "LABELS",
@@ -157,7 +158,7 @@ def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
         if not any(s in used for s in syms):
             continue
         target = _unpack_target([names[s] if s in used else "_" for s in syms])
-        lines += [f"    if type({vec}) is not tuple:",
+        lines += [f"    if type({vec}) is not tuple and type({vec}) is not list:",
                   "        try:",
                   f"            {vec} = {vec}.tolist()",
                   "        except AttributeError:",
