@@ -253,7 +253,8 @@ class HwNode(stack_node_base()):
         self.stats.tick(now, on_time or self._last_state_stamp is None)
         self.mode, self.saturated = decision.mode, decision.saturated
         label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns, mode=decision.mode)
-        msgs = (volts_msg(applied, label), joint_state_msg(now, state.q, state.v))
+        out = self._last_msgs or (None, None)
+        msgs = (volts_msg(applied, label, out[0]), joint_state_msg(now, state.q, state.v, out[1]))
         self.pub_applied.publish(msgs[0])
         self.pub_state.publish(msgs[1])
         self._last_msgs = msgs

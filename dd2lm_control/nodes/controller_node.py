@@ -16,9 +16,11 @@ Feedback state:
 Butterworth low-pass (§3.3). All four laws run inside one
 :class:`dd2lm_control.controllers.BumplessSwitch`; setting ``controller`` on
 the running node changes law without a voltage step, and an unknown name is
-rejected by the parameter callback. If the reference or the estimate for a
-sample never comes, that sample gets no command (the hardware node's
-timeout then outputs 0 V).
+rejected by the parameter callback. In lockstep every sample waits for its
+own reference and estimate. In real time a sample whose reference or
+estimate is late uses the latest one if it is at most ``STALE_SLOTS`` ticks
+old; otherwise it gets no command, and the hardware node's timeout then
+outputs 0 V (so a dead observer or trajectory node stops the arm).
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ from .runtime import NodeExit, run, stack_node_base
 
 NAME = "dd2lm_controller"
 KEEP = 32  # samples of each stream kept while waiting for the others
+STALE_SLOTS = 3  # real time: how old a stand-in reference or estimate may be [ticks]
 VELOCITY_SOURCES = ("observed", "measured", "differentiated")
 
 
@@ -102,6 +105,8 @@ class ControllerNode(stack_node_base()):
         self.source = p["velocity_source"]
         self.streams = ("state", "ref") + (("observed",) if self.source == "observed" else ())
         self.pending: dict[str, OrderedDict] = {s: OrderedDict() for s in self.streams}
+        self.latest = {s: (-(2**62), None) for s in self.streams}
+        self.stale = 0  # commands computed with a stand-in reference or estimate
         self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
         sub_qos = qos.control_subscriber(p["lockstep"])
         self.create_subscription(JointState, "joint_states",
@@ -143,10 +148,25 @@ class ControllerNode(stack_node_base()):
             return
         queue = self.pending[stream]
         queue[slot] = (stamp, value)
+        if slot > self.latest[stream][0]:
+            self.latest[stream] = (slot, (stamp, value))
         while len(queue) > KEEP:
             queue.popitem(last=False)
         if all(slot in self.pending[s] for s in self.streams):
             self._command(slot, *(self.pending[s].pop(slot) for s in self.streams))
+        elif stream == "state" and not self.p["lockstep"]:
+            # Real time: a reference or estimate lost or late by up to STALE_SLOTS
+            # ticks is replaced by the latest one; waiting would cost the sample.
+            others = []
+            for name in self.streams[1:]:
+                if slot in self.pending[name]:
+                    others.append(self.pending[name][slot])
+                elif self.latest[name][0] >= slot - STALE_SLOTS:
+                    others.append(self.latest[name][1])
+                else:
+                    return
+            self.stale += 1
+            self._command(slot, self.pending["state"].pop(slot), *others)
 
     def _command(self, slot: int, state, ref, observed=None):
         from ..signals import JointState
@@ -162,7 +182,7 @@ class ControllerNode(stack_node_base()):
         v = self._velocity(stamp, state, observed[1] if observed else None)
         u = self.switch.update((stamp - self._t0) * 1e-9, JointState(state.q, v), ref[1])
         self._last_slot = slot
-        self._last_msg = volts_msg(u, format_label(state_stamp_ns=stamp))
+        self._last_msg = volts_msg(u, format_label(state_stamp_ns=stamp), self._last_msg)
         self.pub.publish(self._last_msg)
 
     def _velocity(self, stamp: int, state, observed) -> np.ndarray:

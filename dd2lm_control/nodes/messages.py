@@ -1,6 +1,9 @@
 """Conversions between rclpy messages and the stack's signal types.
 
 Stamps are integer nanoseconds on the node's clock (sim time in lockstep).
+The ``*_msg`` builders fill ``out`` when given: a node reuses one message per
+topic, which costs a third of building a new one (publishing serialises the
+message at once, so reuse is safe).
 """
 from __future__ import annotations
 
@@ -24,10 +27,9 @@ def stamp_ns(msg) -> int:
     return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
 
 
-def joint_state_msg(stamp: int, q, v) -> JointStateMsg:
-    msg = JointStateMsg()
-    msg.header.stamp = time_msg(stamp)
-    msg.name = list(JOINT_NAMES)
+def joint_state_msg(stamp: int, q, v, out: JointStateMsg | None = None) -> JointStateMsg:
+    msg = out if out is not None else JointStateMsg(name=list(JOINT_NAMES))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
     msg.position = [float(q[0]), float(q[1])]
     msg.velocity = [float(v[0]), float(v[1])]
     return msg
@@ -69,10 +71,14 @@ def reference_from(msg: JointTrajectory) -> Reference | None:
     return ref
 
 
-def volts_msg(volts, label: str) -> Float64MultiArray:
+def volts_msg(volts, label: str, out: Float64MultiArray | None = None) -> Float64MultiArray:
     """Two volts with one labelled layout dimension (see :mod:`dd2lm_control.stack.provenance`)."""
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=label, size=2, stride=2)]
+    msg = out
+    if msg is None:
+        msg = Float64MultiArray()
+        msg.layout.dim = [MultiArrayDimension(label=label, size=2, stride=2)]
+    else:
+        msg.layout.dim[0].label = label
     msg.data = [float(volts[0]), float(volts[1])]
     return msg
 
