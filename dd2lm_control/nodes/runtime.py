@@ -64,7 +64,11 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     stop: list[int] = []
     signal.signal(signal.SIGINT, lambda signum, frame: stop.append(signum))
     signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl's RCLError: e.g. a parameter file it cannot parse
+        print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        return 2
     node = None
     try:
         node = make_node(argv)
