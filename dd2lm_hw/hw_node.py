@@ -212,6 +212,7 @@ class HwNode(stack_node_base()):
         self._start_watch.cancel()
         self.destroy_timer(self._start_watch)
         self._clock_started = True
+        self.republish_config_once()
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics, clock=self._steady())
         if self.lockstep:
             self._publish_clock()

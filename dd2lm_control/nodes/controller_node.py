@@ -179,6 +179,7 @@ class ControllerNode(stack_node_base()):
         stamp, state = state
         if self._t0 is None:
             self._t0 = stamp
+            self.republish_config_once()
         v = self._velocity(stamp, state, observed[1] if observed else None)
         u = self.switch.update((stamp - self._t0) * 1e-9, JointState(state.q, v), ref[1])
         self._last_slot = slot

@@ -104,6 +104,7 @@ class ObserverNode(stack_node_base()):
         self._state = self._applied = None
         self._last_msgs = []
         if self._done < 0:
+            self.republish_config_once()
             self.observer.reset(measured.q, np.zeros(2))
             first = self.observer.estimate()
             self._last_msgs.append(joint_state_msg(stamp, first.q, first.v))

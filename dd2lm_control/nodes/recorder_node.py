@@ -69,6 +69,19 @@ class RecorderNode(stack_node_base()):
                 self.counts[name] = self.counts.get(name, 0) + 1
         return write
 
+    def drain(self, executor, quiet: float = 0.25, limit: float = 10.0):
+        """Write what is still queued: spin until no message came for ``quiet`` s."""
+        import time
+        end = time.monotonic() + limit
+        last, since = -1, time.monotonic()
+        while time.monotonic() < end:
+            total = sum(self.counts.values())
+            if total != last:
+                last, since = total, time.monotonic()
+            elif time.monotonic() - since > quiet:
+                return
+            executor.spin_once(timeout_sec=0.05)
+
     def close(self):
         if self._open:
             self._open = False

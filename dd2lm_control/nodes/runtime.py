@@ -36,6 +36,9 @@ def stack_node_base():
         def close(self) -> None:
             """Called once, after the spin loop and before the context shuts down."""
 
+        def drain(self, executor) -> None:
+            """Called after a stop request, before :meth:`close`: finish queued work."""
+
         def publish_config(self, values: dict) -> None:
             """Publish this node's full parameter set as JSON on ``config`` (latched)."""
             import json
@@ -47,6 +50,14 @@ def stack_node_base():
                 self._config_pub = self.create_publisher(String, "config", qos.config())
             self._config_pub.publish(String(data=json.dumps(
                 {"node": self.get_fully_qualified_name(), "parameters": values})))
+            self._config = values
+
+        def republish_config_once(self) -> None:
+            """Publish the parameter set again once the data flows (a late-joining
+            recorder can miss a latched sample sent while discovery was under way)."""
+            if not getattr(self, "_config_again", False):
+                self._config_again = True
+                self.publish_config(self._config)
 
     return StackNode
 
@@ -81,6 +92,7 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     try:
         while not stop and not node.finished:
             executor.spin_once(timeout_sec=POLL)
+        node.drain(executor)
     except NodeExit as exc:
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
         node.exit_code = exc.code

@@ -74,6 +74,7 @@ class TrajectoryNode(stack_node_base()):
             return
         if self._t0 is None:
             self._t0 = stamp
+            self.republish_config_once()
             self._last_msgs = [self._reference(stamp)]
         else:
             self._last_msgs = []
