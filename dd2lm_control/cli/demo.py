@@ -1,58 +1,78 @@
 """``dd2lm demo``: the main job (`make demo`).
 
-Until the ROS 2 stack lands this runs the best end-to-end job that exists:
-the inverse model turns a smooth joint trajectory into motor voltages, and
-the forward model (integrated by scipy) drives the arm open loop with them.
+Runs the ROS 2 stack on the simulated arm — the nonlinear observer and
+computed torque with the bond-graph inverse model on the demanding profile
+(config/stack/computed_torque.yaml), one process per node at 1 kHz, in
+lockstep by default (deterministic: the plant steps when each command has
+arrived) or ``--real-time`` — records the bag, writes the plots and prints
+the run summary.
 """
 from __future__ import annotations
 
 import argparse
-import json
+import time
+from pathlib import Path
 
-from .common import add_param_args, params_from_args
+from dd2lm_sim.params import DEFAULT_PARAMS_FILE
+
+CONFIG = DEFAULT_PARAMS_FILE.parent / "stack" / "computed_torque.yaml"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="run the main job (make demo)",
-                       description=__doc__.splitlines()[2].strip() if __doc__ else None)
-    p.add_argument("--duration", type=float, default=4.0, help="seconds of motion (default 4)")
-    add_param_args(p)
+    p = sub.add_parser("demo", help="run the main job (make demo): the stack, a bag, plots, a summary",
+                       description=__doc__.split("\n\n")[1].replace("\n", " "))
+    p.add_argument("--config", default=str(CONFIG), metavar="FILE",
+                   help="stack file (default: config/stack/computed_torque.yaml)")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="run length [s] (default: the whole profile)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="sample rate [Hz]")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output directory for bag, plots and summary (default: runs/demo-<time>)")
+    p.add_argument("--real-time", action="store_true",
+                   help="run against the wall clock instead of in lockstep")
     p.set_defaults(func=run)
 
 
+def profile_duration(config: Path) -> float:
+    """The length [s] of the trajectory node's profile in a stack file."""
+    import yaml
+
+    from ..nodes.trajectory_node import profile_options
+    from ..stack.launcher import node_block
+    from ..trajectories import make_profile
+
+    block = node_block(yaml.safe_load(Path(config).read_text()), "dd2lm_trajectory")
+    options = {k: block.get(k, 0.0) for k in ("amplitude", "ramp", "hold")}
+    return make_profile(block.get("profile", "smooth"), **profile_options(options)).duration
+
+
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-    from scipy.integrate import solve_ivp
+    import json
 
-    from dd2lm_sim.arm_model import ArmModel
+    from ..bag import read_topics
+    from ..report import write_report
+    from ..validation.record import arm_record_from_bag
+    from .stack import run_and_summarize
 
-    print("dd2lm demo: the ROS 2 stack is not built yet; running the open-loop "
-          "inverse/forward model job instead.")
-    params = params_from_args(args)
-    model = ArmModel(params, "pinocchio", "viscous")
-    w = 2 * np.pi / args.duration
-    amp = np.array([1.0, -1.0])
-
-    def reference(t):
-        return (amp * (1 - np.cos(w * t)) / 2, amp * w * np.sin(w * t) / 2,
-                amp * w * w * np.cos(w * t) / 2)
-
-    def rhs(t, x):
-        qd, vd, ad = reference(t)
-        u = model.inverse_voltage(qd, vd, ad)
-        return np.concatenate([x[2:], model.forward_from_voltage(x[:2], x[2:], u)])
-
-    t = np.linspace(0.0, args.duration, 401)
-    sol = solve_ivp(rhs, (0.0, args.duration), np.zeros(4), t_eval=t, rtol=1e-9, atol=1e-11)
-    qd = np.array([reference(ti)[0] for ti in t])
-    volts = np.array([model.inverse_voltage(*reference(ti)) for ti in t])
-    err = sol.y[:2].T - qd
-    summary = {
-        "job": "open-loop feed-forward through the inverse model",
-        "duration_s": args.duration,
-        "max_position_error_rad": np.abs(err).max(axis=0).tolist(),
-        "peak_voltage_V": np.abs(volts).max(axis=0).tolist(),
-        "voltage_limit_V": params.amplifier.v_max,
-    }
+    out = Path(args.out or f"runs/demo-{time.strftime('%Y%m%d-%H%M%S')}")
+    if out.exists() and any(out.iterdir()):
+        raise ValueError(f"--out {out} exists and is not empty")
+    out.mkdir(parents=True, exist_ok=True)
+    duration = args.duration or profile_duration(Path(args.config))
+    mode = "real time" if args.real_time else "lockstep"
+    print(f"dd2lm demo: {Path(args.config).name}, {duration:.2f} s, {mode}; output in {out}", flush=True)
+    stack_args = argparse.Namespace(config=args.config, duration=duration, rate=args.rate,
+                                    bag=str(out / "bag"), lockstep=not args.real_time, domain_id=None)
+    summary, result = run_and_summarize(stack_args)
+    if (out / "bag").exists():
+        try:
+            from dd2lm_sim.params import load_params
+            cmd = read_topics(out / "bag", ["voltage_command"])["voltage_command"]
+            _, files = write_report(arm_record_from_bag(out / "bag"), out,
+                                    load_params().amplifier.v_max, (cmd.t, cmd.values["data"]))
+            summary["plots"] = [str(f) for f in files]
+        except ValueError as exc:  # BagError: a run too short to plot
+            summary["plots"] = f"not written: {exc}"
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(json.dumps(summary, indent=2))
-    return 0 if sol.success else 1
+    return 0 if result.ok else 1
