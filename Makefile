@@ -16,8 +16,9 @@ $(STAMP): requirements/lock.txt setup.py setup.cfg scripts/make_venv.sh
 test: $(STAMP)
 	$(PY) -m pytest -q test
 
+# The ROS 2 stack: observer + computed torque, demanding profile; DEMO_ARGS=--real-time for wall-clock.
 demo: $(STAMP)
-	$(VENV)/bin/dd2lm demo
+	$(VENV)/bin/dd2lm demo $(DEMO_ARGS)
 
 bench: $(STAMP)
 	$(PY) -m bench

@@ -250,9 +250,13 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
     assert np.abs(u_sw - u_prev).max() < 0.1 * naive_jump
     steps = np.abs(np.diff([u for u, _, _ in laws], axis=0)).max(axis=1)
     assert steps[k - 1] <= 2.0 * steps[max(0, k - 50):k - 1].max() + 1e-3
-    # a second after the switch the output is the computed-torque law itself
-    u_end, _, ct_end = laws[-1]
-    assert np.allclose(u_end, np.clip(ct_end, -24, 24), atol=0.05)
+    # after the switch: the computed-torque law plus the jump as an offset decaying with
+    # the switch's time constant (blend, 0.2 s)
+    offset = laws[k - 1][0] - laws[k][2]
+    t_k = present[k][0]
+    for (stamp, u), (_, _, ct_law) in list(zip(present, laws))[k::100]:
+        expected = ct_law + offset * np.exp(-(stamp - t_k) * 1e-9 / 0.2)
+        assert np.allclose(u, np.clip(expected, -24, 24), atol=1e-9)
     configs = [json.loads(m.data) for _, m in msgs["/dd2lm/config"]]
     assert any(c["node"] == "/dd2lm/dd2lm_controller" and c["parameters"]["controller"] ==
                "computed_torque" for c in configs)  # the switch is on record
