@@ -154,7 +154,7 @@ class HwNode(stack_node_base()):
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.publisher()) if self.lockstep else None
         self.publish_config(p)
         self.sub_cmd = self.create_subscription(Float64MultiArray, "voltage_command", self._on_command,
-                                                qos.control_subscriber(self.lockstep))
+                                                qos.control_subscriber(self.lockstep, newest_only=True))
         self.stats = TickStats(self.period_ns)
         self.mode = "no_command"
         self.saturated = False

@@ -109,8 +109,8 @@ class ControllerNode(stack_node_base()):
         self.stale = 0  # commands computed with a stand-in reference or estimate
         self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
         sub_qos = qos.control_subscriber(p["lockstep"])
-        self.create_subscription(JointState, "joint_states",
-                                 lambda m: self._arrive("state", m), sub_qos)
+        self.create_subscription(JointState, "joint_states", lambda m: self._arrive("state", m),
+                                 qos.control_subscriber(p["lockstep"], newest_only=True))
         self.create_subscription(JointTrajectory, "reference", lambda m: self._arrive("ref", m), sub_qos)
         if self.source == "observed":
             self.create_subscription(JointState, "observed_joint_states",

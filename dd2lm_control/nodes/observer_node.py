@@ -8,7 +8,8 @@ estimate as soon as ``joint_states`` and ``applied_voltage`` of tick k have
 arrived and publishes it on ``observed_joint_states`` stamped t_k + T: it is
 waiting for the controller when sample k+1 comes, off the loop's critical
 path. The estimate starts at the first measured angles, at rest, and is also
-published for the first sample itself.
+published for the first sample itself. Ticks whose data never arrived (a
+loaded machine, best-effort delivery) are bridged with the last inputs held.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from .parameters import Spec, arm_params, arm_specs, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
 NAME = "dd2lm_observer"
+MAX_BRIDGE = 100  # most missed ticks bridged at once
 
 
 def specs() -> list[Spec]:
@@ -69,6 +71,8 @@ class ObserverNode(stack_node_base()):
         self._applied = None   # (tick, volts) waiting for its state
         self._done = -1        # stamp of the last tick processed
         self._last_msgs: list = []
+        self._inputs = None    # (measured, volts) of the last tick processed
+        self.bridged = 0       # ticks advanced over with held inputs
 
     def _on_applied(self, msg):
         from ..stack.provenance import parse_label, stamp_field
@@ -108,7 +112,15 @@ class ObserverNode(stack_node_base()):
             self.observer.reset(measured.q, np.zeros(2))
             first = self.observer.estimate()
             self._last_msgs.append(joint_state_msg(stamp, first.q, first.v))
+        else:
+            # Ticks whose sample or voltage never arrived: advance over them with the
+            # last inputs held, so the estimate keeps pace with the arm.
+            missed = min(round((stamp - self._done) / self.period_ns) - 1, MAX_BRIDGE)
+            for _ in range(max(0, missed)):
+                self.observer.update(self.period_ns * 1e-9, *self._inputs)
+            self.bridged += max(0, missed)
         estimate = self.observer.update(self.period_ns * 1e-9, measured, volts)
+        self._inputs = (measured, volts)
         self._last_msgs.append(joint_state_msg(stamp + self.period_ns, estimate.q, estimate.v))
         self._done = stamp
         for out in self._last_msgs:

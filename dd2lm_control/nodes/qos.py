@@ -1,21 +1,25 @@
 """QoS profiles of the stack's topics, chosen for a 1 kHz sample-and-command loop.
 
-- Publishers on the control path (joint_states, observed_joint_states,
-  reference, voltage_command, applied_voltage): RELIABLE, KEEP_LAST depth 10,
-  VOLATILE. A reliable writer serves both reliable readers (the recorder) and
-  best-effort readers; KEEP_LAST means a slow reader never blocks the writer —
-  it loses the oldest samples instead.
-- Control-path subscribers in real time: BEST_EFFORT, KEEP_LAST depth 10. A
-  sample that has to be retransmitted arrives after the next one has made it
-  stale, so the loop never waits for repair; a lost command is covered by the
-  hardware node's command timeout. Depth 10 (not 1) keeps the references,
-  which are published one tick ahead, while the state they belong to is in
-  flight.
+- Publishers (joint_states, observed_joint_states, reference, voltage_command,
+  applied_voltage): RELIABLE, KEEP_LAST depth 1000, VOLATILE. A reliable
+  writer serves both reliable readers (the recorder) and best-effort ones;
+  KEEP_LAST never blocks the writer; a history of one second at 1 kHz lets a
+  recorder that fell behind on a loaded machine still get every sample
+  repaired (with depth 10 it lost samples older than 10 ms).
+- Control-path subscribers in real time: BEST_EFFORT. A sample that has to
+  be retransmitted arrives after the next one has made it stale, so the loop
+  never waits for repair; a lost command is covered by the hardware node's
+  command timeout. Where only the newest sample matters — the controller's
+  and trajectory node's joint_states, the hardware node's voltage_command —
+  KEEP_LAST depth 1: a reader that fell behind acts on the newest sample,
+  not on a queue of stale ones (depth 10 added up to 10 periods of command
+  age under load). Elsewhere depth 10: the observer integrates every sample,
+  and the references and estimates, published one tick ahead, must survive
+  until their state comes.
 - The same subscribers in lockstep: RELIABLE, depth 10, because the simulated
   plant only steps when the command for the last state has arrived, so a
   lost sample would stall the run.
-- The recorder: RELIABLE, KEEP_LAST depth 1000 (one second at 1 kHz of
-  slack), so a bag has every sample the writers still held.
+- The recorder: RELIABLE, KEEP_LAST depth 1000.
 - /clock: RELIABLE, depth 10 (rclpy's own clock subscription is reliable).
 - /diagnostics: RELIABLE, depth 10, at 1 Hz.
 - config (each node's parameters as JSON): RELIABLE, TRANSIENT_LOCAL, depth 1,
@@ -30,12 +34,13 @@ RECORDER_DEPTH = 1000
 
 
 def publisher() -> QoSProfile:
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CONTROL_DEPTH,
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORDER_DEPTH,
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
-def control_subscriber(lockstep: bool) -> QoSProfile:
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CONTROL_DEPTH,
+def control_subscriber(lockstep: bool, newest_only: bool = False) -> QoSProfile:
+    depth = 1 if newest_only and not lockstep else CONTROL_DEPTH
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if lockstep else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
 

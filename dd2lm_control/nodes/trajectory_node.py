@@ -57,7 +57,7 @@ class TrajectoryNode(stack_node_base()):
         self.publish_config(p)
         self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
         self.create_subscription(JointState, "joint_states", self._on_state,
-                                 qos.control_subscriber(p["lockstep"]))
+                                 qos.control_subscriber(p["lockstep"], newest_only=True))
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._t0: int | None = None
         self._last: int | None = None
