@@ -166,6 +166,7 @@ class HwNode(stack_node_base()):
         self._waiting_since = time.monotonic()
         self._sim_t = 0
         self._matched_at = None
+        self._answered = True  # real time: False while the start-up handshake lasts
         self._start_watch = self.create_timer(0.02, self._maybe_start, clock=self._steady())
 
     # --- set-up -------------------------------------------------------------------------------
@@ -209,6 +210,10 @@ class HwNode(stack_node_base()):
             self._matched_at = time.monotonic()
         if self._matched_at is not None and time.monotonic() - self._matched_at < SETTLE:
             return
+        self._start_clock()
+
+    def _start_clock(self):
+        p = self.p
         self._start_watch.cancel()
         self.destroy_timer(self._start_watch)
         self._clock_started = True
@@ -219,7 +224,16 @@ class HwNode(stack_node_base()):
             self._sample(0)
             self._timer = self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
         else:
+            # Under the launcher, the first samples are a handshake (0 V out, not
+            # counted, the plant held) until a command answers one: the run
+            # proper starts only once the whole loop is closed.
+            self._answered = not p["wait_for_subscribers"]
             self._timer = self.create_timer(self.period, self._tick)
+        if self._answered:
+            self._announce()
+
+    def _announce(self):
+        p = self.p
         if p["ready_file"]:
             Path(p["ready_file"]).write_text(json.dumps({"started": time.time()}))
         self.get_logger().info(f"clock started: {p['rate_hz']:g} Hz, "
@@ -228,10 +242,10 @@ class HwNode(stack_node_base()):
     # --- the loop -----------------------------------------------------------------------------
     def _tick(self):
         now = self.get_clock().now().nanoseconds
-        if self._last_state_stamp is not None:
+        if self._last_state_stamp is not None and self.stats.ticks:
             self._advance((now - self._now) * 1e-9)
-        self._sample(now)
-        if self.p["duration"] and (now - self.stats.t0) * 1e-9 >= self.p["duration"] - 0.5 * self.period:
+        self._sample(now, handshake=not self._answered)
+        if self.p["duration"] and self.stats.t0 is not None and (now - self.stats.t0) * 1e-9 >= self.p["duration"] - 0.5 * self.period:
             self.finished = True
 
     def _advance(self, dt: float):
@@ -240,7 +254,7 @@ class HwNode(stack_node_base()):
         for _ in range(n):
             self.daq.advance(dt / n)
 
-    def _sample(self, now: int):
+    def _sample(self, now: int, handshake: bool = False):
         from dd2lm_control.nodes.messages import joint_state_msg, volts_msg
 
         ai = self.daq.read_inputs()
@@ -251,9 +265,11 @@ class HwNode(stack_node_base()):
         applied = self.calibration.dac_to_motor(ao)
         on_time = (decision.state_stamp_ns is not None
                    and decision.state_stamp_ns == self._last_state_stamp)
-        self.stats.tick(now, on_time or self._last_state_stamp is None)
+        if not handshake:
+            self.stats.tick(now, on_time or self._last_state_stamp is None)
         self.mode, self.saturated = decision.mode, decision.saturated
-        label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns, mode=decision.mode)
+        label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns,
+                             mode="handshake" if handshake else decision.mode)
         out = self._last_msgs or (None, None)
         msgs = (volts_msg(applied, label, out[0]), joint_state_msg(now, state.q, state.v, out[1]))
         self.pub_applied.publish(msgs[0])
@@ -269,8 +285,13 @@ class HwNode(stack_node_base()):
         stamp = stamp_field(parse_label(label_of(msg)))
         now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
         self.guard.submit(msg.data, now * 1e-9, stamp)
-        if self.lockstep and self._clock_started and stamp == self._last_state_stamp:
+        if stamp != self._last_state_stamp:
+            return
+        if self.lockstep and self._clock_started:
             self._step()
+        elif not self._answered and self.guard.stats.accepted:
+            self._answered = True  # a handshake sample was answered: the run starts
+            self._announce()
 
     def _step(self):
         """Lockstep: one period of the plant, then the next sample at the new sim time."""

@@ -35,6 +35,8 @@ class Probe:
             pub.publish(msg)
             sent += 1
             time.sleep(0.005)
+        from rclpy.duration import Duration
+        pub.wait_for_all_acked(Duration(seconds=5.0))  # delivered before the probe goes away
         return sent
 
     def wait_sim_time(self, t: float, timeout: float = 120.0) -> float:

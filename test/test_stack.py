@@ -160,7 +160,9 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
 
 
 def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
-    plan = real_time_plan(tmp_path)
+    """Junk on voltage_command from another participant, in lockstep so every one arrives."""
+    plan = make_plan(STACK / "pd_velocity_ff.yaml", DURATION, RATE, tmp_path / "bag", lockstep=True,
+                     domain_id=domain())
     bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
            [-1e9, 1.0]] * 10
     state = {}
@@ -178,12 +180,10 @@ def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
     assert result.exit_codes["dd2lm_hw"] == 0
     summary = summarize(result.bag, plan.rate_hz)
     assert state["sent"] == len(bad)
-    # the hardware node reads commands best-effort, so a loaded machine drops some of
-    # them before they reach it; all that reach it are rejected, none is applied
-    assert 10 <= summary["rejected_commands"] <= len(bad), summary
+    assert summary["rejected_commands"] == len(bad), summary
     volts = np.array([v for *_, v in applied_ticks(read(result.bag)["/dd2lm/applied_voltage"])])
     assert np.all(np.isfinite(volts)) and np.abs(volts).max() <= 24.0
-    assert summary["output_modes"].get("command", 0) > 0.5 * summary["ticks"]
+    assert summary["on_time_fraction"] == 1.0  # the loop never noticed
 
 
 SWITCH_CONFIG = """\

@@ -6,6 +6,11 @@ profile (``profile``, :func:`dd2lm_control.trajectories.make_profile`) at
 that time since the first sample; on the first sample it also publishes the
 reference for that sample itself. The controller pairs state and reference
 by sample slot, so the reference is never on the loop's critical path.
+
+Profile time 0 is the first sample in lockstep; in real time it is the
+first tick the hardware node counts (the first ``applied_voltage`` whose
+mode is not ``handshake``), so a long start-up handshake does not eat into
+the profile: until then the reference holds the profile's start.
 """
 from __future__ import annotations
 
@@ -43,6 +48,7 @@ class TrajectoryNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
         from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
         from ..trajectories import make_profile
@@ -58,6 +64,9 @@ class TrajectoryNode(stack_node_base()):
         self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
         self.create_subscription(JointState, "joint_states", self._on_state,
                                  qos.control_subscriber(p["lockstep"], newest_only=True))
+        if not p["lockstep"]:
+            self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied,
+                                     qos.control_subscriber(False))
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._t0: int | None = None
         self._last: int | None = None
@@ -72,9 +81,10 @@ class TrajectoryNode(stack_node_base()):
                 for out in self._last_msgs:
                     self.pub.publish(out)
             return
-        if self._t0 is None:
-            self._t0 = stamp
+        if self._last is None:
             self.republish_config_once()
+            if self.p["lockstep"]:
+                self._t0 = stamp
             self._last_msgs = [self._reference(stamp)]
         else:
             self._last_msgs = []
@@ -83,10 +93,20 @@ class TrajectoryNode(stack_node_base()):
         for out in self._last_msgs:
             self.pub.publish(out)
 
+    def _on_applied(self, msg):
+        from ..stack.provenance import parse_label, stamp_field
+        from .messages import label_of
+
+        if self._t0 is None:
+            fields = parse_label(label_of(msg))
+            if fields.get("mode") not in (None, "handshake"):
+                self._t0 = stamp_field(fields, "tick_ns")
+
     def _reference(self, stamp: int):
         from .messages import reference_msg
 
-        t = (stamp - self._t0) * 1e-9 + self.p["time_offset"]
+        since = 0.0 if self._t0 is None else max(0.0, (stamp - self._t0) * 1e-9)
+        t = since + self.p["time_offset"]
         return reference_msg(stamp, self.profile.sample(t))
 
 

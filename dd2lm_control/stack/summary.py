@@ -4,7 +4,8 @@ Per tick the hardware node records ``joint_states`` (stamped at sampling) and
 ``applied_voltage`` (labelled with the tick, the state its command answered,
 and the output mode; see :mod:`dd2lm_control.stack.provenance`), so:
 
-- achieved rate: ticks over the span of the sampling stamps [Hz];
+- achieved rate: ticks over the span of the sampling stamps [Hz] (the
+  real-time start-up handshake's samples, mode ``handshake``, are left out);
 - tick jitter: |Δt − T| between consecutive sampling stamps [µs];
 - command age: tick − stamp of the state the applied command was computed
   from [ms]; ``on_time_fraction`` is the share of ticks (after the first)
@@ -52,19 +53,21 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
     """The summary fields of the module docstring for the bag at ``path``."""
     msgs = read_bag(path, namespace)
     period = 1e9 / rate_hz
-    states = _unique(msgs["joint_states"], lambda m: ns(m.header.stamp.sec, m.header.stamp.nanosec))
-    if not states:
-        raise BagError(f"bag {path}: no joint_states: the stack never ran")
-    stamps = np.array([ns(m.header.stamp.sec, m.header.stamp.nanosec) for _, m in states])
-    q = np.array([m.position for _, m in states])
-    dt = np.diff(stamps)
-    ticks, seen = [], set()
+    ticks, seen, handshake = [], set(), set()
     for _, m in msgs["applied_voltage"]:
         f = parse_label(m.layout.dim[0].label if m.layout.dim else "")
-        tick = stamp_field(f, "tick_ns")
-        if f.get("mode") != "shutdown" and tick not in seen:
+        tick, mode = stamp_field(f, "tick_ns"), f.get("mode", "?")
+        if mode == "handshake":
+            handshake.add(tick)
+        elif mode != "shutdown" and tick not in seen:
             seen.add(tick)
-            ticks.append((tick, stamp_field(f), f.get("mode", "?"), np.array(m.data, float)))
+            ticks.append((tick, stamp_field(f), mode, np.array(m.data, float)))
+    states = [s for s in _unique(msgs["joint_states"], _stamp) if _stamp(s[1]) not in handshake]
+    if not states:
+        raise BagError(f"bag {path}: no joint_states: the stack never ran")
+    stamps = np.array([_stamp(m) for _, m in states])
+    q = np.array([m.position for _, m in states])
+    dt = np.diff(stamps)
     ages, on_time, prev = [], [], None
     for tick, state, mode, _ in ticks:
         if mode == "command" and tick is not None and state is not None:
@@ -101,6 +104,10 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
         "messages": {name: len(v) for name, v in msgs.items()},
         "configs": [json.loads(m.data)["node"] for _, m in msgs["config"]],
     }
+
+
+def _stamp(msg) -> int:
+    return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
 
 
 def _unique(items, key):
