@@ -34,7 +34,7 @@ class Probe:
             msg.data = [float(v) for v in volts]
             pub.publish(msg)
             sent += 1
-            time.sleep(0.005)
+            time.sleep(0.01)
         from rclpy.duration import Duration
         pub.wait_for_all_acked(Duration(seconds=5.0))  # delivered before the probe goes away
         return sent

@@ -82,3 +82,22 @@ def test_bad_arm_value_is_named(tmp_path):
     f.write_text(ARM.read_text().replace("ra_1: 3.4", "ra_1: -3.4"))
     r = run_node("dd2lm_control.nodes.observer_node", f)
     assert r.returncode == 2 and "motor.ra_1" in r.stderr, r.stderr
+
+
+def test_launch_file_compiles_and_plans_the_same_nodes(tmp_path):
+    """launch/dd2lm.launch.py needs a ROS install to run; here: it compiles, and the
+    planning it shares with `dd2lm stack` gives every node the launcher's settings."""
+    import py_compile
+
+    from dd2lm_control.stack.launcher import launcher_settings, make_plan
+
+    py_compile.compile(str(ROOT / "launch" / "dd2lm.launch.py"), doraise=True)
+    plan = make_plan(ROOT / "config" / "stack" / "computed_torque.yaml", 1.0)
+    assert plan.nodes == ["dd2lm_recorder", "dd2lm_trajectory", "dd2lm_observer",
+                          "dd2lm_controller", "dd2lm_hw"]
+    settings = launcher_settings(plan, tmp_path / "bag", tmp_path / "ready")
+    hw = settings["/dd2lm/dd2lm_hw"]["ros__parameters"]
+    assert hw["wait_for_subscribers"] == 4 and hw["wait_for_applied_subscribers"] == 3
+    assert settings["/dd2lm/dd2lm_recorder"]["ros__parameters"]["bag"] == str(tmp_path / "bag")
+    measured = make_plan(ROOT / "config" / "stack" / "independent_joint.yaml", 1.0)
+    assert "dd2lm_observer" not in measured.nodes

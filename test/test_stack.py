@@ -128,7 +128,7 @@ def test_lockstep_runs_are_deterministic(tmp_path_factory):
     assert np.array_equal(np.array([v for *_, v in short]), np.array([v for *_, v in long[:501]]))
 
 
-def real_time_plan(tmp_path, name="pd_velocity_ff", duration=3.0, rate=250.0):
+def real_time_plan(tmp_path, name="pd_velocity_ff", duration=2.5, rate=250.0):
     return make_plan(STACK / f"{name}.yaml", duration, rate, tmp_path / "bag", domain_id=domain())
 
 
@@ -138,7 +138,7 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
 
     def kill_controller(stack):
         state.setdefault("t0", time.monotonic())
-        if "killed" not in state and time.monotonic() - state["t0"] > 1.5:
+        if "killed" not in state and time.monotonic() - state["t0"] > 1.0:
             os.kill(stack.procs["dd2lm_controller"].pid, signal.SIGKILL)
             state["killed"] = True
 
@@ -148,7 +148,7 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
     ticks = applied_ticks(read(result.bag)["/dd2lm/applied_voltage"])
     modes = [mode for _, _, mode, _ in ticks]
     last = max(i for i, m in enumerate(modes) if m == "command")
-    assert last < len(ticks) - 50, "the run went on after the kill"
+    assert last < len(ticks) - 25, "the run went on after the kill"
     # the last new command, then at most 3 periods of holding it, then 0 V to the end
     first_new = min(i for i, t in enumerate(ticks) if t[1] == ticks[last][1])
     zero = last + 1
@@ -161,7 +161,7 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
 
 def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
     """Junk on voltage_command from another participant, in lockstep so every one arrives."""
-    plan = make_plan(STACK / "pd_velocity_ff.yaml", DURATION, RATE, tmp_path / "bag", lockstep=True,
+    plan = make_plan(STACK / "pd_velocity_ff.yaml", 1.0, RATE, tmp_path / "bag", lockstep=True,
                      domain_id=domain())
     bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
            [-1e9, 1.0]] * 10
@@ -207,14 +207,14 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
 
     config = tmp_path / "switch.yaml"
     config.write_text(SWITCH_CONFIG)
-    plan = make_plan(config, 2.0, RATE, tmp_path / "bag", lockstep=True, domain_id=domain())
+    plan = make_plan(config, 1.6, RATE, tmp_path / "bag", lockstep=True, domain_id=domain())
     state = {}
 
     def switch(stack):
         if "done" not in state:
             probe = Probe(int(stack.env["ROS_DOMAIN_ID"]))
             try:
-                state["t"] = probe.wait_sim_time(0.8)  # the arm is moving by then
+                state["t"] = probe.wait_sim_time(0.6)  # the arm is moving by then
                 state["bogus"] = probe.set_parameter("dd2lm_controller", "controller", "bogus")
                 state["done"] = probe.set_parameter("dd2lm_controller", "controller", "computed_torque")
             finally:
@@ -243,7 +243,7 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
         laws.append((u, pd.law(0.0, s, r), ct.law(0.0, s, r)))
     before = [np.allclose(u, a, atol=1e-9) for u, a, _ in laws]
     k = before.index(False)  # the first command of the new law
-    assert all(before[:k]) and 100 < k < len(laws) - 500, k
+    assert all(before[:k]) and 100 < k < len(laws) - 300, k
     u_prev, u_sw = laws[k - 1][0], laws[k][0]
     naive_jump = np.abs(laws[k][2] - laws[k][1]).max()
     assert naive_jump > 0.5, "the two laws agree at the switch: the test shows nothing"

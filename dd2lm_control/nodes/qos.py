@@ -16,9 +16,10 @@
   age under load). Elsewhere depth 10: the observer integrates every sample,
   and the references and estimates, published one tick ahead, must survive
   until their state comes.
-- The same subscribers in lockstep: RELIABLE, depth 10, because the simulated
-  plant only steps when the command for the last state has arrived, so a
-  lost sample would stall the run.
+- The same subscribers in lockstep: RELIABLE, depth 100, because the
+  simulated plant only steps when the command for the last state has
+  arrived, so a lost sample would stall the run (and a burst from another
+  publisher must not push out the one that matters).
 - The recorder: RELIABLE, KEEP_LAST depth 1000.
 - /clock: RELIABLE, depth 10 (rclpy's own clock subscription is reliable).
 - /diagnostics: RELIABLE, depth 10, at 1 Hz.
@@ -30,6 +31,7 @@ from __future__ import annotations
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 CONTROL_DEPTH = 10
+LOCKSTEP_DEPTH = 100
 RECORDER_DEPTH = 1000
 
 
@@ -39,7 +41,7 @@ def publisher() -> QoSProfile:
 
 
 def control_subscriber(lockstep: bool, newest_only: bool = False) -> QoSProfile:
-    depth = 1 if newest_only and not lockstep else CONTROL_DEPTH
+    depth = LOCKSTEP_DEPTH if lockstep else 1 if newest_only else CONTROL_DEPTH
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if lockstep else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)

@@ -127,7 +127,8 @@ def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
     doc = {f"{NAMESPACE}/{n}": {"ros__parameters": dict(common)} for n in plan.nodes}
     hw = doc[f"{NAMESPACE}/dd2lm_hw"]["ros__parameters"]
     hw.update(duration=plan.duration, ready_file=str(ready), wait_for_subscribers=state_subs,
-              wait_for_applied_subscribers=1 + observed)
+              # recorder (+ observer) (+ trajectory in real time, for its time origin)
+              wait_for_applied_subscribers=1 + observed + (not plan.lockstep))
     hw.pop("use_sim_time", None)  # the hardware node is the clock
     for name in plan.nodes:
         if name != "dd2lm_recorder":
