@@ -5,6 +5,7 @@ import textwrap
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from arm_closed_form import thesis_inverse
 from codegen_models import oscillator_forward
@@ -100,12 +101,13 @@ def test_generated_forms_equal_the_core_forms(dd2lm_cache, params, rng):
             continue
         compiled = form.lambdify()
         p = compiled.params(values)
+        z = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
         bound = bind_generated(name, params, directory=dd2lm_cache)
         for _ in range(20):
             x = rng.uniform(-2, 2, len(form.states))
             u = rng.uniform(-10, 10, len(form.inputs))
             for got, want in ((bound.E(x), compiled.E(x, p)), (bound.rhs(x, u), compiled.rhs(x, u, p)),
-                              (bound.y(x, u), compiled.y(x, u, p))):
+                              (bound.y(x, u), compiled.y(x, u, p)), (bound.z(x), z(x, p).reshape(-1))):
                 want = np.asarray(want)
                 np.testing.assert_allclose(np.asarray(got).reshape(want.shape), want, rtol=1e-12,
                                            atol=1e-12 * max(1.0, np.abs(want).max()), err_msg=name)
@@ -121,7 +123,7 @@ def test_overrides_apply_by_model_parameter_name(dd2lm_cache, params):
 
 
 def test_unknown_form_and_missing_model_are_clear_errors(tmp_path):
-    with pytest.raises(ValueError, match="unknown form 'sideways'; the model gives forward"):
+    with pytest.raises(ValueError, match="unknown form 'sideways'; choose one of forward"):
         generated_module("sideways", directory=tmp_path)
     with pytest.raises(ValueError, match="cannot read bond-graph model file .*nope.yaml"):
         generated_module("inverse", model=tmp_path / "nope.yaml", directory=tmp_path)
@@ -142,3 +144,14 @@ def test_cached_load_imports_no_sympy(dd2lm_cache):
     p = load_params()
     np.testing.assert_allclose(eval(out.stdout), thesis_inverse(p, (0.3, 0.5), (1.0, -2.0), (3.0, 4.0)),
                                rtol=1e-9)
+
+
+def test_generated_xdot_solves_the_constrained_state_form(dd2lm_cache, params, rng):
+    for name in ("forward", "observer", "inverse"):
+        bound = bind_generated(name, params, directory=dd2lm_cache)
+        n = len(bound.rhs((0.0,) * 4, (0.0,) * (6 if name == "observer" else 2)))
+        for _ in range(20):
+            x = rng.uniform(-3, 3, n)
+            u = rng.uniform(-10, 10, 6 if name == "observer" else 2)
+            want = np.linalg.solve(np.array(bound.E(x)), np.array(bound.rhs(x, u)))
+            np.testing.assert_allclose(bound.xdot(x, u), want, rtol=1e-10, atol=1e-10 * np.abs(want).max())

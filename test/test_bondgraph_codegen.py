@@ -127,3 +127,86 @@ def test_inconsistent_expression_sets_are_rejected(build, message):
     with pytest.raises(ExpressionSetError) as err:
         build(*sp.symbols("q l"))
     assert message in str(err.value)
+
+
+def test_trig_reduction_is_exact_and_finds_hidden_identities(rng):
+    from dd2lm_sim.bondgraph.trig_reduce import reduce_trig
+
+    a, b, c, m = sp.symbols("a b c m")
+    hidden = m * (sp.sin(a) * sp.sin(a + b) + sp.cos(a) * sp.cos(a + b)) + sp.sin(c) ** 3 + sp.sin(c) * sp.cos(c) ** 2
+    assert reduce_trig(hidden) == m * sp.cos(b) + sp.sin(c)
+    messy = sp.sin(a + 2 * b) * sp.cos(a - b) ** 2 + m * sp.cos(a + b + c) * sp.sin(b)
+    reduced = reduce_trig(messy)
+    f, g = sp.lambdify((a, b, c, m), messy), sp.lambdify((a, b, c, m), reduced)
+    for point in rng.uniform(-3, 3, (20, 4)):
+        assert g(*point) == pytest.approx(f(*point), rel=1e-12, abs=1e-12)
+    four = sp.sin(a + b + c + m) * sp.sin(a) + sp.cos(a + b + c + m) * sp.cos(a)
+    assert reduce_trig(four) == four  # more than MAX_ANGLES angles: left as derived
+
+
+def test_generated_three_link_inverse_equals_the_core_form(rng):
+    from dd2lm_sim.bondgraph import model_from_dict
+    from dd2lm_sim.bondgraph.codegen_forms import expression_set
+    from dd2lm_sim.bondgraph.forms import inverse_form
+    from dd2lm_sim.bondgraph.nlink import G_STANDARD, planar_arm
+
+    model = model_from_dict(planar_arm([0.3, 0.25, 0.2], [0.5, 0.4, 0.3], gravity=G_STANDARD), "3-link")
+    form = inverse_form(model)
+    values = {s.name: rng.uniform(0.2, 2.0) for s in form.parameters}
+    compiled, bound = form.lambdify(), load(generate_module(expression_set(form))).bind(values)
+    p = compiled.params(values)
+    for _ in range(20):
+        x, u = rng.uniform(-3, 3, len(form.states)), rng.uniform(-10, 10, len(form.inputs))
+        want = compiled.y(x, u, p)
+        np.testing.assert_allclose(bound.y(x, u), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())
+
+
+def _random_expression(draw, st, symbols, depth):
+    """A random expression over ``symbols`` that is finite everywhere (denominators kept positive)."""
+    if depth == 0:
+        return draw(st.sampled_from(symbols + [sp.Integer(2), sp.Rational(-3, 7), sp.pi]))
+    a = _random_expression(draw, st, symbols, depth - 1)
+    b = _random_expression(draw, st, symbols, depth - 1)
+    kind = draw(st.sampled_from(["add", "mul", "pow", "div", "sqrt", "sin", "cos", "exp", "abs"]))
+    return {
+        "add": lambda: a + b, "mul": lambda: a * b,
+        "pow": lambda: a ** draw(st.integers(-3, 4)) if a.is_positive else (1 + a ** 2) ** draw(st.integers(-3, 4)),
+        "div": lambda: a / (1 + b ** 2), "sqrt": lambda: sp.sqrt(1 + a ** 2) - 1 / sp.sqrt(2 + b ** 2),
+        "sin": lambda: sp.sin(a), "cos": lambda: sp.cos(a + b), "exp": lambda: sp.exp(sp.sin(a)) * b,
+        "abs": lambda: sp.Abs(a) - b,
+    }[kind]()
+
+
+def test_printer_matches_high_precision_evaluation_of_random_expressions():
+    from hypothesis import given, settings, strategies as st
+
+    x, y, k = sp.symbols("x y k")
+
+    @settings(max_examples=25, deadline=None, derandomize=True)
+    @given(st.data(), st.floats(-2, 2), st.floats(-2, 2), st.floats(0.1, 3))
+    def check(data, xv, yv, kv):
+        exprs = [_random_expression(data.draw, st, [x, y, k], 3) for _ in range(2)]
+        es = ExpressionSet("random", {"v": (x, y)}, (k,), (Function("f", ("v",), sp.Matrix(exprs)),))
+        got = load(generate_module(es)).bind((kv,)).f((xv, yv))
+        want = [complex(e.subs({x: xv, y: yv, k: kv}).evalf(30)) for e in exprs]
+        for g, w in zip(got, want):
+            assert w.imag == 0
+            assert g == pytest.approx(w.real, rel=1e-11, abs=1e-11)
+
+    check()
+
+
+_X, _Y, _K = sp.symbols("x y k")
+
+
+@pytest.mark.parametrize("expr", [
+    sp.sign(_X) * _K, sp.Heaviside(_X), sp.Piecewise((_K * _X, _X > 0), (_Y, True)),
+    sp.Piecewise((_X, _K > 1), (_Y, True)), sp.Min(_X, _Y), sp.Max(_X, _Y, _K), sp.atan2(_Y, _X),
+    sp.tanh(_X) * _K, sp.log(1 + _X ** 2), sp.tan(_X), sp.Abs(_X) * _K,
+], ids=str)
+def test_model_file_functions_are_generated(expr):
+    """Every function a model file may use (model.FUNCTIONS), e.g. the stiction law's sign, at and off 0."""
+    exprs = ExpressionSet("f", {"v": (_X, _Y)}, (_K,), (Function("f", ("v",), expr),))
+    bound = load(generate_module(exprs)).bind((2.0,))
+    for point in [(0.5, -0.3), (-0.5, 0.3), (0.0, 1.0)]:
+        assert bound.f(point) == pytest.approx(float(expr.subs({_X: point[0], _Y: point[1], _K: 2.0})), abs=1e-14)
