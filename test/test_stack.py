@@ -6,7 +6,6 @@ bad commands); a run-time controller switch without a voltage jump.
 """
 import json
 import os
-import random
 import signal
 import time
 from pathlib import Path
@@ -39,10 +38,6 @@ RMS_BOUND = {
 _RUNS: dict = {}
 
 
-def domain() -> int:
-    return random.SystemRandom().randint(100, 230)
-
-
 def read(bag: Path) -> dict:
     """Every message of the bag by topic: (bag time, deserialised message)."""
     out: dict[str, list] = {}
@@ -72,7 +67,7 @@ def lockstep_run(name: str, tmp_path_factory, duration: float = DURATION):
     key = (name, duration)
     if key not in _RUNS:
         bag = tmp_path_factory.mktemp(name) / "bag"
-        plan = make_plan(STACK / f"{name}.yaml", duration, RATE, bag, lockstep=True, domain_id=domain())
+        plan = make_plan(STACK / f"{name}.yaml", duration, RATE, bag, lockstep=True)
         result = run_stack(plan)
         assert result.ok, "\n".join(result.failures)
         _RUNS[key] = (result, summarize(bag, RATE), read(bag))
@@ -129,7 +124,7 @@ def test_lockstep_runs_are_deterministic(tmp_path_factory):
 
 
 def real_time_plan(tmp_path, name="pd_velocity_ff", duration=2.5, rate=250.0):
-    return make_plan(STACK / f"{name}.yaml", duration, rate, tmp_path / "bag", domain_id=domain())
+    return make_plan(STACK / f"{name}.yaml", duration, rate, tmp_path / "bag")
 
 
 def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path):
@@ -161,8 +156,7 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
 
 def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
     """Junk on voltage_command from another participant, in lockstep so every one arrives."""
-    plan = make_plan(STACK / "pd_velocity_ff.yaml", 1.0, RATE, tmp_path / "bag", lockstep=True,
-                     domain_id=domain())
+    plan = make_plan(STACK / "pd_velocity_ff.yaml", 1.0, RATE, tmp_path / "bag", lockstep=True)
     bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
            [-1e9, 1.0]] * 10
     state = {}
@@ -207,7 +201,7 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
 
     config = tmp_path / "switch.yaml"
     config.write_text(SWITCH_CONFIG)
-    plan = make_plan(config, 1.6, RATE, tmp_path / "bag", lockstep=True, domain_id=domain())
+    plan = make_plan(config, 1.6, RATE, tmp_path / "bag", lockstep=True)
     state = {}
 
     def switch(stack):

@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="step the simulated arm only when each command has arrived (sim time, "
                         "deterministic)")
     p.add_argument("--domain-id", type=int, default=None, metavar="N",
-                   help="ROS_DOMAIN_ID of the run (default: a random one in 100-230)")
+                   help="ROS_DOMAIN_ID of the run (default: one in 100-230 that no "
+                        "DDS participant on this machine uses)")
     p.set_defaults(func=run)
 
 

@@ -137,9 +137,47 @@ def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
     return doc
 
 
-def stack_env(domain_id: int | None) -> dict[str, str]:
+def _udp_ports() -> set[int]:
+    """Local UDP ports bound on this machine (from /proc/net/udp and udp6)."""
+    ports = set()
+    for name in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            lines = Path(name).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            ports.add(int(line.split()[1].rsplit(":", 1)[1], 16))
+    return ports
+
+
+def claim_domain() -> tuple[int, object]:
+    """A ROS domain no DDS participant on this machine uses, and a lock that reserves it.
+
+    DDS binds UDP ports 7400 + 250·id … + 249 for domain ``id``; a domain
+    with none bound is free. The lock (held for the run) keeps two launchers
+    that look at the same moment from both taking it.
+    """
+    import fcntl
+
+    candidates = list(range(100, 231))
+    random.SystemRandom().shuffle(candidates)
+    used = _udp_ports()
+    for d in candidates:
+        if any(7400 + 250 * d <= p < 7650 + 250 * d for p in used):
+            continue
+        lock = open(Path(tempfile.gettempdir()) / f"dd2lm-domain-{d}.lock", "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        return d, lock
+    raise StackError("no free ROS domain in 100-230; give one with --domain-id")
+
+
+def stack_env(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else random.SystemRandom().randint(100, 230))
+    env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env["PYTHONUNBUFFERED"] = "1"
@@ -173,7 +211,12 @@ class Stack:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.bag = plan.bag or self.run_dir / "bag"
         self.ready = self.run_dir / "ready.json"
-        self.env = stack_env(plan.domain_id)
+        self.domain_lock = None
+        if plan.domain_id is None:
+            domain, self.domain_lock = claim_domain()
+        else:
+            domain = plan.domain_id
+        self.env = stack_env(domain)
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
         self.failures: list[str] = []
@@ -285,6 +328,8 @@ def run_stack(plan: Plan, during: Callable[[Stack], None] | None = None,
         cpu1 = stack.cpu()
     finally:
         codes = stack.stop()
+        if stack.domain_lock is not None:
+            stack.domain_lock.close()
     span = max(t_end - t_ready, 1e-9)
     cpu = {n: round(100.0 * (cpu1[n] - cpu0[n]) / span, 1)
            for n in stack.procs if cpu0.get(n) is not None and cpu1.get(n) is not None}
