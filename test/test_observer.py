@@ -189,3 +189,17 @@ def test_faster_poles_reject_unmodelled_stiction_at_34hz(params):
     err = {r.spec.label: report["runs"][i]["metrics"]["rms_velocity_estimate_error_rad_s"][1]
            for i, r in enumerate(results)}
     assert err["poles -20"] < 0.7 * err["poles -10"]
+
+
+def test_generated_linearisation_equals_the_symbolic_one(params, rng):
+    """The observer's A, B, C, D, E come from generated Jacobians (no sympy at run time):
+    they equal linearise() of the derived forward form, at rest and at a moving point."""
+    from dd2lm_sim.bondgraph.forms import dd2lm_forms
+    from dd2lm_sim.bondgraph.linearise import linearise
+    generated = observer_form(params, "bondgraph")
+    form = dd2lm_forms()["forward"]
+    p = [generated._fwd.values[s.name] for s in form.parameters]
+    for x0, u0 in [(np.zeros(4), np.zeros(2)), (rng.uniform(-0.05, 0.05, 4), rng.uniform(-24, 24, 2))]:
+        got, ref = generated.linearize(x0, u0), linearise(form, x0, u0, p)
+        for k in "ABCDE":
+            np.testing.assert_allclose(got[k], ref[k], rtol=1e-12, atol=1e-12)

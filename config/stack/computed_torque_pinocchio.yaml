@@ -15,7 +15,7 @@
     ramp: 1.2        # [s]; at 0.6 rad / 1.2 s the inverse model needs at most ~20 V (of 24 V)
 /dd2lm/dd2lm_observer:
   ros__parameters:
-    form: appendix-b
+    form: bondgraph
     poles: [-40.0, -40.0, -40.0, -40.0]   # [1/s]
     outputs: th1,th2,w1
     integrator: rk4

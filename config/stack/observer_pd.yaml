@@ -13,7 +13,7 @@
     profile: smooth
 /dd2lm/dd2lm_observer:
   ros__parameters:
-    form: appendix-b
+    form: bondgraph
     poles: [-10.0, -10.0, -10.0, -10.0]   # [1/s]
     outputs: th1,th2,w1
     integrator: euler

@@ -16,7 +16,7 @@ import numpy as np
 from . import cache
 from .generated import model_bytes, parameter_values
 
-VARIANT = "numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias"
+VARIANT = "numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias, forward jacobians"
 
 
 def _source(form_name: str, path: Path, key: str) -> str:
@@ -42,8 +42,23 @@ def _source(form_name: str, path: Path, key: str) -> str:
                                   "states x for joint angles q [rad] and velocities v [rad/s]"))
         if form_name == "rigid_inverse":
             extra.append(_mass_bias(form))
+        if form_name == "forward":
+            extra += _jacobians(form)
         exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
     return generate_module(exprs, key)
+
+
+def _jacobians(form):
+    """``jacobian_A/B/C/D(x, u)``: ∂rhs/∂x, ∂rhs/∂u, ∂y/∂x, ∂y/∂u, exactly as
+    :func:`dd2lm_sim.bondgraph.linearise.linearise` forms them (eq 5.16-5.20),
+    so a linearisation needs no sympy at run time."""
+    from .exprset import Function
+    from .linearise import _smooth_part
+
+    parts = {"A": (form.rhs, form.states), "B": (form.rhs, form.inputs),
+             "C": (form.y, form.states), "D": (form.y, form.inputs)}
+    return [Function(f"jacobian_{k}", ("x", "u"), _smooth_part(f.jacobian(v)),
+                     f"linearisation matrix {k} (eq 5.16-5.20)") for k, (f, v) in parts.items()]
 
 
 def _mass_bias(form):

@@ -80,13 +80,15 @@ class ObserverForm:
         return xdot, outputs
 
     def linearize(self, x0, u0) -> dict[str, np.ndarray]:
-        """A, B, C, D, E of the forward model at (x0, u0); C, D for the chosen outputs."""
-        from .forms import dd2lm_forms
-        from .linearise import linearise
+        """A, B, C, D, E of the forward model at (x0, u0); C, D for the chosen outputs.
 
-        form = dd2lm_forms(self._model_path)["forward"]
-        p = [self._fwd.values[s.name] for s in form.parameters]
-        lin = linearise(form, x0, u0, p)
+        From the generated Jacobians of the forward module (the same matrices
+        as :func:`~dd2lm_sim.bondgraph.linearise.linearise`; no sympy).
+        """
+        fns = self._fwd.fns
+        x0, u0 = np.asarray(x0, float), np.asarray(u0, float)
+        lin = {k: np.array(getattr(fns, f"jacobian_{k}")(x0, u0), float) for k in "ABCD"}
+        lin["E"] = self._fwd.E(x0, u0) if self._fwd._E_needs_u else self._fwd.E(x0)
         lin["C"], lin["D"] = lin["C"][self._rows], lin["D"][self._rows]
         return lin
 
