@@ -132,14 +132,14 @@ class ControllerNode(stack_node_base()):
     def _arrive(self, stream: str, msg):
         from .messages import joint_state_from, reference_from, stamp_ns
 
+        value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
+        if value is None:
+            return  # malformed: dropped before it can set the slot origin
         stamp = stamp_ns(msg)
         slot = self._slot(stamp)
         if slot <= self._last_slot:
             if slot == self._last_slot and stream == "state" and self._last_msg is not None:
                 self.pub.publish(self._last_msg)  # a repeated sample: answer again
-            return
-        value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
-        if value is None:
             return
         queue = self.pending[stream]
         queue[slot] = (stamp, value)

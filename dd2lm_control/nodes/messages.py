@@ -1,6 +1,10 @@
 """Conversions between rclpy messages and the stack's signal types.
 
 Stamps are integer nanoseconds on the node's clock (sim time in lockstep).
+Incoming states and references are validated here, at the edge: a message
+with other joint names than ``joint1, joint2`` (in that order), the wrong
+number of values, a NaN or inf, or a value beyond the sanity bounds below
+is turned into ``None`` and dropped by the node (never an exception).
 """
 from __future__ import annotations
 
@@ -14,6 +18,20 @@ from dd2lm_control.bag import JOINT_NAMES
 from dd2lm_control.signals import JointState, Reference
 
 from ..stack.provenance import ns
+
+
+#: Sanity bounds on incoming values: angle [rad], velocity [rad/s], acceleration [rad/s²].
+MAX_ANGLE = 100.0
+MAX_VELOCITY = 1.0e3
+MAX_ACCELERATION = 1.0e6
+
+
+def _bounded(values, bound: float) -> np.ndarray | None:
+    """``values`` as a float array of length 2 when all are finite and within ±bound."""
+    if len(values) != 2:
+        return None
+    x = np.asarray(values, float)
+    return x if bool(np.all(np.abs(x) <= bound)) else None  # NaN fails the comparison
 
 
 def time_msg(stamp_ns: int) -> Time:
@@ -34,11 +52,11 @@ def joint_state_msg(stamp: int, q, v) -> JointStateMsg:
 
 
 def joint_state_from(msg: JointStateMsg) -> JointState | None:
-    """The state in ``msg``, or None if it lacks two positions and two velocities."""
-    if len(msg.position) != 2 or len(msg.velocity) != 2:
+    """The state in ``msg``, or None if its names, lengths or values are not valid."""
+    if tuple(msg.name) != JOINT_NAMES:
         return None
-    q, v = np.array(msg.position, float), np.array(msg.velocity, float)
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+    q, v = _bounded(msg.position, MAX_ANGLE), _bounded(msg.velocity, MAX_VELOCITY)
+    if q is None or v is None:
         return None
     return JointState(q, v)
 
@@ -56,17 +74,16 @@ def reference_msg(stamp: int, ref: Reference) -> JointTrajectory:
 
 
 def reference_from(msg: JointTrajectory) -> Reference | None:
-    """The one-point reference in ``msg``, or None if malformed."""
-    if len(msg.points) != 1:
+    """The one-point reference in ``msg``, or None if names, lengths or values are not valid."""
+    if len(msg.points) != 1 or tuple(msg.joint_names) != JOINT_NAMES:
         return None
     p = msg.points[0]
-    if not (len(p.positions) == len(p.velocities) == len(p.accelerations) == 2):
+    q = _bounded(p.positions, MAX_ANGLE)
+    v = _bounded(p.velocities, MAX_VELOCITY)
+    a = _bounded(p.accelerations, MAX_ACCELERATION)
+    if q is None or v is None or a is None:
         return None
-    ref = Reference(np.array(p.positions, float), np.array(p.velocities, float),
-                    np.array(p.accelerations, float))
-    if not all(np.all(np.isfinite(x)) for x in (ref.q, ref.v, ref.a)):
-        return None
-    return ref
+    return Reference(q, v, a)
 
 
 def volts_msg(volts, label: str) -> Float64MultiArray:

@@ -75,9 +75,10 @@ class ObserverNode(stack_node_base()):
         from .messages import label_of
 
         tick = stamp_field(parse_label(label_of(msg)), "tick_ns")
-        if tick is None or len(msg.data) != 2 or tick <= self._done:
+        volts = np.array(msg.data, float)
+        if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
             return
-        self._applied = (tick, np.array(msg.data, float))
+        self._applied = (tick, volts)
         self._try()
 
     def _on_state(self, msg):
