@@ -103,10 +103,10 @@ class Spec:
     def _number(self, x: Any, bad, kind: type):
         if isinstance(x, bool) or not isinstance(x, (int, float)):
             raise bad()
-        if kind is int and float(x) != int(x):
+        if not math.isfinite(x) or (kind is int and float(x) != int(x)):
             raise bad()
         x = kind(x)
-        if not math.isfinite(x) or (self.lo is not None and x < self.lo) \
+        if (self.lo is not None and x < self.lo) \
                 or (self.hi is not None and x > self.hi):
             raise bad(" (out of range)")
         return x

@@ -10,6 +10,7 @@ the graph). Every error names the element or bond and what is wrong.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -120,9 +121,11 @@ def _fail(source: str, msg: str) -> ModelError:
 
 def parse_expr(text: Any, names: Mapping[str, sp.Symbol], where: str, source: str) -> sp.Expr:
     """Parse ``text`` with only ``names`` and :data:`FUNCTIONS` defined."""
-    if isinstance(text, bool) or text is None:
+    if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise _fail(source, f"{where}: expected a number or an expression, got {text!r}")
     if isinstance(text, (int, float)):
+        if not math.isfinite(text):
+            raise _fail(source, f"{where}: {text!r} is not a finite number")
         return sp.nsimplify(text) if float(text).is_integer() else sp.Float(text)
     local = dict(FUNCTIONS)
     local.update(names)
@@ -130,6 +133,8 @@ def parse_expr(text: Any, names: Mapping[str, sp.Symbol], where: str, source: st
         expr = sp.parse_expr(str(text), local_dict=local, evaluate=True)
     except Exception as exc:  # sympy raises many types on bad syntax
         raise _fail(source, f"{where}: cannot parse expression {text!r}: {exc}") from None
+    if not isinstance(expr, sp.Expr):
+        raise _fail(source, f"{where}: {text!r} is not an expression")
     unknown = sorted(s.name for s in expr.free_symbols if s.name not in names)
     if unknown:
         raise _fail(source, f"{where}: undefined parameter '{unknown[0]}' in {text!r}")
@@ -283,6 +288,9 @@ def _outputs(model, raw, params, states) -> dict[str, sp.Expr]:
 
 
 def _joints(model, raw) -> tuple[Joint, ...]:
+    if not isinstance(raw, list):
+        raise _fail(model.source, "'joints' must be a list of {angle, velocity, actuator, "
+                                  "friction} entries")
     joints = []
     for i, spec in enumerate(raw):
         where = f"joint {i + 1}"
@@ -297,7 +305,10 @@ def _joints(model, raw) -> tuple[Joint, ...]:
         act = spec.get("actuator")
         if act is not None and not any(b.other(vel) == act for b in model.bonds_of(vel)):
             raise _fail(model.source, f"{where}: actuator '{act}' is not bonded to '{vel}'")
-        fric = tuple(str(x) for x in spec.get("friction", []) or [])
+        raw_fric = spec.get("friction") or []
+        if not isinstance(raw_fric, (list, str)):
+            raise _fail(model.source, f"{where}: friction must be a list of R elements")
+        fric = (raw_fric,) if isinstance(raw_fric, str) else tuple(str(x) for x in raw_fric)
         for r in fric:
             if model.elements.get(r, Element("", "")).kind != "R":
                 raise _fail(model.source, f"{where}: friction '{r}' is not an R element")
