@@ -169,9 +169,30 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
         reader.close()
     out = {}
     for name, items in rows.items():
+        topic = topic_name(name, namespace)
         if not items:
-            raise BagError(f"bag {path}: topic {topic_name(name, namespace)} has no messages")
+            raise BagError(f"bag {path}: topic {topic} has no messages")
         keys = items[0][2].keys()
+        _check_lengths(path, topic, name, items)
         out[name] = Series(t=np.array([i[0] for i in items]), stamp=np.array([i[1] for i in items]),
                            values={k: np.array([i[2][k] for i in items]) for k in keys})
     return out
+
+
+#: Values per message the stack's Float64MultiArray topics must carry (two volts).
+ARRAY_LENGTH = {"voltage_command": 2, "applied_voltage": 2}
+
+
+def _check_lengths(path: Path, topic: str, name: str, items) -> None:
+    """Every message of a topic has the same number of values (two volts for the stack's arrays)."""
+    first = items[0][2]
+    want = {k: len(v) for k, v in first.items()}
+    expected = ARRAY_LENGTH.get(name.rsplit("/", 1)[-1])
+    if expected is not None and want.get("data") != expected:
+        raise BagError(f"bag {path}: topic {topic}: message 1 has {want.get('data')} values, "
+                       f"expected {expected} volts")
+    for i, (_, _, values) in enumerate(items, start=1):
+        for key, n in want.items():
+            if len(values[key]) != n:
+                raise BagError(f"bag {path}: topic {topic}: message {i} has {len(values[key])} "
+                               f"{key} values, the first had {n}")

@@ -18,7 +18,13 @@ def read_columns(stream: TextIO, columns: Sequence[str], source: str = "input") 
     Rows are numbered as in the file (header = row 1). Every cell must be a
     finite number.
     """
-    reader = csv.reader(stream)
+    try:
+        return _read(csv.reader(stream), columns, source)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise TableError(f"{source}: not a text CSV file ({exc})") from None
+
+
+def _read(reader, columns: Sequence[str], source: str) -> np.ndarray:
     header = next(reader, None)
     if header is None:
         raise TableError(f"{source}: empty file, expected a header with columns {','.join(columns)}")

@@ -50,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (CliError, ParamError, ValueError) as exc:
-        print(f"dd2lm {args.command}: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the library said
+        print(f"dd2lm {args.command}: error: {message}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
