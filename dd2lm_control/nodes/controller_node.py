@@ -18,7 +18,9 @@ Butterworth low-pass (§3.3). All four laws run inside one
 the running node changes law without a voltage step, and an unknown name is
 rejected by the parameter callback. If the reference or the estimate for a
 sample never comes, that sample gets no command (the hardware node's
-timeout then outputs 0 V).
+timeout then outputs 0 V). Without states (the hardware node died) it sends
+nothing, and reports its stale inputs on /diagnostics
+(:mod:`dd2lm_control.nodes.watchdog`).
 """
 from __future__ import annotations
 
@@ -33,6 +35,7 @@ from .runtime import NodeExit, run, stack_node_base
 NAME = "dd2lm_controller"
 KEEP = 32  # samples of each stream kept while waiting for the others
 VELOCITY_SOURCES = ("observed", "measured", "differentiated")
+TOPIC = {"state": "joint_states", "ref": "reference", "observed": "observed_joint_states"}
 
 
 def specs() -> list[Spec]:
@@ -53,6 +56,8 @@ def specs() -> list[Spec]:
         Spec("blend", 0.2, "time constant of the bumpless switch's decaying offset", "s",
              1e-4, 100.0, read_only=True),
         Spec("v_max", 24.0, "controller output clamp", "V", 0.1, 1000.0, read_only=True),
+        Spec("input_timeout", 0.1, "report an input stale on /diagnostics after this long "
+             "without a message", "s", 0.001, 60.0, read_only=True),
         Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
     ]
     for name, (doc, cls) in CONTROLLERS.items():
@@ -102,6 +107,8 @@ class ControllerNode(stack_node_base()):
         self.source = p["velocity_source"]
         self.streams = ("state", "ref") + (("observed",) if self.source == "observed" else ())
         self.pending: dict[str, OrderedDict] = {s: OrderedDict() for s in self.streams}
+        from .watchdog import attach
+        self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"])
         self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
         sub_qos = qos.control_subscriber(p["lockstep"])
         self.create_subscription(JointState, "joint_states",
@@ -132,6 +139,7 @@ class ControllerNode(stack_node_base()):
     def _arrive(self, stream: str, msg):
         from .messages import joint_state_from, reference_from, stamp_ns
 
+        self.watch.seen(TOPIC[stream])
         value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
         if value is None:
             return  # malformed: dropped before it can set the slot origin

@@ -36,6 +36,8 @@ def specs() -> list[Spec]:
              choices=("none", "viscous", "stiction"), read_only=True),
         Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
              read_only=True),
+        Spec("input_timeout", 0.1, "report an input stale on /diagnostics after this long "
+             "without a message", "s", 0.001, 60.0, read_only=True),
         Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
     ]
 
@@ -65,6 +67,8 @@ class ObserverNode(stack_node_base()):
         self.pub = self.create_publisher(JointState, "observed_joint_states", qos.publisher())
         self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos)
         self.create_subscription(JointState, "joint_states", self._on_state, sub_qos)
+        from .watchdog import attach
+        self.watch = attach(self, ("joint_states", "applied_voltage"), p["input_timeout"])
         self._state = None     # (stamp, measured) waiting for its applied voltage
         self._applied = None   # (tick, volts) waiting for its state
         self._done = -1        # stamp of the last tick processed
@@ -74,6 +78,7 @@ class ObserverNode(stack_node_base()):
         from ..stack.provenance import parse_label, stamp_field
         from .messages import label_of
 
+        self.watch.seen("applied_voltage")
         tick = stamp_field(parse_label(label_of(msg)), "tick_ns")
         volts = np.array(msg.data, float)
         if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
@@ -84,6 +89,7 @@ class ObserverNode(stack_node_base()):
     def _on_state(self, msg):
         from .messages import joint_state_from, stamp_ns
 
+        self.watch.seen("joint_states")
         stamp = stamp_ns(msg)
         if stamp <= self._done:
             if stamp == self._done:  # a repeated sample (lockstep start-up): answer again

@@ -7,7 +7,9 @@ deserialisation. Topics: the stack's (:data:`dd2lm_control.bag.TOPICS`),
 parameter set as JSON (latched, so nodes that started first are recorded
 too). Bag time is the recorder's clock at reception (sim time in lockstep);
 header stamps carry the sampling times. The bag is closed cleanly on
-SIGINT/SIGTERM.
+SIGINT/SIGTERM. It is written in closed splits of ``split_period`` seconds
+(:class:`dd2lm_control.split_bag.SplitBagWriter`), so a recorder killed with
+SIGKILL leaves a bag ``rosbags`` reads up to the last closed split.
 """
 from __future__ import annotations
 
@@ -24,6 +26,8 @@ DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 def specs() -> list[Spec]:
     return [
         Spec("bag", "", "directory of the bag to write (must not exist yet)", read_only=True),
+        Spec("split_period", 2.0, "close the bag's current MCAP split after this much wall time "
+             "(a killed recorder loses at most one split)", "s", 0.05, 3600.0, read_only=True),
         Spec("lockstep", False, "lockstep run (recorded QoS is the same; kept for symmetry)",
              read_only=True),
     ]
@@ -39,7 +43,8 @@ def _ros_type(msgtype: str):
 class RecorderNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
-        from ..bag import NAMESPACE, TOPICS, BagWriter, topic_name
+        from ..bag import NAMESPACE, TOPICS, topic_name
+        from ..split_bag import SplitBagWriter
         from . import qos
 
         self.p = p = declare(self, specs(), argv)
@@ -51,8 +56,10 @@ class RecorderNode(stack_node_base()):
                            "never overwritten")
         self.publish_config(p)
         ns = self.get_namespace() if self.get_namespace() != "/" else NAMESPACE
-        self.writer = BagWriter(p["bag"], namespace=ns)
-        self.writer.__enter__()
+        self.writer = SplitBagWriter(p["bag"], namespace=ns, split_period=p["split_period"])
+        from rclpy.clock import Clock, ClockType
+        self.create_timer(min(0.25, p["split_period"]), self.writer.roll_if_due,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.counts: dict[str, int] = {}
         self._open = True
         for name, msgtype in list(TOPICS.items()) + [("/diagnostics", DIAGNOSTICS)]:
@@ -72,7 +79,7 @@ class RecorderNode(stack_node_base()):
     def close(self):
         if self._open:
             self._open = False
-            self.writer.__exit__(None, None, None)
+            self.writer.close()
             self.get_logger().info("bag closed: " + ", ".join(
                 f"{k} {v}" for k, v in sorted(self.counts.items())))
 

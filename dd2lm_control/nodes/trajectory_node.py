@@ -30,6 +30,8 @@ def specs() -> list[Spec]:
         Spec("time_offset", 0.0, "profile time at the first sample", "s", -1e6, 1e6, read_only=True),
         Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
              read_only=True),
+        Spec("input_timeout", 0.1, "report an input stale on /diagnostics after this long "
+             "without a message", "s", 0.001, 60.0, read_only=True),
         Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
     ]
 
@@ -58,6 +60,8 @@ class TrajectoryNode(stack_node_base()):
         self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
         self.create_subscription(JointState, "joint_states", self._on_state,
                                  qos.control_subscriber(p["lockstep"]))
+        from .watchdog import attach
+        self.watch = attach(self, ("joint_states",), p["input_timeout"])
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._t0: int | None = None
         self._last: int | None = None
@@ -66,6 +70,7 @@ class TrajectoryNode(stack_node_base()):
     def _on_state(self, msg):
         from .messages import stamp_ns
 
+        self.watch.seen("joint_states")
         stamp = stamp_ns(msg)
         if self._last is not None and stamp <= self._last:
             if stamp == self._last:  # a repeated sample (lockstep start-up): answer again
