@@ -187,3 +187,28 @@ def statuses(items, name_prefix: str) -> list[tuple[int, object]]:
 
 def values(status) -> dict[str, str]:
     return {kv.key: kv.value for kv in status.values}
+
+
+class PrefixedStack(Stack):
+    """The launcher's Stack with a command prefix per node (e.g. ``ip netns exec NS``)."""
+
+    def __init__(self, plan, prefixes: dict[str, list[str]], env: dict[str, str]):
+        super().__init__(plan)
+        self.env.update(env)
+        self.prefixes = prefixes
+
+    def start(self) -> None:
+        import yaml
+
+        from dd2lm_control.stack.launcher import launcher_settings
+        settings = self.run_dir / "launcher.yaml"
+        settings.write_text(yaml.safe_dump(launcher_settings(self.plan, self.bag, self.ready)))
+        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), settings]
+        for name in self.plan.nodes:
+            cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", MODULES[name], "--ros-args"]
+            for f in files:
+                cmd += ["--params-file", str(f)]
+            log = self.logs[name] = self.run_dir / f"{name}.log"
+            with open(log, "wb") as out:
+                self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                                    env=self.env, start_new_session=True)
