@@ -98,6 +98,8 @@ def soak(minutes: float, config: Path, rate: float, out_dir: Path) -> dict:
     last = diag[-1][1] if diag else {}
     ticks = int(last.get("ticks", 0))
     per_min = misses_per_minute(diag)
+    if len(per_min) > 1 and duration % 60 > 1e-6:
+        per_min = per_min[:int(duration // 60)]  # whole minutes only
     bag_bytes = sum(f.stat().st_size for f in stack.bag.glob("*.mcap"))
     return {
         "minutes": minutes, "rate_hz": rate, "config": str(config), "failures": failures,
