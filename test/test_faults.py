@@ -35,14 +35,15 @@ EXTRA = f"""
 
 
 def _timeout_ticks(ticks, t_kill, t_back):
-    """Ticks between the kill and the restart, and how many ticks 0 V took after the last new command."""
-    window = [t for t in ticks if t_kill <= t[0] < t_back]
-    assert window, "no tick between the kill and the restart"
-    modes = [m for _, _, m, _ in window]
-    zero = next(i for i, m in enumerate(modes) if m == "timeout")
-    last_state = window[zero - 1][1] if zero else None
-    first_new = next((i for i, t in enumerate(window) if t[1] == last_state), zero)
-    return window, zero - first_new, zero
+    """After a kill: the ticks until the restart that output 0 V, and how many ticks the last
+    command was held before them (the timeout measured in ticks)."""
+    after = [i for i, t in enumerate(ticks) if t_kill <= t[0] < t_back]
+    assert after, "no tick between the kill and the restart"
+    commanded = [i for i in after if ticks[i][2] == "command"]
+    last = commanded[-1] if commanded else after[0] - 1
+    held = [i for i in range(last + 1) if ticks[i][1] == ticks[last][1]]
+    assert ticks[last][0] < t_kill + 0.1e9, "commands went on being applied after the kill"
+    return [ticks[i] for i in after if i > last], last + 1 - held[0]
 
 
 def test_each_node_killed_and_restarted(tmp_path):
@@ -86,10 +87,9 @@ def test_each_node_killed_and_restarted(tmp_path):
     # controller, observer or trajectory node dead: 0 V within the command timeout
     for name in ("dd2lm_observer", "dd2lm_controller", "dd2lm_trajectory"):
         t_kill, t_back = events[name]
-        window, ticks_to_zero, zero = _timeout_ticks(ticks, t_kill, t_back)
-        assert ticks_to_zero <= 4, (name, [m for *_, m, _ in window[:zero + 2]])
-        dead = [t for t in window[zero:] if t[0] < t_back]
-        assert {m for _, _, m, _ in dead} == {"timeout"}, name
+        dead, ticks_to_zero = _timeout_ticks(ticks, t_kill, t_back)
+        assert ticks_to_zero <= 4, (name, ticks_to_zero)
+        assert dead and {m for _, _, m, _ in dead} == {"timeout"}, name
         assert all(np.all(v == 0.0) for *_, v in dead), name
         print(f"{name} killed: 0 V {ticks_to_zero} ticks after the last new command")
         # and the restarted node brought the commands back
