@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import add_param_args, params_from_args
+from .common import add_param_args
 
 def register(sub: argparse._SubParsersAction) -> None:
     doc = ("Linearise a bond-graph model (default: config/models/dd2lm.yaml) at joint angles "
@@ -18,6 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "one q and v per joint of the model")
     p.add_argument("--inputs", default="", metavar="v1=..,v2=..",
                    help="inputs at the operating point (default 0; motor volts for the DD2lm)")
+    p.add_argument("--exact", action="store_true",
+                   help="include the variation of E(x) along the motion (for points not at rest); "
+                        "default: A = d(rhs)/dx as MTT and the thesis (eq 5.16)")
     p.add_argument("--json", action="store_true", help="print JSON (default: readable text)")
     add_param_args(p)
     p.set_defaults(func=run)
@@ -40,14 +43,21 @@ def _point(text: str, keys, what: str) -> dict[str, float]:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from dd2lm_sim.bondgraph.backend import JointMap
-    from dd2lm_sim.bondgraph.forms import dd2lm_forms, forward_form
+    from dd2lm_sim.bondgraph.forms import model_form
     from dd2lm_sim.bondgraph.linearise import eigenvalues, linearise
     from dd2lm_sim.bondgraph.model import bind_parameters, load_model
+    from dd2lm_sim.bondgraph.numeric import JointMap
 
-    params = params_from_args(args)
+    from dd2lm_sim.params import load_params, parse_overrides
+
     model = load_model(args.model)
-    form = dd2lm_forms()["forward"] if args.model is None else forward_form(model)
+    # --set of a parameter the model file fixes as a number overrides it in the model;
+    # everything else is an arm parameter (config/dd2lm.yaml)
+    overrides = parse_overrides(args.overrides)
+    local = {k: v for k, v in overrides.items() if not isinstance(model.parameters.get(k), str)
+             and k in model.parameters}
+    params = load_params(args.params, {k: v for k, v in overrides.items() if k not in local})
+    form = model_form("forward", args.model)
     nj = len(model.joints)
     if nj == 0:
         raise ValueError(f"{model.source}: the model has no 'joints' to set the operating point")
@@ -61,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
     given = _point(args.inputs, names, "--inputs")
     u0 = np.array([given.get(n, 0.0) for n in names])
     compiled = form.lambdify()
-    p = compiled.params(bind_parameters(model, params))
-    x0 = JointMap(compiled, p).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
-    lin = linearise(form, x0, u0, p)
+    p = compiled.params(bind_parameters(model, params, local))
+    x0 = JointMap(compiled.bind(p)).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
+    lin = linearise(form, x0, u0, p, exact=args.exact)
     ev = eigenvalues(lin)
     out = {k: lin[k].tolist() for k in "ABCDE"}
     out["eigenvalues"] = [[float(e.real), float(e.imag)] for e in ev]

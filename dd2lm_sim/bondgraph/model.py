@@ -11,16 +11,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import sympy as sp
 import yaml
+from sympy.parsing.sympy_parser import convert_xor, standard_transformations
 
 DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
 
-ONE_PORTS = ("Se", "Sf", "C", "I", "R")
+ONE_PORTS = ("Se", "Sf", "SS", "C", "I", "R")
 TWO_PORTS = ("TF", "MTF", "GY", "MGY")
 JUNCTIONS = ("0", "1")
 ELEMENT_TYPES = ONE_PORTS + TWO_PORTS + JUNCTIONS
@@ -28,6 +30,7 @@ STORAGE = ("C", "I")
 #: keys each element type accepts besides ``type``
 ELEMENT_KEYS = {
     "Se": {"effort", "input"}, "Sf": {"flow", "input"},
+    "SS": {"imposes", "value", "input", "output"},
     "C": {"compliance", "law"}, "I": {"inertia", "law"},
     "R": {"resistance", "law"},
     "TF": {"modulus"}, "MTF": {"modulus"}, "GY": {"modulus"}, "MGY": {"modulus"},
@@ -37,6 +40,10 @@ ELEMENT_KEYS = {
 FUNCTIONS = {name: getattr(sp, name) for name in (
     "sin", "cos", "tan", "exp", "log", "sqrt", "sign", "Abs", "tanh", "atan2", "Piecewise",
     "Heaviside", "Min", "Max", "pi")}
+
+
+#: what an expression may contain (sympy's parser evaluates Python: allow arithmetic only)
+_EXPR_CHARS = re.compile(r"^[A-Za-z0-9_ .+\-*/()^,]*$")
 
 
 class ModelError(ValueError):
@@ -51,6 +58,8 @@ class Element:
     expr: sp.Expr | None = None      # value (S), modulus (TF/GY), coefficient (C/I/R)
     law: sp.Eq | None = None          # explicit constitutive law (C, I, R)
     input: str | None = None          # input name of a source without a value
+    output: str | None = None         # SS: output name of the variable it measures
+    imposes: str | None = None        # SS: 'effort' or 'flow' it imposes (None: causality decides)
 
 
 @dataclass(frozen=True)
@@ -127,10 +136,14 @@ def parse_expr(text: Any, names: Mapping[str, sp.Symbol], where: str, source: st
         if not math.isfinite(text):
             raise _fail(source, f"{where}: {text!r} is not a finite number")
         return sp.nsimplify(text) if float(text).is_integer() else sp.Float(text)
+    if not _EXPR_CHARS.match(str(text)) or "__" in str(text):
+        raise _fail(source, f"{where}: {text!r} is not an arithmetic expression (use names, "
+                            "numbers, + - * / ** ^ ( ) and functions like sin, cos, sign)")
     local = dict(FUNCTIONS)
     local.update(names)
     try:
-        expr = sp.parse_expr(str(text), local_dict=local, evaluate=True)
+        expr = sp.parse_expr(str(text), local_dict=local, evaluate=True,
+                             transformations=standard_transformations + (convert_xor,))
     except Exception as exc:  # sympy raises many types on bad syntax
         raise _fail(source, f"{where}: cannot parse expression {text!r}: {exc}") from None
     if not isinstance(expr, sp.Expr):
@@ -201,6 +214,14 @@ def model_from_dict(data: Any, source: str = "model") -> BondGraph:
     for name, spec in raw_elements.items():
         name = str(name)
         elements[name] = _element(name, kinds[name], spec, param_names, states, source)
+    taken = dict.fromkeys(params, "a parameter")
+    taken.update(dict.fromkeys(states, "a state"))
+    for el in elements.values():
+        if el.input is not None:
+            if el.input in taken:
+                raise _fail(source, f"element '{el.name}': input name '{el.input}' is already "
+                                    f"{taken[el.input]}")
+            taken[el.input] = f"the input of '{el.name}'"
     bonds = tuple(_bond(i, raw, source) for i, raw in enumerate(data.get("bonds") or []))
     model = BondGraph(str(data.get("name", "model")), dict(params), elements, bonds,
                       source=source)
@@ -221,13 +242,23 @@ def _element(name, kind, spec, params, states, source) -> Element:
         if key in spec:
             return Element(name, kind, parse_expr(spec[key], params, f"{where} {key}", source))
         return Element(name, kind, input=str(spec.get("input", name)))
+    if kind == "SS":
+        imposes = spec.get("imposes")
+        if imposes not in (None, "effort", "flow"):
+            raise _fail(source, f"{where}: imposes must be 'effort' or 'flow', got {imposes!r}")
+        value = (parse_expr(spec["value"], params, f"{where} value", source)
+                 if "value" in spec else None)
+        return Element(name, kind, value, input=None if value is not None else
+                       str(spec.get("input", name)), output=str(spec.get("output", name)),
+                       imposes=imposes)
     if kind in TWO_PORTS:
         if "modulus" not in spec:
             raise _fail(source, f"{where}: {kind} needs a 'modulus'")
-        allowed = dict(params)
-        if kind.startswith("M"):
-            allowed.update(states)
-        expr = parse_expr(spec["modulus"], allowed, f"{where} modulus", source)
+        expr = parse_expr(spec["modulus"], dict(params, **states), f"{where} modulus", source)
+        used = sorted(s.name for s in expr.free_symbols if s.name in states)
+        if used and not kind.startswith("M"):
+            raise _fail(source, f"{where}: a {kind} modulus must be constant but uses state "
+                                f"'{used[0]}'; use M{kind} for a modulated {kind}")
         return Element(name, kind, expr)
     if kind in JUNCTIONS:
         return Element(name, kind)
@@ -284,7 +315,15 @@ def _outputs(model, raw, params, states) -> dict[str, sp.Expr]:
     junctions = {n: sp.Symbol(n) for n, e in model.elements.items() if e.kind in JUNCTIONS}
     names = dict(params, **states, **junctions)
     names.update({e.input: sp.Symbol(e.input) for e in model.elements.values() if e.input})
-    return {str(k): parse_expr(v, names, f"output '{k}'", model.source) for k, v in raw.items()}
+    reserved = [k for k in raw if str(k).startswith("_")]
+    if reserved:
+        raise _fail(model.source, f"output '{reserved[0]}': names starting with '_' are reserved")
+    outs = {str(k): parse_expr(v, names, f"output '{k}'", model.source) for k, v in raw.items()}
+    for e in model.elements.values():
+        if e.output is not None and e.output in outs:
+            raise _fail(model.source, f"element '{e.name}': SS output '{e.output}' is also "
+                                      "listed under outputs")
+    return outs
 
 
 def _joints(model, raw) -> tuple[Joint, ...]:
