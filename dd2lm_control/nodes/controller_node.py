@@ -18,9 +18,10 @@ Butterworth low-pass (§3.3). All four laws run inside one
 the running node changes law without a voltage step, and an unknown name is
 rejected by the parameter callback. If the reference or the estimate for a
 sample never comes, that sample gets no command (the hardware node's
-timeout then outputs 0 V). Without states (the hardware node died) it sends
-nothing, and reports its stale inputs on /diagnostics
-(:mod:`dd2lm_control.nodes.watchdog`).
+timeout then outputs 0 V).
+
+Without states (the hardware node died) it sends nothing, and it reports
+its stale inputs on /diagnostics (:mod:`dd2lm_control.nodes.watchdog`).
 """
 from __future__ import annotations
 
@@ -107,8 +108,6 @@ class ControllerNode(stack_node_base()):
         self.source = p["velocity_source"]
         self.streams = ("state", "ref") + (("observed",) if self.source == "observed" else ())
         self.pending: dict[str, OrderedDict] = {s: OrderedDict() for s in self.streams}
-        from .watchdog import attach
-        self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"])
         self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
         sub_qos = qos.control_subscriber(p["lockstep"])
         self.create_subscription(JointState, "joint_states",
@@ -117,6 +116,8 @@ class ControllerNode(stack_node_base()):
         if self.source == "observed":
             self.create_subscription(JointState, "observed_joint_states",
                                      lambda m: self._arrive("observed", m), sub_qos)
+        from .watchdog import attach
+        self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"])
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._origin: int | None = None
         self._t0: int | None = None

@@ -1,10 +1,6 @@
 """Conversions between rclpy messages and the stack's signal types.
 
 Stamps are integer nanoseconds on the node's clock (sim time in lockstep).
-Incoming states and references are validated here, at the edge: a message
-with other joint names than ``joint1, joint2`` (in that order), the wrong
-number of values, a NaN or inf, or a value beyond the sanity bounds below
-is turned into ``None`` and dropped by the node (never an exception).
 """
 from __future__ import annotations
 
@@ -20,6 +16,10 @@ from dd2lm_control.signals import JointState, Reference
 from ..stack.provenance import ns
 
 
+# Incoming states and references are validated here, at the edge: a message
+# with other joint names than ``joint1, joint2`` (in that order), the wrong
+# number of values, a NaN or inf, or a value beyond these sanity bounds is
+# turned into None and dropped by the node (never an exception).
 #: Sanity bounds on incoming values: angle [rad], velocity [rad/s], acceleration [rad/s²].
 MAX_ANGLE = 100.0
 MAX_VELOCITY = 1.0e3

@@ -60,12 +60,12 @@ class TrajectoryNode(stack_node_base()):
         self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
         self.create_subscription(JointState, "joint_states", self._on_state,
                                  qos.control_subscriber(p["lockstep"]))
-        from .watchdog import attach
-        self.watch = attach(self, ("joint_states",), p["input_timeout"])
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._t0: int | None = None
         self._last: int | None = None
         self._last_msgs: list = []
+        from .watchdog import attach
+        self.watch = attach(self, ("joint_states",), p["input_timeout"])
 
     def _on_state(self, msg):
         from .messages import stamp_ns
