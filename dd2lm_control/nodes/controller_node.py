@@ -1,5 +1,8 @@
 """``dd2lm_controller_node``: the control law, one command per state.
 
+Without states (the hardware node died) it sends nothing, and it reports
+its stale inputs on /diagnostics (:mod:`dd2lm_control.nodes.watchdog`).
+
 It pairs the measured ``joint_states`` sample with the ``reference`` and
 (``velocity_source: observed``) the observer's estimate for the same sample
 slot — those two are published a tick ahead, stamped t_k + T, so they are
@@ -19,9 +22,6 @@ the running node changes law without a voltage step, and an unknown name is
 rejected by the parameter callback. If the reference or the estimate for a
 sample never comes, that sample gets no command (the hardware node's
 timeout then outputs 0 V).
-
-Without states (the hardware node died) it sends nothing, and it reports
-its stale inputs on /diagnostics (:mod:`dd2lm_control.nodes.watchdog`).
 """
 from __future__ import annotations
 
