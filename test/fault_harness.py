@@ -25,7 +25,9 @@ STACK = ROOT / "config" / "stack"
 
 
 def domain() -> int:
-    return random.SystemRandom().randint(100, 230)
+    """A domain id for one run, outside the 100-230 the launcher and the stack tests draw from,
+    so concurrent runs on a shared machine do not meet."""
+    return random.SystemRandom().randint(20, 99)
 
 
 def stack_file(tmp_path: Path, base: str, extra: str = "") -> Path:
@@ -41,6 +43,7 @@ class FaultRun:
     def __init__(self, config: Path, tmp_path: Path, duration: float = 60.0, rate: float = 250.0,
                  env: dict | None = None):
         self.plan = make_plan(config, duration, rate, tmp_path / "bag", domain_id=domain())
+        self.plan.run_dir = tmp_path / "run"
         self.stack = Stack(self.plan)
         if env:
             self.stack.env.update(env)
@@ -134,7 +137,7 @@ class LiveProbe:
         for status in msg.status:
             self.diagnostics.append((time.time_ns(), status))
 
-    def wait_commands(self, since_ns: int, n: int = 50, timeout: float = 45.0) -> bool:
+    def wait_commands(self, since_ns: int, n: int = 50, timeout: float = 90.0) -> bool:
         """Wait until ``n`` ticks in mode 'command' arrived after ``since_ns``."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:

@@ -58,10 +58,12 @@ def test_each_node_killed_and_restarted(tmp_path):
                 time.sleep(0.5)
                 t_back = time.time_ns()
                 run.restart(name)
-                assert probe.wait_commands(t_back, n=100), f"{name} did not rejoin"
+                assert probe.wait_commands(t_back, n=100), \
+                    f"{name} did not rejoin (alive: {run.alive(name)})"
                 events[name] = (t_kill, t_back)
+            time.sleep(1.5)  # let discovery of the restarted nodes' /diagnostics writers settle
             t_kill = run.kill("dd2lm_hw")
-            time.sleep(1.0)
+            time.sleep(1.5)
             t_back = time.time_ns()
             run.restart("dd2lm_hw")
             assert probe.wait_commands(t_back, n=100), "the restarted hardware node got no commands"

@@ -65,6 +65,7 @@ def test_stack_over_a_lossy_delayed_link(tmp_path, two_hosts):
     (ns_a, ns_b), impaired = two_hosts
     config = stack_file(tmp_path, "observer_pd")
     plan = make_plan(config, 4.0, RATE, tmp_path / "bag", domain_id=domain())
+    plan.run_dir = tmp_path / "run"
     on_a = ["ip", "netns", "exec", ns_a]
     on_b = ["ip", "netns", "exec", ns_b]
     prefixes = {"dd2lm_hw": on_a, "dd2lm_recorder": on_a, "dd2lm_trajectory": on_b,
