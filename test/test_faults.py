@@ -55,7 +55,7 @@ def test_each_node_killed_and_restarted(tmp_path):
             assert probe.wait_commands(0, n=100), "the loop never ran"
             for name in ("dd2lm_observer", "dd2lm_controller", "dd2lm_trajectory"):
                 t_kill = run.kill(name)
-                time.sleep(0.5)
+                time.sleep(1.0)  # long enough for ticks even when the machine stalls the clock
                 t_back = time.time_ns()
                 run.restart(name)
                 assert probe.wait_commands(t_back, n=100), \
