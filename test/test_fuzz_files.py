@@ -188,3 +188,27 @@ def _entry(tree, path):
     for key in path[:2]:
         node = node[key]
     return node if isinstance(node, list) else list(node.values()) if isinstance(node, dict) else [node]
+
+
+# --- the same values through a real node start ----------------------------------------------
+@pytest.mark.parametrize("key, text", [
+    ("sim_seed", ".nan"),        # NaN for an integer
+    ("rate_hz", ".inf"),
+    ("joint_min", "low"),
+    ("backend", "[1, 2]"),
+])
+def test_node_started_with_a_bad_value_exits_2_naming_it(tmp_path, key, text):
+    import os
+    import subprocess
+    import sys
+
+    f = tmp_path / "bad.yaml"
+    f.write_text(f"/dd2lm/dd2lm_hw:\n  ros__parameters:\n    {key}: {text}\n")
+    env = dict(os.environ, ROS_DOMAIN_ID="97")
+    proc = subprocess.run([sys.executable, "-m", "dd2lm_hw.hw_node", "--ros-args", "--params-file",
+                           str(ROOT / "config" / "dd2lm.yaml"), "--params-file", str(f)],
+                          capture_output=True, text=True, timeout=120, env=env)
+    err = [line for line in (proc.stderr + proc.stdout).splitlines() if line.strip()]
+    assert proc.returncode == 2, (proc.returncode, err)
+    assert "Traceback" not in proc.stderr and len(err) == 1, err
+    assert key in err[0], err[0]
