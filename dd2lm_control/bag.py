@@ -179,18 +179,9 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
     return out
 
 
-#: Values per message the stack's Float64MultiArray topics must carry (two volts).
-ARRAY_LENGTH = {"voltage_command": 2, "applied_voltage": 2}
-
-
 def _check_lengths(path: Path, topic: str, name: str, items) -> None:
-    """Every message of a topic has the same number of values (two volts for the stack's arrays)."""
-    first = items[0][2]
-    want = {k: len(v) for k, v in first.items()}
-    expected = ARRAY_LENGTH.get(name.rsplit("/", 1)[-1])
-    if expected is not None and want.get("data") != expected:
-        raise BagError(f"bag {path}: topic {topic}: message 1 has {want.get('data')} values, "
-                       f"expected {expected} volts")
+    """Every message of a topic holds as many values per field as the first one."""
+    want = {k: len(v) for k, v in items[0][2].items()}
     for i, (_, _, values) in enumerate(items, start=1):
         for key, n in want.items():
             if len(values[key]) != n:

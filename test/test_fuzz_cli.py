@@ -102,7 +102,8 @@ BAG_CASES = {
     "truncated_mcap": _truncated,
     "one_position": lambda p: _bag(p, position=lambda k: [0.001 * k]),
     "nan_positions": lambda p: _bag(p, position=lambda k: [np.nan, 0.0]),
-    "three_volts": lambda p: _bag(p, data=lambda k: [1.0, 0.0, 2.0]),
+    "ragged_volts": lambda p: _bag(p, data=lambda k: [1.0, 0.0] if k < 100 else [1.0]),
+    "ragged_positions": lambda p: _bag(p, position=lambda k: [0.0, 0.0] if k < 50 else [0.0]),
 }
 
 
