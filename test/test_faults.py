@@ -141,6 +141,7 @@ def test_bad_messages_are_rejected_and_a_clean_bag_is_complete(tmp_path):
                     m = Float64MultiArray(data=volts)
                     m.layout.dim = [MultiArrayDimension(label="state_stamp_ns=1", size=2, stride=2)]
                     cmd_pub.publish(m)
+                    time.sleep(0.002)  # the hardware node keeps only the newest command
                 for names, q in bad_refs:
                     r = JointTrajectory(joint_names=names, points=[JointTrajectoryPoint(
                         positions=q, velocities=[0.0, 0.0], accelerations=[0.0, 0.0])])
@@ -161,7 +162,7 @@ def test_bad_messages_are_rejected_and_a_clean_bag_is_complete(tmp_path):
     hw = [values(s) for _, s in statuses(msgs["/diagnostics"], "dd2lm_hw")]
     rejected = int(hw[-1]["rejected_commands"])
     # best-effort readers may drop some of the burst on a loaded machine; none is applied
-    assert 20 <= rejected <= 20 * len(BAD_COMMANDS), rejected
+    assert 0.25 * 20 * len(BAD_COMMANDS) <= rejected <= 20 * len(BAD_COMMANDS), rejected
     assert hw[-1]["final"] == "True"  # the hardware node's last word reached the bag
     # a cleanly stopped recorder: every tick from the first to the shutdown entry
     real = [t for t in ticks if t[2] != "shutdown"]

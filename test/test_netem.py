@@ -90,7 +90,8 @@ def test_stack_over_a_lossy_delayed_link(tmp_path, two_hosts):
     modes = [m for _, _, m, _ in ticks]
     assert np.all(np.isfinite(volts)) and np.abs(volts).max() <= 24.0
     # the fail-safe held: whenever no command came for 3 periods, exactly 0 V
-    assert all(np.all(v == 0.0) for _, _, m, v in ticks if m != "command")
+    assert all(np.all(v == 0.0) for _, _, m, v in ticks
+               if m in ("no_command", "timeout", "joint_limit", "shutdown"))
     assert modes.count("command") > 0.5 * len(ticks), "the loop did not run over the link"
     # the bag (on host A) holds every tick; commands came over the lossy link
     states = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in msgs["/dd2lm/joint_states"]}

@@ -222,6 +222,8 @@ def model_from_dict(data: Any, source: str = "model") -> BondGraph:
                 raise _fail(source, f"element '{el.name}': input name '{el.input}' is already "
                                     f"{taken[el.input]}")
             taken[el.input] = f"the input of '{el.name}'"
+    if not isinstance(data.get("bonds") or [], list):
+        raise _fail(source, "'bonds' must be a list of [tail, head] pairs")
     bonds = tuple(_bond(i, raw, source) for i, raw in enumerate(data.get("bonds") or []))
     model = BondGraph(str(data.get("name", "model")), dict(params), elements, bonds,
                       source=source)
