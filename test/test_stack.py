@@ -155,8 +155,12 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
 
 
 def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
-    """Junk on voltage_command from another participant, in lockstep so every one arrives."""
-    plan = make_plan(STACK / "pd_velocity_ff.yaml", 1.0, RATE, tmp_path / "bag", lockstep=True)
+    """Junk on voltage_command from another participant, in lockstep so every one arrives.
+
+    The run lasts long enough (4 s of sim time) for the probe to discover the
+    node and deliver all 70 even when lockstep runs at full speed.
+    """
+    plan = make_plan(STACK / "pd_velocity_ff.yaml", 4.0, RATE, tmp_path / "bag", lockstep=True)
     bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
            [-1e9, 1.0]] * 10
     state = {}
