@@ -1,5 +1,8 @@
 """``dd2lm_controller_node``: the control law, one command per state.
 
+Without states (the hardware node died) it sends nothing, and it reports
+its stale inputs on /diagnostics (:mod:`dd2lm_control.nodes.watchdog`).
+
 It pairs the measured ``joint_states`` sample with the ``reference`` and
 (``velocity_source: observed``) the observer's estimate for the same sample
 slot — those two are published a tick ahead, stamped t_k + T, so they are
@@ -36,6 +39,7 @@ NAME = "dd2lm_controller"
 KEEP = 32  # samples of each stream kept while waiting for the others
 STALE_SLOTS = 3  # real time: how old a stand-in reference or estimate may be [ticks]
 VELOCITY_SOURCES = ("observed", "measured", "differentiated")
+TOPIC = {"state": "joint_states", "ref": "reference", "observed": "observed_joint_states"}
 
 
 def specs() -> list[Spec]:
@@ -56,6 +60,8 @@ def specs() -> list[Spec]:
         Spec("blend", 0.2, "time constant of the bumpless switch's decaying offset", "s",
              1e-4, 100.0, read_only=True),
         Spec("v_max", 24.0, "controller output clamp", "V", 0.1, 1000.0, read_only=True),
+        Spec("input_timeout", 0.1, "report an input stale on /diagnostics after this long "
+             "without a message", "s", 0.001, 60.0, read_only=True),
         Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
     ]
     for name, (doc, cls) in CONTROLLERS.items():
@@ -115,6 +121,8 @@ class ControllerNode(stack_node_base()):
         if self.source == "observed":
             self.create_subscription(JointState, "observed_joint_states",
                                      lambda m: self._arrive("observed", m), sub_qos)
+        from .watchdog import attach
+        self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"])
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._origin: int | None = None
         self._t0: int | None = None
@@ -137,14 +145,15 @@ class ControllerNode(stack_node_base()):
     def _arrive(self, stream: str, msg):
         from .messages import joint_state_from, reference_from, stamp_ns
 
+        self.watch.seen(TOPIC[stream])
+        value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
+        if value is None:
+            return  # malformed: dropped before it can set the slot origin
         stamp = stamp_ns(msg)
         slot = self._slot(stamp)
         if slot <= self._last_slot:
             if slot == self._last_slot and stream == "state" and self._last_msg is not None:
                 self.pub.publish(self._last_msg)  # a repeated sample: answer again
-            return
-        value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
-        if value is None:
             return
         queue = self.pending[stream]
         queue[slot] = (stamp, value)
