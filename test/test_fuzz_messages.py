@@ -141,7 +141,7 @@ def laws():
     from dd2lm_control.controllers import CONTROLLERS, make_controller
     from dd2lm_sim.params import load_params
     p = load_params()
-    return {n: make_controller(n, p, "closed_form") for n in CONTROLLERS}
+    return {n: make_controller(n, p) for n in CONTROLLERS}
 
 
 @FUZZ
