@@ -182,34 +182,62 @@ class Plant:
                 self._advance_fixed(h)
         self._t = t_end
 
-    def _update_mode(self) -> None:
+    def _mode(self, stuck, direction) -> tuple:
+        """The mode tuple for stuck flags and sliding directions (see plant_equations)."""
         f = self.frictions
-        self._m_rest = (self._stuck[0], self._stuck[1],
-                        0.0 if self._stuck[0] else f[0].coulomb(self._dir[0]),
-                        0.0 if self._stuck[1] else f[1].coulomb(self._dir[1]),
-                        self.reserves[0].limit, self.reserves[1].limit,
-                        self.reserves[0].ready, self.reserves[1].ready)
-        self._m = self._u + self._m_rest
+        return self._u + (stuck[0], stuck[1],
+                          0.0 if stuck[0] else f[0].coulomb(direction[0]),
+                          0.0 if stuck[1] else f[1].coulomb(direction[1]),
+                          self.reserves[0].limit, self.reserves[1].limit,
+                          self.reserves[0].ready, self.reserves[1].ready)
 
-    def _release(self) -> bool:
-        """Release the stuck joint pushed hardest beyond break-away; True if one was."""
-        if not (self._stuck[0] or self._stuck[1]):
-            return False
-        hold = self._holding(self._x, self._m)
-        worst, excess, direction = None, 0.0, 0
-        for j in (0, 1):
-            if not self._stuck[j]:
-                continue
-            f = self.frictions[j]
-            over = hold[j] - f.f_pos if hold[j] > f.f_pos else -f.f_neg - hold[j]
-            if over > excess:
-                worst, excess, direction = j, over, (1 if hold[j] > 0 else -1)
-        if worst is None:
-            return False
-        self._stuck[worst] = False
-        self._dir[worst] = direction
+    def _update_mode(self) -> None:
+        self._m = self._mode(self._stuck, self._dir)
+        self._m_rest = self._m[2:]
+
+    def _release(self, must_move: int | None = None) -> None:
+        """Choose which joints at rest stay stuck and which way the others slide.
+
+        The joints at rest (the stuck ones, and ``must_move`` whose holding
+        torque has just crossed break-away) obey the stick–slip complementarity
+        of eq 4.3 all together: a stuck joint's holding torque lies in
+        [−f2, f1]; a released joint slides in direction d with Coulomb term
+        f(d) and accelerates that way, d·q̈j > 0. Releasing one joint changes
+        the torque on the other through M(q), so the joints are not decided one
+        at a time: every combination (stuck, +, −) is tried, sticking first,
+        and the consistent one — unique, since M is positive definite — taken;
+        round-off at a boundary takes the least inconsistent.
+        """
+        at_rest = [j for j in self._sticky if self._stuck[j] or j == must_move]
+        if not at_rest:
+            return
+        x, best, best_bad = self._x, None, math.inf
+        forced = at_rest.index(must_move) if must_move is not None else None
+        for choice in _rest_modes(len(at_rest), forced):
+            stuck, direction = list(self._stuck), list(self._dir)
+            for j, d in zip(at_rest, choice):
+                stuck[j], direction[j] = d == 0, d
+            m = self._mode(stuck, direction)
+            hold = self._holding(x, m) if (stuck[0] or stuck[1]) else (0.0, 0.0)
+            acc = self._rhs(x, m)[2:4] if any(choice) else None
+            bad = 0.0
+            for j, d in zip(at_rest, choice):
+                f = self.frictions[j]
+                if d == 0:
+                    bad += max(hold[j] - f.f_pos, -f.f_neg - hold[j], 0.0)
+                elif d * acc[j] < 0.0:
+                    # in torque terms: how hard the joint is pushed the other way
+                    bad -= d * acc[j] * self._inertia(x, j)
+            if bad < best_bad:
+                best, best_bad = (stuck, direction), bad
+                if bad == 0.0:
+                    break
+        self._stuck, self._dir = best
         self._update_mode()
-        return True
+
+    def _inertia(self, x: list, j: int) -> float:
+        m11, _, m22, _, _ = self._mass_bias(x[0], x[1], 0.0, 0.0)
+        return m11 if j == 0 else m22
 
     def _settle(self, x: list) -> None:
         """Accept state x: clamp the reserves and switch current limits."""
@@ -239,22 +267,13 @@ class Plant:
 
     def _advance_fixed(self, h: float) -> None:
         remaining = h
-        stuck = self._stuck
         for _ in range(_MAX_EVENTS_PER_STEP):
-            if stuck[0] or stuck[1]:
-                while self._release():
-                    pass
+            if self._stuck[0] or self._stuck[1]:
+                self._release()
             x0 = self._x
             x1 = self._step(self._rhs, x0, remaining, self._m)
             crossed = self._crossings(x1) if self._sticky else None
             if not crossed:
-                self._settle(x1)
-                return
-            at_rest = [j for j in crossed if self._dir[j] * x0[2 + j] <= 0.0]
-            if at_rest:
-                # released at rest this step and already back at rest: stays stuck
-                for j in at_rest:
-                    self._stick(x1, j)
                 self._settle(x1)
                 return
             # the earliest velocity zero ends this part of the step
@@ -269,24 +288,31 @@ class Plant:
                            f"at t = {self._t:.6g} s")
 
     def _locate(self, x0, h, j, d, x1):
-        """Step size in (0, h] at which joint j's velocity reaches zero (Illinois method)."""
-        lo, glo = 0.0, d * x0[2 + j]
-        hi, ghi, xhi = h, d * x1[2 + j], x1
+        """Step size in (0, h] at which joint j's velocity reaches zero (Illinois method).
+
+        A joint released at rest this step starts at zero velocity: the root
+        is then sought for d·q̇j(h)/h, whose value at h → 0 is d·q̇j'(0) > 0,
+        so the start is not mistaken for the stop."""
+        from_rest = x0[2 + j] == 0.0
+        lo = 0.0
+        glo = d * (self._rhs(x0, self._m)[2 + j] if from_rest else x0[2 + j])
+        hi, ghi, xhi = h, d * x1[2 + j] / (h if from_rest else 1.0), x1
         side = 0
         for _ in range(60):
             hm = (lo * ghi - hi * glo) / (ghi - glo)
             xm = self._step(self._rhs, x0, hm, self._m)
-            gm = d * xm[2 + j]
+            vm = d * xm[2 + j]
+            gm = vm / hm if from_rest else vm
             if gm <= 0.0:
                 hi, ghi, xhi = hm, gm, xm
-                if abs(gm) < _VELOCITY_TOL:
+                if -vm < _VELOCITY_TOL:
                     break
                 if side == -1:
                     glo *= 0.5
                 side = -1
             else:
                 lo, glo = hm, gm
-                if gm < _VELOCITY_TOL:
+                if vm < _VELOCITY_TOL:
                     hi, xhi = hm, xm
                     break
                 if side == 1:
@@ -299,8 +325,7 @@ class Plant:
     def _advance_ivp(self, dt: float) -> None:
         t, t_end = 0.0, dt
         for _ in range(_MAX_EVENTS_PER_STEP):
-            while self._release():
-                pass
+            self._release()
             kinds, events = self._events()
             t, x, k = ivp_segment(self._rhs, self._x, t, t_end, self._m, events, self.ivp_options)
             if k is None:
@@ -311,9 +336,7 @@ class Plant:
                 self._stick(x, j)
             elif kind == "break":
                 self._x = x
-                self._stuck[j] = False
-                self._dir[j] = events[k].direction
-                self._update_mode()
+                self._release(must_move=j)
             elif kind == "reserve":
                 # the event lands within the root tolerance of the threshold: snap to it
                 r = self.reserves[j]
@@ -350,6 +373,14 @@ class Plant:
             else:
                 add("reserve", j, lambda y, k=ir + j, c=r.capacity: y[k] - c, 1)
         return kinds, events
+
+
+def _rest_modes(n: int, forced: int | None):
+    """Stick/slip choices (0 stuck, ±1 sliding) for n joints at rest, most stuck
+    first; the joint at index ``forced`` is never stuck."""
+    choices = [(0,), (1,), (-1,)] if n == 1 else [
+        (0, 0), (0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+    return [c for c in choices if forced is None or c[forced] != 0]
 
 
 def _pair(value, name: str) -> tuple[float, float]:

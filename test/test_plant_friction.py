@@ -1,7 +1,7 @@
 """Stick–slip (eq 4.3, table 4.4) and closed-form decays of the free and viscous arm."""
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from dd2lm_sim.closed_form import ClosedFormArm
@@ -144,6 +144,13 @@ def test_stick_slip_never_gains_energy(params):
        v0=st.tuples(st.sampled_from([0.0, -2.0, 0.7]), st.sampled_from([0.0, 1.5, -0.3])),
        pieces=st.lists(st.tuples(st.floats(-30, 30), st.floats(-30, 30), st.integers(1, 60)),
                        min_size=1, max_size=8))
+# both at rest, joint 2 breaks away: joint 1, pushed forwards while joint 2 was
+# held, is held once joint 2 slides (was released forwards and slid backwards
+# against its Coulomb term: friction fed energy in)
+@example(levels=[0.125, 0.0, 0.0, 0.0], v0=(0.0, 0.0), pieces=[(9.0, 11.0, 1)])
+# zero break-away levels: joint 1 slides backwards once joint 2 moves (was
+# released forwards, then snapped to rest at the step's end, losing energy)
+@example(levels=[0.0, 0.0, 0.0, 0.0], v0=(0.0, 0.0), pieces=[(4.0, 9.0, 1)])
 def test_any_drive_keeps_stuck_links_still_and_the_books_balanced(levels, v0, pieces):
     from dd2lm_sim.params import load_params
     p = load_params().replace(f1_1=levels[0], f2_1=levels[1], f1_2=levels[2] / 4,
