@@ -348,8 +348,14 @@ class Plant:
                            f"at t = {self._t:.6g} s")
 
     def _events(self):
-        """Event functions for the present mode: velocity zeros, break-away, reserve."""
+        """Event functions for the present mode: velocity zeros, break-away, reserve.
+
+        A break-away side is armed only while the holding torque is strictly
+        inside it: a joint held exactly at a level (zero net push, e.g. a zero
+        level with no torque) would otherwise fire at the segment's start
+        without end; the next step's release check covers it."""
         kinds, events = [], []
+        hold = self._holding(self._x, self._m)
 
         def add(kind, j, g, direction):
             g.direction = direction
@@ -360,8 +366,11 @@ class Plant:
             if not f.sticks:
                 continue
             if self._stuck[j]:
-                add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] - f.f_pos, 1)
-                add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] + f.f_neg, -1)
+                if hold[j] < f.f_pos:
+                    add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] - f.f_pos, 1)
+                if hold[j] > -f.f_neg:
+                    add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] + f.f_neg,
+                        -1)
             else:
                 add("stop", j, lambda y, j=j: y[2 + j], -self._dir[j])
         ir = self.layout.reserve

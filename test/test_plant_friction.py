@@ -174,3 +174,17 @@ def test_two_joints_stopping_in_one_step_are_taken_in_time_order(params):
     assert plant.stuck == (True, True) and plant.v.tolist() == [0.0, 0.0]
     e = plant.energy
     assert e["input"] - e["resistive"] - e["friction"] == pytest.approx(e["stored"], abs=1e-15)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "solve_ivp"])
+def test_zero_break_away_at_rest_without_torque_stays_put(params, integrator):
+    """Holding torque exactly on a zero level: neither side pushes, nothing moves
+    (solve_ivp used to fire the break-away event at every segment's start)."""
+    p = params.replace(f1_1=0.0, f2_1=0.0, f1_2=0.0, f2_2=0.0)
+    plant = Plant(p, friction="stiction", integrator=integrator)
+    plant.reset(q=(0.3, 1.0))
+    for _ in range(5):
+        plant.step(1e-3, (0.0, 0.0))
+    assert plant.stuck == (True, True) and plant.q.tolist() == [0.3, 1.0]
+    plant.step(1e-3, (0.0, 0.5))  # any push on joint 2 moves both: nothing holds joint 1
+    assert plant.stuck == (False, False) and plant.v[0] < 0.0 < plant.v[1]
