@@ -211,6 +211,11 @@ class Plant:
         at_rest = [j for j in self._sticky if self._stuck[j] or j == must_move]
         if not at_rest:
             return
+        if must_move is None:  # the usual case, all held: the present mode is consistent
+            hold = self._holding(self._x, self._m)
+            f = self.frictions
+            if all(-f[j].f_neg <= hold[j] <= f[j].f_pos for j in at_rest):
+                return
         x, best, best_bad = self._x, None, math.inf
         forced = at_rest.index(must_move) if must_move is not None else None
         for choice in _rest_modes(len(at_rest), forced):
