@@ -202,7 +202,7 @@ class Plant:
         torque has just crossed break-away) obey the stick–slip complementarity
         of eq 4.3 all together: a stuck joint's holding torque lies in
         [−f2, f1]; a released joint slides in direction d with Coulomb term
-        f(d) and accelerates that way, d·q̈j > 0. Releasing one joint changes
+        f(d) and does not accelerate the other way, d·q̈j ≥ 0. Releasing one joint changes
         the torque on the other through M(q), so the joints are not decided one
         at a time: every combination (stuck, +, −) is tried, sticking first,
         and the consistent one — unique, since M is positive definite — taken;
@@ -305,6 +305,8 @@ class Plant:
         side = 0
         for _ in range(60):
             hm = (lo * ghi - hi * glo) / (ghi - glo)
+            if not lo < hm < hi:  # a flat start (released with zero acceleration): bisect
+                hm = 0.5 * (lo + hi)
             xm = self._step(self._rhs, x0, hm, self._m)
             vm = d * xm[2 + j]
             gm = vm / hm if from_rest else vm
