@@ -94,31 +94,22 @@ def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, config: dict) 
 def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
     """Observed against measured and differentiated velocities (figures 5.9-5.11): one
     figure per pole set, and one of joint 2's observed velocity for all pole sets."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import joint_figure, pyplot, save, save_joint_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for label, r in replays.items():
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+        fig, axes = joint_figure()
         for j, ax in enumerate(axes):
             ax.plot(r.t, r.v[:, j], color="0.7", lw=0.6, label="measured")
             ax.plot(r.t, r.v_diff[:, j], color="k", lw=0.6, ls=":", label="differentiated angle")
             ax.plot(r.t, r.v_obs[:, j], color="C1", lw=1.0, label="observed")
             ax.set_ylabel(f"link {j + 1} velocity [rad/s]")
-            ax.grid(alpha=0.3)
-        axes[0].legend(loc="best", fontsize=8)
-        axes[0].set_title(f"observer replay, {label}")
-        axes[1].set_xlabel("time [s]")
-        fig.tight_layout()
-        path = out / f"observer_{_slug(label)}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_joint_figure(fig, axes, f"observer replay, {label}",
+                                       out / f"observer_{_slug(label)}.png"))
     if len(replays) > 1:
-        fig, ax = plt.subplots(figsize=(8, 4))
+        fig, ax = pyplot().subplots(figsize=(8, 4))
         first = next(iter(replays.values()))
         ax.plot(first.t, first.v_diff[:, 1], color="k", lw=0.6, ls=":", label="differentiated angle")
         for label, r in replays.items():
@@ -128,11 +119,7 @@ def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
         ax.set_title("effect of pole placement on the observed second link velocity (figure 5.11)")
         ax.legend(loc="best", fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = out / "observer_poles.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / "observer_poles.png"))
     return paths
 
 

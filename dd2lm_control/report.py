@@ -46,9 +46,7 @@ def run_summary(rec: ArmRecord, v_max: float) -> dict:
 
 
 def _plots(rec: ArmRecord, out: Path, v_max: float, command) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import joint_figure, save_joint_figure
 
     panels = {
         "positions": ("angle [rad]", [("actual", rec.t, rec.q, "C0-", 1.0)]
@@ -61,7 +59,7 @@ def _plots(rec: ArmRecord, out: Path, v_max: float, command) -> list[Path]:
     }
     paths = []
     for name, (ylabel, series) in panels.items():
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+        fig, axes = joint_figure()
         for j, ax in enumerate(axes):
             for label, t, y, style, lw in series:
                 ax.plot(t, y[:, j], style, lw=lw, label=label)
@@ -69,15 +67,7 @@ def _plots(rec: ArmRecord, out: Path, v_max: float, command) -> list[Path]:
                 for s in (-1, 1):
                     ax.axhline(s * v_max, color="k", lw=0.5, ls=":")
             ax.set_ylabel(f"link {j + 1} {ylabel}")
-            ax.grid(alpha=0.3)
-        axes[0].legend(loc="best", fontsize=8)
-        axes[0].set_title(f"{Path(rec.source).name}: {name}")
-        axes[1].set_xlabel("time [s]")
-        fig.tight_layout()
-        path = out / f"{name}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_joint_figure(fig, axes, f"{Path(rec.source).name}: {name}", out / f"{name}.png"))
     return paths
 
 

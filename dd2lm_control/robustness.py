@@ -93,9 +93,7 @@ def table(nominal: Variant, variants: list[Variant]) -> list[dict]:
 
 def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_figure: int = 3) -> list[Path]:
     """Figures like 4.25-4.26: link positions for ×factor against nominal and the set point."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plotting import pyplot, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -103,7 +101,7 @@ def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_fig
     paths = []
     for start in range(0, len(labels), per_figure):
         group = labels[start:start + per_figure]
-        fig, axes = plt.subplots(len(group), 2, sharex=True, figsize=(10, 2.6 * len(group)), squeeze=False)
+        fig, axes = pyplot().subplots(len(group), 2, sharex=True, figsize=(10, 2.6 * len(group)), squeeze=False)
         for row, label in zip(axes, group):
             for j, ax in enumerate(row):
                 ax.plot(nominal.t, nominal.q_ref[:, j], "k--", lw=0.8, label="set point")
@@ -116,9 +114,5 @@ def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_fig
         for ax in axes[-1]:
             ax.set_xlabel("time [s]")
         fig.suptitle("Robustness: closed loop with one arm parameter halved or doubled")
-        fig.tight_layout()
-        path = out / f"robustness_{start // per_figure + 1}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / f"robustness_{start // per_figure + 1}.png"))
     return paths

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import bag
+from ..plotting import joint_figure, pyplot, save, save_joint_figure
 
 
 def write_bag(result, path: Path, config: dict) -> Path:
@@ -28,16 +29,6 @@ def write_bag(result, path: Path, config: dict) -> Path:
     return path
 
 
-def _axes(title: str):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5))
-    fig.suptitle(title)
-    return plt, fig, axes
-
-
 def plot_run(result, out_dir: Path, title: str) -> list[Path]:
     """positions.png, velocities.png and voltages.png as in figures 5.14-5.16 / 6.6-6.7."""
     out_dir = Path(out_dir)
@@ -51,7 +42,7 @@ def plot_run(result, out_dir: Path, title: str) -> list[Path]:
         ("voltages", "voltage [V]", [("applied", result.u_applied, "C3-")]),
     ]
     for name, ylabel, series in panels:
-        plt, fig, axes = _axes(f"{title}: {name}")
+        fig, axes = joint_figure()
         for j, ax in enumerate(axes):
             for label, data, style in series:
                 ax.plot(result.t, data[:, j], style, lw=0.6 if label == "measured" else 1.0, label=label)
@@ -59,40 +50,24 @@ def plot_run(result, out_dir: Path, title: str) -> list[Path]:
                 for s in (-1, 1):
                     ax.axhline(s * result.v_max, color="k", lw=0.5, ls=":")
             ax.set_ylabel(f"link {j + 1} {ylabel}")
-            ax.grid(alpha=0.3)
-        axes[0].legend(fontsize=8, loc="best")
-        axes[-1].set_xlabel("time [s]")
-        path = out_dir / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
+        files.append(save_joint_figure(fig, axes, f"{title}: {name}", out_dir / f"{name}.png"))
     return files
 
 
 def plot_comparison(results, out_dir: Path, title: str) -> Path:
     """Position error of every run of a scenario on one figure (§6.4.3, figures 5.5-5.7)."""
-    plt, fig, axes = _axes(f"{title}: position error θd − θ")
+    fig, axes = joint_figure()
     for r in results:
         for j, ax in enumerate(axes):
             ax.plot(r.t, r.q_ref[:, j] - r.q[:, j], lw=1.0, label=r.spec.label)
     for j, ax in enumerate(axes):
         ax.set_ylabel(f"link {j + 1} error [rad]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    path = Path(out_dir) / "comparison.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_joint_figure(fig, axes, f"{title}: position error θd − θ", Path(out_dir) / "comparison.png")
 
 
 def plot_observer(results, out_dir: Path, title: str) -> Path:
     """Observed against actual outputs for each pole set (figures 5.5-5.7)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(results), 2, sharex=True, figsize=(9, 2.6 * len(results)), squeeze=False)
+    fig, axes = pyplot().subplots(len(results), 2, sharex=True, figsize=(9, 2.6 * len(results)), squeeze=False)
     fig.suptitle(f"{title}: observed (colour) against actual (black) outputs")
     for row, r in zip(axes, results):
         row[0].plot(r.t, r.q, "k-", lw=0.8)
@@ -105,10 +80,7 @@ def plot_observer(results, out_dir: Path, title: str) -> Path:
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    path = Path(out_dir) / "observer.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, Path(out_dir) / "observer.png")
 
 
 def summary(result) -> dict:

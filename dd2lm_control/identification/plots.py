@@ -13,14 +13,12 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
     ``segments``/``prepared`` are the raw and filtered segments, ``sim`` a list of
     (q, v) open-loop simulations, one per segment.
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plotting import joint_figure, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"joint{result.joint}_{result.method}"
-    fig, (ax_u, ax_v) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    fig, (ax_u, ax_v) = joint_figure()
     for seg, prep in zip(segments, prepared):
         ax_u.plot(seg.t, seg.u, color="0.7", lw=0.8)
         ax_u.plot(prep.t, prep.u, color="C0", lw=1)
@@ -34,12 +32,9 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
     ax_v.set_ylabel("velocity [rad/s]")
     ax_v.set_xlabel("time [s]")
     ax_v.set_title("measured (grey) and filtered velocity; black: held by stiction")
-    fig.tight_layout()
-    paths = [out / f"{stem}_data.png"]
-    fig.savefig(paths[0], dpi=100)
-    plt.close(fig)
+    paths = [save(fig, out / f"{stem}_data.png")]
 
-    fig, (ax_q, ax_v) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    fig, (ax_q, ax_v) = joint_figure()
     for k, (seg, (q, v)) in enumerate(zip(segments, sim)):
         ax_q.plot(seg.t, seg.q, color="k", lw=1, label="measured" if k == 0 else None)
         ax_q.plot(seg.t, q, color="C3", lw=1, label=f"{result.method} model" if k == 0 else None)
@@ -53,8 +48,5 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
                    + friction)
     ax_v.set_ylabel("velocity [rad/s]")
     ax_v.set_xlabel("time [s]")
-    fig.tight_layout()
-    paths.append(out / f"{stem}_simulation.png")
-    fig.savefig(paths[1], dpi=100)
-    plt.close(fig)
+    paths.append(save(fig, out / f"{stem}_simulation.png"))
     return paths

@@ -7,15 +7,13 @@ from pathlib import Path
 def plot_validation(out_dir: str | Path, rec, sims: dict, mode: str) -> list[Path]:
     """``sims`` maps a friction model name to its :class:`~.runs.Simulation`; writes
     ``<mode>_positions.png`` and ``<mode>_velocities.png``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plotting import joint_figure, save_joint_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for quantity, unit in (("positions", "rad"), ("velocities", "rad/s")):
-        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+        fig, axes = joint_figure()
         for j, ax in enumerate(axes):
             measured = rec.q if quantity == "positions" else rec.v
             ax.plot(rec.t, measured[:, j], color="k", lw=0.8, label="actual")
@@ -25,13 +23,6 @@ def plot_validation(out_dir: str | Path, rec, sims: dict, mode: str) -> list[Pat
                 y = sim.q if quantity == "positions" else sim.v
                 ax.plot(sim.t, y[:, j], color=f"C{k}", lw=1, label=f"{friction} friction")
             ax.set_ylabel(f"link {j + 1} [{unit}]")
-            ax.grid(alpha=0.3)
-        axes[0].legend(loc="best", fontsize=8)
-        axes[0].set_title(f"{mode} simulation: actual and simulated link {quantity}")
-        axes[1].set_xlabel("time [s]")
-        fig.tight_layout()
-        path = out / f"{mode}_{quantity}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_joint_figure(fig, axes, f"{mode} simulation: actual and simulated link {quantity}",
+                                       out / f"{mode}_{quantity}.png"))
     return paths
