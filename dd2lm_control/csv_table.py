@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import sys
 import math
 from typing import Sequence, TextIO
 
@@ -63,3 +64,14 @@ def write_columns(stream: TextIO, columns: Sequence[str], data: np.ndarray) -> N
     for row in np.atleast_2d(data):
         writer.writerow([repr(float(x)) for x in row])
 
+
+
+def read_table(path: str, columns: Sequence[str]) -> np.ndarray:
+    """:func:`read_columns` of the file at ``path``, or of stdin when ``path`` is '-'."""
+    if path == "-":
+        return read_columns(sys.stdin, columns, "stdin")
+    try:
+        with open(path, newline="") as f:
+            return read_columns(f, columns, path)
+    except OSError as exc:
+        raise TableError(f"cannot read {path}: {exc.strerror}") from exc

@@ -41,19 +41,12 @@ def run(args: argparse.Namespace) -> int:
     from dd2lm_sim.arm_model import ArmModel
     from dd2lm_sim.motor import voltage_from_torque
 
-    from ..csv_table import read_columns, write_columns
+    from ..csv_table import read_table, write_columns
 
     params = params_from_args(args)
     model = ArmModel(params, backend=args.backend, friction=args.friction)
     columns = INVERSE_IN if args.mode == "inverse" else FORWARD_IN
-    if args.csv == "-":
-        table = read_columns(sys.stdin, columns, "stdin")
-    else:
-        try:
-            with open(args.csv, newline="") as f:
-                table = read_columns(f, columns, args.csv)
-        except OSError as exc:
-            raise ValueError(f"cannot read {args.csv}: {exc.strerror}") from exc
+    table = read_table(args.csv, columns)
     out = []
     for q1, q2, v1, v2, x1, x2 in table:
         q, v, x = np.array([q1, q2]), np.array([v1, v2]), np.array([x1, x2])

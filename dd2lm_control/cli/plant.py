@@ -66,18 +66,11 @@ def run(args: argparse.Namespace) -> int:
 
     from dd2lm_sim.plant import Plant
 
-    from ..csv_table import read_columns, write_columns
+    from ..csv_table import read_table, write_columns
     from .common import params_from_args
 
     params = params_from_args(args)
-    if args.csv == "-":
-        table = read_columns(sys.stdin, IN_COLUMNS, "stdin")
-    else:
-        try:
-            with open(args.csv, newline="") as f:
-                table = read_columns(f, IN_COLUMNS, args.csv)
-        except OSError as exc:
-            raise ValueError(f"cannot read {args.csv}: {exc.strerror}") from exc
+    table = read_table(args.csv, IN_COLUMNS)
     t = table[:, 0]
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
