@@ -6,8 +6,6 @@ from __future__ import annotations
 import os
 import random
 import signal
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -16,9 +14,8 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 
 from dd2lm_control.bag import TYPESTORE
-from dd2lm_control.stack.launcher import MODULES, Stack, make_plan
+from dd2lm_control.stack.launcher import Stack, make_plan
 from dd2lm_control.stack.provenance import parse_label, stamp_field
-from dd2lm_sim.params import DEFAULT_PARAMS_FILE
 
 ROOT = Path(__file__).resolve().parent.parent
 STACK = ROOT / "config" / "stack"
@@ -75,15 +72,9 @@ class FaultRun:
     def restart(self, name: str, prefix: list[str] | None = None) -> None:
         """Start node ``name`` again with the same parameter files."""
         n = self.restarts[name] = self.restarts.get(name, 0) + 1
-        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), self.stack.run_dir / "launcher.yaml"]
-        cmd = list(prefix or []) + [sys.executable, "-m", MODULES[name], "--ros-args"]
-        for f in files:
-            cmd += ["--params-file", str(f)]
-        log = self.stack.logs[f"{name}#{n}"] = self.stack.run_dir / f"{name}.{n}.log"
-        with open(log, "wb") as out:
-            self.stack.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
-                                                      env=self.stack.env, start_new_session=True)
-        self.stack.stopping.discard(name)
+        if prefix is not None:
+            self.stack.prefixes[name] = prefix
+        self.stack.launch(name, f"{name}.{n}")
 
     def alive(self, name: str) -> bool:
         return self.stack.procs[name].poll() is None
@@ -199,19 +190,3 @@ class PrefixedStack(Stack):
         super().__init__(plan)
         self.env.update(env)
         self.prefixes = prefixes
-
-    def start(self) -> None:
-        import yaml
-
-        from dd2lm_control.stack.launcher import launcher_settings
-        settings = self.run_dir / "launcher.yaml"
-        settings.write_text(yaml.safe_dump(launcher_settings(self.plan, self.bag, self.ready)))
-        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), settings]
-        for name in self.plan.nodes:
-            cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", MODULES[name], "--ros-args"]
-            for f in files:
-                cmd += ["--params-file", str(f)]
-            log = self.logs[name] = self.run_dir / f"{name}.log"
-            with open(log, "wb") as out:
-                self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
-                                                    env=self.env, start_new_session=True)

@@ -222,19 +222,27 @@ class Stack:
         self.failures: list[str] = []
         self.stopping: set[str] = set()
         self.last_cpu: dict[str, float] = {}
+        self.prefixes: dict[str, list[str]] = {}
 
     def start(self) -> None:
         settings = self.run_dir / "launcher.yaml"
         settings.write_text(yaml.safe_dump(launcher_settings(self.plan, self.bag, self.ready)))
-        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), settings]
         for name in self.plan.nodes:
-            cmd = [sys.executable, "-m", MODULES[name], "--ros-args"]
-            for f in files:
-                cmd += ["--params-file", str(f)]
-            log = self.logs[name] = self.run_dir / f"{name}.log"
-            with open(log, "wb") as out:
-                self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
-                                                    env=self.env, start_new_session=True)
+            self.launch(name)
+
+    def launch(self, name: str, log_name: str | None = None) -> None:
+        """Start node ``name`` as its own process (again, after a kill) with the run's
+        parameter files, behind ``self.prefixes[name]`` (e.g. ``ip netns exec NS``)."""
+        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), self.run_dir / "launcher.yaml"]
+        cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", MODULES[name], "--ros-args"]
+        for f in files:
+            cmd += ["--params-file", str(f)]
+        log_name = log_name or name
+        log = self.logs[log_name] = self.run_dir / f"{log_name}.log"
+        with open(log, "wb") as out:
+            self.procs[name] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                                env=self.env, start_new_session=True)
+        self.stopping.discard(name)
 
     def dead(self) -> list[str]:
         """Nodes that exited without being asked to; recorded as failures."""
