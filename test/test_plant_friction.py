@@ -1,7 +1,7 @@
 """Stick–slip (eq 4.3, table 4.4) and closed-form decays of the free and viscous arm."""
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from arm_closed_form import mass_matrix
@@ -144,6 +144,13 @@ def test_stick_slip_never_gains_energy(params):
        v0=st.tuples(st.sampled_from([0.0, -2.0, 0.7]), st.sampled_from([0.0, 1.5, -0.3])),
        pieces=st.lists(st.tuples(st.floats(-30, 30), st.floats(-30, 30), st.integers(1, 60)),
                        min_size=1, max_size=8))
+# both at rest, joint 2 breaks away: joint 1, pushed forwards while joint 2 was
+# held, is held once joint 2 slides (was released forwards and slid backwards
+# against its Coulomb term: friction fed energy in)
+@example(levels=[0.125, 0.0, 0.0, 0.0], v0=(0.0, 0.0), pieces=[(9.0, 11.0, 1)])
+# zero break-away levels: joint 1 slides backwards once joint 2 moves (was
+# released forwards, then snapped to rest at the step's end, losing energy)
+@example(levels=[0.0, 0.0, 0.0, 0.0], v0=(0.0, 0.0), pieces=[(4.0, 9.0, 1)])
 def test_any_drive_keeps_stuck_links_still_and_the_books_balanced(levels, v0, pieces):
     from dd2lm_sim.params import load_params
     p = load_params().replace(f1_1=levels[0], f2_1=levels[1], f1_2=levels[2] / 4,
@@ -167,3 +174,17 @@ def test_two_joints_stopping_in_one_step_are_taken_in_time_order(params):
     assert plant.stuck == (True, True) and plant.v.tolist() == [0.0, 0.0]
     e = plant.energy
     assert e["input"] - e["resistive"] - e["friction"] == pytest.approx(e["stored"], abs=1e-15)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "solve_ivp"])
+def test_zero_break_away_at_rest_without_torque_stays_put(params, integrator):
+    """Holding torque exactly on a zero level: neither side pushes, nothing moves
+    (solve_ivp used to fire the break-away event at every segment's start)."""
+    p = params.replace(f1_1=0.0, f2_1=0.0, f1_2=0.0, f2_2=0.0)
+    plant = Plant(p, friction="stiction", integrator=integrator)
+    plant.reset(q=(0.3, 1.0))
+    for _ in range(5):
+        plant.step(1e-3, (0.0, 0.0))
+    assert plant.stuck == (True, True) and plant.q.tolist() == [0.3, 1.0]
+    plant.step(1e-3, (0.0, 0.5))  # any push on joint 2 moves both: nothing holds joint 1
+    assert plant.stuck == (False, False) and plant.v[0] < 0.0 < plant.v[1]
