@@ -238,7 +238,7 @@ class Plant:
         self._update_mode()
 
     def _inertia(self, x: list, j: int) -> float:
-        m11, _, m22, _, _ = self._mass_bias(x[0], x[1], 0.0, 0.0)
+        m11, _, m22, _, _ = self._mass_bias((x[0], x[1], 0.0, 0.0))
         return m11 if j == 0 else m22
 
     def _settle(self, x: list) -> None:
