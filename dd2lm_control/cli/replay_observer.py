@@ -37,10 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    try:
-        from ..observer import Observer
-    except ImportError as exc:
-        raise ValueError(f"the observer (dd2lm_control.observer, the control part) is not available: {exc}") from exc
+    from ..observer import Observer
     from ..replay import plot_replays, replay_metrics, replay_observer, write_replay_bag
     from ..validation import arm_record_from_bag
 

@@ -37,10 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    try:
-        from ..experiments import ScenarioOptions
-    except ImportError as exc:
-        raise ValueError(f"robustness needs the scenarios of dd2lm_control.experiments (the control part): {exc}") from exc
+    from ..experiments import ScenarioOptions
     from .. import robustness as R
 
     params = params_from_args(args)

@@ -40,11 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def controller_for(args, rec, params):
     """The closed-loop controller: --controller/--kp/--kv over the bag's config topic."""
-    try:
-        from ..controllers import make_controller
-    except ImportError as exc:
-        raise ValueError("closed-loop validation needs dd2lm_control.controllers (the control part), "
-                         f"which is not available: {exc}") from exc
+    from ..controllers import make_controller
+
     cfg = (rec.config or {}).get("controller") or {}
     cfg = cfg if isinstance(cfg, dict) else {"controller": cfg}
     name = args.controller or cfg.get("controller")

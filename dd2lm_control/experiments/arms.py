@@ -92,13 +92,10 @@ class DaqArm:
 
     def __init__(self, params, backend: str = "bondgraph", friction: str = "stiction",
                  noise: bool = True, seed: int = 0, substeps: int = 1):
-        try:
-            from dd2lm_hw.calibration import Calibration
-            from dd2lm_sim.daq import SimulatedDaq
-            from dd2lm_sim.plant import Plant
-        except ImportError as exc:
-            raise ValueError(f"arm 'daq' needs the simulated arm (dd2lm_sim.plant, dd2lm_sim.daq, "
-                             f"dd2lm_hw.calibration), which is not available ({exc}); use arm 'model'") from None
+        from dd2lm_hw.calibration import Calibration
+        from dd2lm_sim.daq import SimulatedDaq
+        from dd2lm_sim.plant import Plant
+
         self.plant = Plant(params, friction=friction, backend=backend, integrator="rk4", substeps=substeps)
         self.daq = SimulatedDaq(self.plant, params, seed=seed, noise=noise)
         self.calibration = Calibration(params)
