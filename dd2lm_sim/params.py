@@ -375,3 +375,30 @@ def apply_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
         changes.setdefault(group, {})[leaf] = _check(group, leaf, value)
     return dataclasses.replace(params, **{
         g: dataclasses.replace(getattr(params, g), **c) for g, c in changes.items()})
+
+
+def bind_values(bindings: Mapping[str, Any], params: Params | None = None,
+                overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Numbers for named model parameters.
+
+    A binding ``'group.key'`` reads that field of ``params`` (default:
+    :func:`load_params`); a number is used as is; ``None`` leaves the name
+    unbound. ``overrides`` (name -> value) apply last.
+    """
+    values = {}
+    for name, binding in bindings.items():
+        if isinstance(binding, str):
+            if params is None:
+                params = load_params()
+            group, _, key = binding.partition(".")
+            try:
+                values[name] = float(getattr(getattr(params, group), key))
+            except AttributeError:
+                raise ParamError(f"parameter '{name}' is bound to unknown field '{binding}'") from None
+        elif binding is not None:
+            values[name] = float(binding)
+    for name, value in (overrides or {}).items():
+        if name not in bindings:
+            raise ParamError(f"unknown model parameter '{name}'; known: {', '.join(sorted(bindings))}")
+        values[name] = float(value)
+    return values

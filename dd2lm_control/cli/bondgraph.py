@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .common import add_model_arg
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("bondgraph", help="bond-graph causality report and n-link generator",
@@ -12,8 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     c = modes.add_parser("causality", help="SCAP causality report of a model file",
                          description="States, derivative-causality elements, algebraic loops "
                                      "and the causality of every bond.")
-    c.add_argument("model", nargs="?", default=None, metavar="MODEL",
-                   help="bond-graph model file (default: config/models/dd2lm.yaml)")
+    add_model_arg(c)
     c.set_defaults(func=run_causality)
     n = modes.add_parser("nlink", help="write the bond graph of a planar n-link arm (YAML)",
                          description="Planar n-link arm (Gawthrop's pattern, thesis §2.3.2): "

@@ -16,3 +16,9 @@ def params_from_args(args: argparse.Namespace):
     """Load the parameters named by :func:`add_param_args` options."""
     from dd2lm_sim.params import load_params
     return load_params(args.params, args.overrides)
+
+
+def add_model_arg(parser: argparse.ArgumentParser) -> None:
+    """Add the optional positional MODEL: a bond-graph file (default: the shipped DD2lm)."""
+    parser.add_argument("model", nargs="?", default=None, metavar="MODEL",
+                        help="bond-graph model file (default: config/models/dd2lm.yaml)")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import add_param_args, params_from_args
+from .common import add_model_arg, add_param_args, params_from_args
 
 EMITTERS = ("python", "latex", "json")
 
@@ -15,8 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
            "Parameters stay symbolic; --params/--set give the values recorded with the output "
            "(Python DEFAULT_PARAMETERS, the LaTeX parameter table, JSON parameter_values).")
     p = sub.add_parser("derive", help="derive a model form and emit Python, LaTeX or JSON", description=doc)
-    p.add_argument("model", nargs="?", default=None, metavar="MODEL",
-                   help="bond-graph model file (default: config/models/dd2lm.yaml)")
+    add_model_arg(p)
     p.add_argument("--form", default="forward",
                    help="forward (volts in), observer (plus one input per state), inverse "
                         "(accelerations in, torques out); also torque, rigid_inverse (default: forward)")

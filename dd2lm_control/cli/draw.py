@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .common import add_model_arg
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     doc = ("Render a bond-graph file with Graphviz: half arrows give the power direction, bars the "
@@ -11,8 +13,7 @@ def register(sub: argparse._SubParsersAction) -> None:
            "storage in derivative causality. The format follows --out's suffix: .svg, .png, .pdf, "
            "or .dot/.gv for the Graphviz source (needs no 'dot' program).")
     p = sub.add_parser("draw", help="render a bond graph with causal strokes (Graphviz)", description=doc)
-    p.add_argument("model", nargs="?", default=None, metavar="MODEL",
-                   help="bond-graph model file (default: config/models/dd2lm.yaml)")
+    add_model_arg(p)
     p.add_argument("--out", metavar="F", required=True, help="output file: F.svg, F.png, F.pdf or F.dot")
     p.set_defaults(func=run)
 

@@ -4,15 +4,14 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import add_param_args
+from .common import add_model_arg, add_param_args
 
 def register(sub: argparse._SubParsersAction) -> None:
     doc = ("Linearise a bond-graph model (default: config/models/dd2lm.yaml) at joint angles "
            "q [rad] and velocities v [rad/s]; prints A, B, C, D, E and the eigenvalues of E^-1 A.")
     p = sub.add_parser("linearize", help="linearised bond-graph model at an operating point",
                        description=doc)
-    p.add_argument("model", nargs="?", default=None, metavar="MODEL",
-                   help="bond-graph model file (default: the shipped DD2lm)")
+    add_model_arg(p)
     p.add_argument("--at", required=True, metavar="q1=..,q2=..,v1=..,v2=..",
                    help="operating point: joint angles [rad] and velocities [rad/s], "
                         "one q and v per joint of the model")

@@ -13,6 +13,8 @@ import types
 from pathlib import Path
 from typing import Mapping
 
+from dd2lm_sim.params import bind_values
+
 from . import cache
 
 #: same file as model.DEFAULT_MODEL_FILE (not imported from there: model.py needs sympy)
@@ -63,25 +65,8 @@ def parameter_values(module: types.ModuleType, params=None,
     (default: ``load_params()``); a number in the model file is used as is;
     ``overrides`` (model parameter name -> value) apply last.
     """
-    values = {}
-    for name in module.PARAMETERS:
-        source = module.PARAMETER_SOURCES.get(name)
-        if isinstance(source, str):
-            if params is None:
-                from dd2lm_sim.params import load_params
-                params = load_params()
-            group, _, key = source.partition(".")
-            try:
-                values[name] = float(getattr(getattr(params, group), key))
-            except AttributeError:
-                raise ValueError(f"model parameter {name!r} is bound to unknown field {source!r}") from None
-        elif source is not None:
-            values[name] = float(source)
-    for name, value in (overrides or {}).items():
-        if name not in module.PARAMETERS:
-            raise ValueError(f"unknown model parameter {name!r}; known: {', '.join(module.PARAMETERS)}")
-        values[name] = float(value)
-    return values
+    return bind_values({name: module.PARAMETER_SOURCES.get(name) for name in module.PARAMETERS},
+                       params, overrides)
 
 
 def bind_generated(form: str = "inverse", params=None, model: str | Path | None = None,

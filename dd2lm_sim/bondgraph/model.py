@@ -20,6 +20,8 @@ import sympy as sp
 import yaml
 from sympy.parsing.sympy_parser import convert_xor, standard_transformations
 
+from dd2lm_sim.params import ParamError, bind_values
+
 DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
 
 ONE_PORTS = ("Se", "Sf", "SS", "C", "I", "R")
@@ -360,23 +362,7 @@ def _joints(model, raw) -> tuple[Joint, ...]:
 def bind_parameters(model: BondGraph, params=None, overrides: Mapping[str, float] | None = None
                     ) -> dict[str, float]:
     """Numeric value of each model parameter from ``params`` (a Params) and overrides."""
-    values = {}
-    for name, binding in model.parameters.items():
-        if isinstance(binding, str):
-            if params is None:
-                from dd2lm_sim.params import load_params
-                params = load_params()
-            group, _, key = binding.partition(".")
-            try:
-                values[name] = float(getattr(getattr(params, group), key))
-            except AttributeError:
-                raise ModelError(f"{model.source}: parameter '{name}' is bound to unknown "
-                                 f"field '{binding}'") from None
-        else:
-            values[name] = float(binding)
-    for key, value in (overrides or {}).items():
-        if key not in values:
-            raise ModelError(f"{model.source}: unknown model parameter '{key}'; known: "
-                             f"{', '.join(sorted(values))}")
-        values[key] = float(value)
-    return values
+    try:
+        return bind_values(model.parameters, params, overrides)
+    except ParamError as exc:
+        raise ModelError(f"{model.source}: {exc}") from None
