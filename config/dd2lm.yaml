@@ -64,3 +64,18 @@
       aa_cutoff: 12.0    # pass-band edge [Hz] (appendix C, about a third of the 34 Hz sample rate)
       aa_ripple: 0.5     # pass-band ripple [dB] (not in the thesis; assumed)
       aa_attenuation: 60.0  # stop-band attenuation [dB] (not in the thesis; assumed)
+
+# CPU scheduling of the stack's processes (dd2lm_control/nodes/scheduling.py):
+# the two ends of the 1 kHz loop (hardware node, controller) run SCHED_FIFO,
+# the recorder yields the CPU. (Giving the observer SCHED_FIFO too starved the
+# recorder on 2 cores: bench.stack_rate.)
+# Without CAP_SYS_NICE a node warns and runs at normal priority.
+/dd2lm/dd2lm_hw:
+  ros__parameters:
+    rt_priority: 60
+/dd2lm/dd2lm_controller:
+  ros__parameters:
+    rt_priority: 50
+/dd2lm/dd2lm_recorder:
+  ros__parameters:
+    nice: 10

@@ -69,14 +69,18 @@ class CommandGuard:
         """Offer a command received at ``now``; returns whether it was accepted."""
         reason = self._invalid(values)
         if reason:
-            self.stats.rejected += 1
-            self.stats.last_rejection = reason
+            self.reject(reason)
             return False
         self.stats.accepted += 1
         self._volts = np.array([float(values[0]), float(values[1])])
         self._stamp = state_stamp_ns
         self._received_at = now
         return True
+
+    def reject(self, reason: str) -> None:
+        """Count a command refused for ``reason`` (also one whose bytes do not parse)."""
+        self.stats.rejected += 1
+        self.stats.last_rejection = reason
 
     def _invalid(self, values) -> str:
         try:

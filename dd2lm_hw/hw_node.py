@@ -9,11 +9,13 @@ tick applies was computed from an earlier state; at best from the previous
 tick's (the loop has one sample period of delay, as a sampled-data loop with
 a zero-order hold does).
 
-Real time: a timer drives the ticks and the simulated plant advances by the
-wall time elapsed between them. Lockstep (simulated arm only): the plant
-steps one period only when the command for the last published state has
-arrived (or ``lockstep_wait`` of wall time passed), and the node publishes
-``/clock`` so the other nodes run on sim time and a run is deterministic.
+The simulated plant moves one period under a tick's output right after
+that tick has published (off the loop's critical path: the controller is
+working on the sample meanwhile). Real time: a timer drives the ticks; a
+tick that comes late first lets the arm move on by the lateness. Lockstep
+(simulated arm only): the next sample is taken only when the command for
+the last published state has arrived (or ``lockstep_wait`` of wall time
+passed), and the node publishes ``/clock`` (sim time) so a run is deterministic.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dd2lm_control.nodes import scheduling
 from dd2lm_control.nodes.parameters import Spec, arm_params, arm_specs, declare, on_set_validator
 from dd2lm_control.nodes.runtime import NodeExit, run, stack_node_base
 from dd2lm_control.stack.provenance import format_label, parse_label, stamp_field
@@ -131,7 +134,7 @@ class HwNode(stack_node_base()):
 
         from dd2lm_control.nodes import qos
 
-        self.p = p = declare(self, SPECS + arm_specs(), argv)
+        self.p = p = declare(self, SPECS + arm_specs() + scheduling.specs(), argv)
         self.params = arm_params(p, self.get_fully_qualified_name())
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self.period = self.period_ns * 1e-9
@@ -154,7 +157,8 @@ class HwNode(stack_node_base()):
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.publisher()) if self.lockstep else None
         self.publish_config(p)
         self.sub_cmd = self.create_subscription(Float64MultiArray, "voltage_command", self._on_command,
-                                                qos.control_subscriber(self.lockstep, newest_only=True))
+                                                qos.control_subscriber(self.lockstep, newest_only=True),
+                                                raw=True)
         self.stats = TickStats(self.period_ns)
         self.mode = "no_command"
         self.saturated = False
@@ -165,6 +169,7 @@ class HwNode(stack_node_base()):
         self._timer = None
         self._waiting_since = time.monotonic()
         self._sim_t = 0
+        self._plant_t: int | None = None  # real time: how far the simulated arm has moved [ns]
         self._matched_at = None
         self._answered = True  # real time: False while the start-up handshake lasts
         self._start_watch = self.create_timer(0.02, self._maybe_start, clock=self._steady())
@@ -222,6 +227,7 @@ class HwNode(stack_node_base()):
         if self.lockstep:
             self._publish_clock()
             self._sample(0)
+            self._advance(self.period)
             self._timer = self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
         else:
             # Under the launcher, the first samples are a handshake (0 V out, not
@@ -242,9 +248,13 @@ class HwNode(stack_node_base()):
     # --- the loop -----------------------------------------------------------------------------
     def _tick(self):
         now = self.get_clock().now().nanoseconds
-        if self._last_state_stamp is not None and self.stats.ticks:
-            self._advance((now - self._now) * 1e-9)
-        self._sample(now, handshake=not self._answered)
+        handshake = not self._answered
+        if not handshake and self._plant_t is not None and now > self._plant_t:
+            self._advance((now - self._plant_t) * 1e-9)  # a late tick: the arm moved on meanwhile
+        self._sample(now, handshake=handshake)
+        if not handshake:  # (the arm is held while the start-up handshake lasts)
+            self._advance(self.period)
+            self._plant_t = now + self.period_ns
         if self.p["duration"] and self.stats.t0 is not None and (now - self.stats.t0) * 1e-9 >= self.p["duration"] - 0.5 * self.period:
             self.finished = True
 
@@ -255,7 +265,7 @@ class HwNode(stack_node_base()):
             self.daq.advance(dt / n)
 
     def _sample(self, now: int, handshake: bool = False):
-        from dd2lm_control.nodes.messages import joint_state_msg, volts_msg
+        from dd2lm_control.nodes.messages import joint_state_bytes, volts_bytes
 
         ai = self.daq.read_inputs()
         state = self.calibration.to_joint_state(ai)
@@ -269,22 +279,26 @@ class HwNode(stack_node_base()):
             self.stats.tick(now, on_time or self._last_state_stamp is None)
         self.mode, self.saturated = decision.mode, decision.saturated
         label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns,
-                             mode="handshake" if handshake else decision.mode)
-        out = self._last_msgs or (None, None)
-        msgs = (volts_msg(applied, label, out[0]), joint_state_msg(now, state.q, state.v, out[1]))
+                             mode="handshake" if handshake else decision.mode, start_ns=self.stats.t0)
+        msgs = (volts_bytes(applied, label), joint_state_bytes(now, state.q, state.v))
+        self.pub_state.publish(msgs[1])  # first: the controller waits for it
         self.pub_applied.publish(msgs[0])
-        self.pub_state.publish(msgs[1])
         self._last_msgs = msgs
         self._now = now
         self._last_state_stamp = now
         self._waiting_since = time.monotonic()
 
-    def _on_command(self, msg):
-        from dd2lm_control.nodes.messages import label_of
+    def _on_command(self, data: bytes):
+        from dd2lm_control.nodes.messages import read_volts
 
-        stamp = stamp_field(parse_label(label_of(msg)))
+        parsed = read_volts(data)
+        if parsed is None:
+            self.guard.reject("not a std_msgs/Float64MultiArray")
+            return
+        label, values = parsed
+        stamp = stamp_field(parse_label(label))
         now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
-        self.guard.submit(msg.data, now * 1e-9, stamp)
+        self.guard.submit(values, now * 1e-9, stamp)
         if stamp != self._last_state_stamp:
             return
         if self.lockstep and self._clock_started:
@@ -297,10 +311,10 @@ class HwNode(stack_node_base()):
         """Lockstep: one period of the plant, then the next sample at the new sim time."""
         if self.finished:
             return
-        self._advance(self.period)
         self._sim_t += self.period_ns
         self._publish_clock()
         self._sample(self._sim_t)
+        self._advance(self.period)
         if self.p["duration"] and self._sim_t * 1e-9 >= self.p["duration"] - 0.5 * self.period:
             self.finished = True
 
@@ -345,7 +359,7 @@ class HwNode(stack_node_base()):
 
     def close(self):
         """0 V out, say so, close the DAQ (on shutdown, SIGINT and SIGTERM)."""
-        from dd2lm_control.nodes.messages import volts_msg
+        from dd2lm_control.nodes.messages import volts_bytes
 
         self.guard.shutdown()
         self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))
@@ -353,7 +367,7 @@ class HwNode(stack_node_base()):
         if self._clock_started:
             now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
             label = format_label(tick_ns=now, state_stamp_ns=None, mode="shutdown")
-            self.pub_applied.publish(volts_msg(np.zeros(2), label))
+            self.pub_applied.publish(volts_bytes(np.zeros(2), label))
             self._publish_diagnostics(final=True)
             from rclpy.duration import Duration
             for pub in (self.pub_state, self.pub_applied, self.pub_diag):

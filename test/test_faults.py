@@ -4,8 +4,8 @@
   the hardware node outputs 0 V within its command timeout (≤ 4 ticks after
   the last new command: 3 periods of holding it, then 0 V), and the
   restarted node rejoins: commands are applied again;
-- kill -9 of the hardware node: the controller, observer and trajectory
-  node report joint_states stale on /diagnostics, the controller stops
+- kill -9 of the hardware node: the controller and observer report
+  joint_states stale on /diagnostics, the controller stops
   commanding; a restarted hardware node brings the loop back;
 - kill -9 of the recorder: the bag still reads with rosbags up to its last
   closed split; a cleanly stopped recorder's bag holds every tick;
@@ -34,7 +34,16 @@ EXTRA = f"""
 """
 
 
-def _timeout_ticks(ticks, t_kill, t_back):
+def _commands_may_outlive(name: str) -> float:
+    """How long after a kill commands may still go out [ns]: 0.1 s, plus the references
+    already sent ahead and the stand-ins the controller may use (at most STALE_SLOTS old)."""
+    from dd2lm_control.nodes.controller_node import STALE_SLOTS
+    from dd2lm_control.nodes.qos import REFERENCE_BURST
+    ahead = {"dd2lm_trajectory": REFERENCE_BURST + STALE_SLOTS, "dd2lm_observer": STALE_SLOTS}
+    return 0.1e9 + ahead.get(name, 0) * PERIOD_NS
+
+
+def _timeout_ticks(ticks, t_kill, t_back, name):
     """After a kill: the ticks until the restart that output 0 V, and how many ticks the last
     command was held before them (the timeout measured in ticks)."""
     after = [i for i, t in enumerate(ticks) if t_kill <= t[0] < t_back]
@@ -42,7 +51,8 @@ def _timeout_ticks(ticks, t_kill, t_back):
     commanded = [i for i in after if ticks[i][2] == "command"]
     last = commanded[-1] if commanded else after[0] - 1
     held = [i for i in range(last + 1) if ticks[i][1] == ticks[last][1]]
-    assert ticks[last][0] < t_kill + 0.1e9, "commands went on being applied after the kill"
+    assert ticks[last][0] < t_kill + _commands_may_outlive(name), \
+        "commands went on being applied after the kill"
     return [ticks[i] for i in after if i > last], last + 1 - held[0]
 
 
@@ -89,7 +99,7 @@ def test_each_node_killed_and_restarted(tmp_path):
     # controller, observer or trajectory node dead: 0 V within the command timeout
     for name in ("dd2lm_observer", "dd2lm_controller", "dd2lm_trajectory"):
         t_kill, t_back = events[name]
-        dead, ticks_to_zero = _timeout_ticks(ticks, t_kill, t_back)
+        dead, ticks_to_zero = _timeout_ticks(ticks, t_kill, t_back, name)
         assert ticks_to_zero <= 4, (name, ticks_to_zero)
         assert dead and {m for _, _, m, _ in dead} == {"timeout"}, name
         assert all(np.all(v == 0.0) for *_, v in dead), name
@@ -100,8 +110,9 @@ def test_each_node_killed_and_restarted(tmp_path):
     # hardware node dead: stale inputs reported, no command sent, loop back after restart
     t_kill, t_back = events["dd2lm_hw"]
     diag = msgs["/diagnostics"]
-    for node, topic in (("dd2lm_controller", "joint_states"), ("dd2lm_observer", "joint_states"),
-                        ("dd2lm_trajectory", "joint_states")):
+    # (the trajectory node, which in real time runs on its own clock once it knows the
+    # run's start, consumes nothing from the hardware node by then)
+    for node, topic in (("dd2lm_controller", "joint_states"), ("dd2lm_observer", "joint_states")):
         stale = [(t, s) for t, s in statuses(diag, f"{node}: inputs")
                  if t_kill < t < t_back and topic in values(s)["stale_inputs"].split(",")]
         assert stale, (f"{node} did not report {topic} stale",

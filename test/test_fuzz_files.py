@@ -66,7 +66,8 @@ def _name_in(message: str, path) -> bool:
 
 
 # --- the arm's parameter file (dd2lm_sim.params) ---------------------------------------------
-ARM_PATHS = [p for p, _ in _leaves(ARM) if len(p) >= 3]  # /** -> ros__parameters -> group...
+# /** -> ros__parameters -> group... (the file's node blocks, e.g. scheduling, are the nodes')
+ARM_PATHS = [p for p, _ in _leaves(ARM) if len(p) >= 3 and p[0] == "/**"]
 
 
 @FUZZ

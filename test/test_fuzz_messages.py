@@ -88,21 +88,25 @@ def msgs():
     return messages
 
 
-def _state_msg(name, position, velocity):
+def _state_msg(name, position, velocity) -> bytes:
+    """The bytes rclpy puts on the wire (its padding bytes are not zeroed: the general path)."""
+    from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
-    return JointState(name=name, position=position, velocity=velocity)
+    return bytes(serialize_message(JointState(name=name, position=position, velocity=velocity)))
 
 
-def _reference_msg(joint_names, points):
+def _reference_msg(joint_names, points) -> bytes:
+    from rclpy.serialization import serialize_message
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-    return JointTrajectory(joint_names=joint_names, points=[
-        JointTrajectoryPoint(positions=q, velocities=v, accelerations=a) for q, v, a in points])
+    return bytes(serialize_message(JointTrajectory(joint_names=joint_names, points=[
+        JointTrajectoryPoint(positions=q, velocities=v, accelerations=a) for q, v, a in points])))
 
 
 @FUZZ
 @given(names, pairs, pairs)
 def test_malformed_joint_states_are_dropped(msgs, name, position, velocity):
-    state = msgs.joint_state_from(_state_msg(name, position, velocity))
+    sample = msgs.read_joint_state(_state_msg(name, position, velocity))
+    state = sample[1] if sample else None
     good = (name == ["joint1", "joint2"] and len(position) == len(velocity) == 2
             and all(math.isfinite(x) and abs(x) <= msgs.MAX_ANGLE for x in position)
             and all(math.isfinite(x) and abs(x) <= msgs.MAX_VELOCITY for x in velocity))
@@ -114,7 +118,7 @@ def test_malformed_joint_states_are_dropped(msgs, name, position, velocity):
 @FUZZ
 @given(names, st.lists(st.tuples(pairs, pairs, pairs), max_size=2))
 def test_malformed_references_are_dropped(msgs, joint_names, points):
-    ref = msgs.reference_from(_reference_msg(joint_names, points))
+    ref = msgs.read_reference(_reference_msg(joint_names, points))
     bounds = (msgs.MAX_ANGLE, msgs.MAX_VELOCITY, msgs.MAX_ACCELERATION)
     good = (joint_names == ["joint1", "joint2"] and len(points) == 1
             and all(len(x) == 2 and all(math.isfinite(y) and abs(y) <= b for y in x)

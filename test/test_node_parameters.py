@@ -97,7 +97,10 @@ def test_launch_file_compiles_and_plans_the_same_nodes(tmp_path):
                           "dd2lm_controller", "dd2lm_hw"]
     settings = launcher_settings(plan, tmp_path / "bag", tmp_path / "ready")
     hw = settings["/dd2lm/dd2lm_hw"]["ros__parameters"]
-    assert hw["wait_for_subscribers"] == 4 and hw["wait_for_applied_subscribers"] == 3
+    assert hw["wait_for_subscribers"] == 3 and hw["wait_for_applied_subscribers"] == 3
+    lockstep = launcher_settings(make_plan(plan.config, 1.0, lockstep=True), tmp_path / "b2",
+                                 tmp_path / "r2")
+    assert lockstep["/dd2lm/dd2lm_hw"]["ros__parameters"]["wait_for_subscribers"] == 4
     assert settings["/dd2lm/dd2lm_recorder"]["ros__parameters"]["bag"] == str(tmp_path / "bag")
     measured = make_plan(ROOT / "config" / "stack" / "independent_joint.yaml", 1.0)
     assert "dd2lm_observer" not in measured.nodes

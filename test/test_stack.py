@@ -82,7 +82,12 @@ def test_lockstep_run_of_each_stack_file(name, tmp_path_factory):
     assert observed == (name in ("computed_torque", "computed_torque_pinocchio", "observer_pd"))
     # every topic at the expected count (a lockstep start may repeat its first sample)
     assert len(unique_stamps(msgs["/dd2lm/joint_states"])) == ticks
-    assert len(unique_stamps(msgs["/dd2lm/reference"])) == ticks + 1  # one tick ahead
+    # references: one for every tick, on the sample grid, and at most 2 bursts ahead
+    from dd2lm_control.nodes.qos import REFERENCE_BURST
+    refs = unique_stamps(msgs["/dd2lm/reference"])
+    period = round(1e9 / RATE)
+    assert refs == [k * period for k in range(len(refs))]
+    assert ticks + 1 <= len(refs) <= ticks + 2 * REFERENCE_BURST
     if observed:
         assert len(unique_stamps(msgs["/dd2lm/observed_joint_states"])) == ticks + 1
     else:

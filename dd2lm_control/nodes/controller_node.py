@@ -21,9 +21,12 @@ Butterworth low-pass (§3.3). All four laws run inside one
 the running node changes law without a voltage step, and an unknown name is
 rejected by the parameter callback. In lockstep every sample waits for its
 own reference and estimate. In real time a sample whose reference or
-estimate is late uses the latest one if it is at most ``STALE_SLOTS`` ticks
-old; otherwise it gets no command, and the hardware node's timeout then
-outputs 0 V (so a dead observer or trajectory node stops the arm).
+estimate is late uses the newest earlier one if it is at most
+``STALE_SLOTS`` ticks old (a command on a slightly old estimate beats 0 V);
+otherwise it gets no command, and the hardware node's timeout then outputs
+0 V (so a dead observer or trajectory node stops the arm within
+STALE_SLOTS + 3 ticks). A state that a newer one has overtaken is never
+commanded.
 """
 from __future__ import annotations
 
@@ -32,12 +35,13 @@ from collections import OrderedDict
 
 import numpy as np
 
+from . import scheduling
 from .parameters import Spec, arm_params, arm_specs, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
 NAME = "dd2lm_controller"
-KEEP = 32  # samples of each stream kept while waiting for the others
-STALE_SLOTS = 3  # real time: how old a stand-in reference or estimate may be [ticks]
+KEEP = 128  # samples of each stream kept while waiting for the others (references come ahead)
+STALE_SLOTS = 10  # real time: how old a stand-in reference or estimate may be [ticks]
 VELOCITY_SOURCES = ("observed", "measured", "differentiated")
 TOPIC = {"state": "joint_states", "ref": "reference", "observed": "observed_joint_states"}
 
@@ -98,7 +102,7 @@ class ControllerNode(stack_node_base()):
         from . import qos
 
         own = specs()
-        self.p = p = declare(self, own + arm_specs(), argv)
+        self.p = p = declare(self, own + arm_specs() + scheduling.specs(), argv)
         params = arm_params(p, self.get_fully_qualified_name())
         try:
             self.switch = build_switch(p, params)
@@ -111,16 +115,19 @@ class ControllerNode(stack_node_base()):
         self.source = p["velocity_source"]
         self.streams = ("state", "ref") + (("observed",) if self.source == "observed" else ())
         self.pending: dict[str, OrderedDict] = {s: OrderedDict() for s in self.streams}
-        self.latest = {s: (-(2**62), None) for s in self.streams}
+        self.previous: dict[str, tuple] = {}  # stream -> (slot, sample) last used or passed over
+        self._newest_state = -(2**62)
         self.stale = 0  # commands computed with a stand-in reference or estimate
         self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
         sub_qos = qos.control_subscriber(p["lockstep"])
         self.create_subscription(JointState, "joint_states", lambda m: self._arrive("state", m),
-                                 qos.control_subscriber(p["lockstep"], newest_only=True))
-        self.create_subscription(JointTrajectory, "reference", lambda m: self._arrive("ref", m), sub_qos)
+                                 qos.control_subscriber(p["lockstep"], newest_only=True), raw=True)
+        self.create_subscription(JointTrajectory, "reference", lambda m: self._arrive("ref", m),
+                                 qos.control_subscriber(p["lockstep"], depth=4 * qos.REFERENCE_BURST),
+                                 raw=True)
         if self.source == "observed":
             self.create_subscription(JointState, "observed_joint_states",
-                                     lambda m: self._arrive("observed", m), sub_qos)
+                                     lambda m: self._arrive("observed", m), sub_qos, raw=True)
         from .watchdog import attach
         self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"])
         self.period_ns = int(round(1e9 / p["rate_hz"]))
@@ -142,14 +149,14 @@ class ControllerNode(stack_node_base()):
             self._origin = stamp
         return round((stamp - self._origin) / self.period_ns)
 
-    def _arrive(self, stream: str, msg):
-        from .messages import joint_state_from, reference_from, stamp_ns
+    def _arrive(self, stream: str, data: bytes):
+        from .messages import read_joint_state, read_reference
 
         self.watch.seen(TOPIC[stream])
-        value = reference_from(msg) if stream == "ref" else joint_state_from(msg)
-        if value is None:
+        sample = read_reference(data) if stream == "ref" else read_joint_state(data)
+        if sample is None:
             return  # malformed: dropped before it can set the slot origin
-        stamp = stamp_ns(msg)
+        stamp, value = sample
         slot = self._slot(stamp)
         if slot <= self._last_slot:
             if slot == self._last_slot and stream == "state" and self._last_msg is not None:
@@ -157,34 +164,44 @@ class ControllerNode(stack_node_base()):
             return
         queue = self.pending[stream]
         queue[slot] = (stamp, value)
-        if slot > self.latest[stream][0]:
-            self.latest[stream] = (slot, (stamp, value))
         while len(queue) > KEEP:
             queue.popitem(last=False)
+        if stream == "state":
+            self._newest_state = max(self._newest_state, slot)
         if all(slot in self.pending[s] for s in self.streams):
-            self._command(slot, *(self.pending[s].pop(slot) for s in self.streams))
+            if self.p["lockstep"] or slot == self._newest_state:
+                # (real time: a state that a newer one has overtaken is never commanded)
+                self._command(slot, *(self.pending[s].pop(slot) for s in self.streams))
         elif stream == "state" and not self.p["lockstep"]:
             # Real time: a reference or estimate lost or late by up to STALE_SLOTS
-            # ticks is replaced by the latest one; waiting would cost the sample.
-            others = []
-            for name in self.streams[1:]:
-                if slot in self.pending[name]:
-                    others.append(self.pending[name][slot])
-                elif self.latest[name][0] >= slot - STALE_SLOTS:
-                    others.append(self.latest[name][1])
-                else:
-                    return
+            # ticks is replaced by the newest earlier one; waiting would cost the sample.
+            others = [self._stand_in(name, slot) for name in self.streams[1:]]
+            if any(o is None for o in others):
+                return
             self.stale += 1
             self._command(slot, self.pending["state"].pop(slot), *others)
+
+    def _stand_in(self, stream: str, slot: int):
+        """The sample of ``stream`` for ``slot``, else the newest one at most STALE_SLOTS
+        slots before it, else None (references wait in the queue for later slots too)."""
+        best = self.previous.get(stream)
+        for k, entry in self.pending[stream].items():
+            if k > slot:
+                break
+            best = (k, entry)
+        return best[1] if best is not None and best[0] >= slot - STALE_SLOTS else None
 
     def _command(self, slot: int, state, ref, observed=None):
         from ..signals import JointState
         from ..stack.provenance import format_label
-        from .messages import volts_msg
+        from .messages import volts_bytes
 
-        for queue in self.pending.values():  # older samples will never be commanded now
+        for name, queue in self.pending.items():  # older samples will never be commanded now
             while queue and next(iter(queue)) < slot:
-                queue.popitem(last=False)
+                self.previous[name] = queue.popitem(last=False)
+        for name, entry in (("ref", ref), ("observed", observed)):
+            if entry is not None:  # kept under its own slot: a stand-in does not get younger
+                self.previous[name] = (self._slot(entry[0]), entry)
         stamp, state = state
         if self._t0 is None:
             self._t0 = stamp
@@ -192,7 +209,7 @@ class ControllerNode(stack_node_base()):
         v = self._velocity(stamp, state, observed[1] if observed else None)
         u = self.switch.update((stamp - self._t0) * 1e-9, JointState(state.q, v), ref[1])
         self._last_slot = slot
-        self._last_msg = volts_msg(u, format_label(state_stamp_ns=stamp), self._last_msg)
+        self._last_msg = volts_bytes(u, format_label(state_stamp_ns=stamp))
         self.pub.publish(self._last_msg)
 
     def _velocity(self, stamp: int, state, observed) -> np.ndarray:

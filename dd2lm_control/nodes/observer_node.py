@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from . import scheduling
 from .parameters import Spec, arm_params, arm_specs, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
@@ -54,7 +55,7 @@ class ObserverNode(stack_node_base()):
         from . import qos
 
         own = specs()
-        self.p = p = declare(self, own + arm_specs(), argv)
+        self.p = p = declare(self, own + arm_specs() + scheduling.specs(), argv)
         on_set_validator(self, own)
         params = arm_params(p, self.get_fully_qualified_name())
         try:
@@ -67,8 +68,9 @@ class ObserverNode(stack_node_base()):
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         sub_qos = qos.control_subscriber(p["lockstep"])
         self.pub = self.create_publisher(JointState, "observed_joint_states", qos.publisher())
-        self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos)
-        self.create_subscription(JointState, "joint_states", self._on_state, sub_qos)
+        self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos,
+                                 raw=True)
+        self.create_subscription(JointState, "joint_states", self._on_state, sub_qos, raw=True)
         from .watchdog import attach
         self.watch = attach(self, ("joint_states", "applied_voltage"), p["input_timeout"])
         self._state = None     # (stamp, measured) waiting for its applied voltage
@@ -78,36 +80,40 @@ class ObserverNode(stack_node_base()):
         self._inputs = None    # (measured, volts) of the last tick processed
         self.bridged = 0       # ticks advanced over with held inputs
 
-    def _on_applied(self, msg):
+    def _on_applied(self, data: bytes):
         from ..stack.provenance import parse_label, stamp_field
-        from .messages import label_of
+        from .messages import read_volts
 
         self.watch.seen("applied_voltage")
-        tick = stamp_field(parse_label(label_of(msg)), "tick_ns")
-        volts = np.array(msg.data, float)
+        parsed = read_volts(data)
+        if parsed is None:
+            return
+        tick = stamp_field(parse_label(parsed[0]), "tick_ns")
+        volts = np.array(parsed[1], float)
         if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
             return
         self._applied = (tick, volts)
         self._try()
 
-    def _on_state(self, msg):
-        from .messages import joint_state_from, stamp_ns
+    def _on_state(self, data: bytes):
+        from .messages import read_joint_state
 
         self.watch.seen("joint_states")
-        stamp = stamp_ns(msg)
+        sample = read_joint_state(data)
+        if sample is None:
+            return
+        stamp, measured = sample
         if stamp <= self._done:
             if stamp == self._done:  # a repeated sample (lockstep start-up): answer again
                 for out in self._last_msgs:
                     self.pub.publish(out)
             return
-        measured = joint_state_from(msg)
-        if measured is not None:
-            self._state = (stamp, measured)
-            self._try()
+        self._state = (stamp, measured)
+        self._try()
 
     def _try(self):
         """Advance once the state and the applied voltage of the same tick are both in."""
-        from .messages import joint_state_msg
+        from .messages import joint_state_bytes
 
         if self._state is None or self._applied is None or self._state[0] != self._applied[0]:
             return
@@ -118,7 +124,7 @@ class ObserverNode(stack_node_base()):
             self.republish_config_once()
             self.observer.reset(measured.q, np.zeros(2))
             first = self.observer.estimate()
-            self._last_msgs.append(joint_state_msg(stamp, first.q, first.v))
+            self._last_msgs.append(joint_state_bytes(stamp, first.q, first.v))
         else:
             # Ticks whose sample or voltage never arrived: advance over them with the
             # last inputs held, so the estimate keeps pace with the arm.
@@ -128,7 +134,7 @@ class ObserverNode(stack_node_base()):
             self.bridged += max(0, missed)
         estimate = self.observer.update(self.period_ns * 1e-9, measured, volts)
         self._inputs = (measured, volts)
-        self._last_msgs.append(joint_state_msg(stamp + self.period_ns, estimate.q, estimate.v))
+        self._last_msgs.append(joint_state_bytes(stamp + self.period_ns, estimate.q, estimate.v))
         self._done = stamp
         for out in self._last_msgs:
             self.pub.publish(out)

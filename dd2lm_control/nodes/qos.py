@@ -10,12 +10,13 @@
   be retransmitted arrives after the next one has made it stale, so the loop
   never waits for repair; a lost command is covered by the hardware node's
   command timeout. Where only the newest sample matters — the controller's
-  and trajectory node's joint_states, the hardware node's voltage_command —
+  joint_states, the hardware node's voltage_command —
   KEEP_LAST depth 1: a reader that fell behind acts on the newest sample,
   not on a queue of stale ones (depth 10 added up to 10 periods of command
   age under load). Elsewhere depth 10: the observer integrates every sample,
-  and the references and estimates, published one tick ahead, must survive
-  until their state comes.
+  and the estimates, published one tick ahead, must survive until their
+  state comes; the controller's ``reference`` reader holds 4 bursts, as
+  references come ``REFERENCE_BURST`` at a time, ahead of their ticks.
 - The same subscribers in lockstep: RELIABLE, depth 100, because the
   simulated plant only steps when the command for the last state has
   arrived, so a lost sample would stall the run (and a burst from another
@@ -31,6 +32,8 @@ from __future__ import annotations
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 CONTROL_DEPTH = 10
+#: References are published this many at a time, ahead of their ticks (trajectory node).
+REFERENCE_BURST = 20
 LOCKSTEP_DEPTH = 100
 RECORDER_DEPTH = 1000
 
@@ -40,8 +43,8 @@ def publisher() -> QoSProfile:
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
-def control_subscriber(lockstep: bool, newest_only: bool = False) -> QoSProfile:
-    depth = LOCKSTEP_DEPTH if lockstep else 1 if newest_only else CONTROL_DEPTH
+def control_subscriber(lockstep: bool, newest_only: bool = False, depth: int = CONTROL_DEPTH) -> QoSProfile:
+    depth = LOCKSTEP_DEPTH if lockstep else 1 if newest_only else depth
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if lockstep else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)

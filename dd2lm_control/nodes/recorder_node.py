@@ -16,6 +16,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from . import scheduling
 from .parameters import Spec, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
@@ -47,7 +48,7 @@ class RecorderNode(stack_node_base()):
         from ..split_bag import SplitBagWriter
         from . import qos
 
-        self.p = p = declare(self, specs(), argv)
+        self.p = p = declare(self, specs() + scheduling.specs(), argv)
         on_set_validator(self, specs())
         if not p["bag"]:
             raise NodeExit("parameter 'bag' is empty: give the directory to write the bag to")

@@ -87,7 +87,9 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return getattr(exc, "code", 2)
-    executor = EventsExecutor()
+    from . import scheduling
+    node.scheduling = scheduling.apply(getattr(node, "p", {}), node.get_logger().warning)
+    executor = EventsExecutor()  # after: its threads inherit the policy
     executor.add_node(node)
     try:
         while not stop and not node.finished:
@@ -97,9 +99,24 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
         node.exit_code = exc.code
     finally:
+        _flush(node)
         node.close()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return node.exit_code
 
+
+def _flush(node, limit: float = 1.0) -> None:
+    """Wait up to ``limit`` s in all for reliable readers (the recorder) to acknowledge
+    what this node published: a node that stops must not take its last samples with it."""
+    import time
+
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + limit
+    for pub in list(node.publishers):
+        left = end - time.monotonic()
+        if left <= 0:
+            return
+        pub.wait_for_all_acked(Duration(seconds=left))

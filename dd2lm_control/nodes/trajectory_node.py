@@ -1,21 +1,29 @@
-"""``dd2lm_trajectory_node``: the reference profile, one sample per tick, a tick ahead.
+"""``dd2lm_trajectory_node``: the reference profile, one sample per tick, ahead of time.
 
-On every ``joint_states`` sample at t_k it publishes ``reference`` for the
-next tick, stamped t_k + T (T = 1/``rate_hz``), holding θd, θ̇d, θ̈d of the
-profile (``profile``, :func:`dd2lm_control.trajectories.make_profile`) at
-that time since the first sample; on the first sample it also publishes the
-reference for that sample itself. The controller pairs state and reference
-by sample slot, so the reference is never on the loop's critical path.
+Each ``reference`` is stamped with the tick it is for and holds θd, θ̇d, θ̈d
+of the profile (``profile``, :func:`dd2lm_control.trajectories.make_profile`)
+at that tick. References go out ahead of their ticks, B = ``qos.REFERENCE_BURST``
+at a time: a burst wakes the controller and the recorder once, not once per
+reference, and the controller, which pairs state and reference by sample
+slot, finds the reference waiting: it is never on the loop's critical path.
 
-Profile time 0 is the first sample in lockstep; in real time it is the
-first tick the hardware node counts (the first ``applied_voltage`` whose
-mode is not ``handshake``), so a long start-up handshake does not eat into
-the profile: until then the reference holds the profile's start.
+- Real time: the node learns the hardware node's tick grid and the run's
+  start (``start_ns``) from ``applied_voltage`` and then stops listening;
+  a timer on its own clock keeps references sent for the next B/2 … B ticks.
+  Profile time 0 is the first counted tick, so a long start-up handshake does
+  not eat into the profile (until then the reference holds the start, and
+  the references already sent are sent again with the right times), and a
+  restarted node picks the profile up where the run is.
+- Lockstep: sim time only moves when the loop does, so the node follows
+  ``joint_states``: from a sample at t_k it keeps references sent for at
+  least the next B ticks. Profile time 0 is the first sample, whose own
+  reference is sent too.
 """
 from __future__ import annotations
 
 import sys
 
+from . import scheduling
 from .parameters import Spec, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
@@ -49,70 +57,119 @@ def profile_options(p: dict) -> dict:
 class TrajectoryNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
+        from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
         from ..trajectories import make_profile
         from . import qos
+        from .watchdog import attach
 
-        self.p = p = declare(self, specs(), argv)
+        self.p = p = declare(self, specs() + scheduling.specs(), argv)
         on_set_validator(self, specs())
         try:
             self.profile = make_profile(p["profile"], **profile_options(p))
         except (TypeError, ValueError) as exc:
             raise NodeExit(f"profile {p['profile']}: {exc}") from exc
         self.publish_config(p)
-        self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
-        self.create_subscription(JointState, "joint_states", self._on_state,
-                                 qos.control_subscriber(p["lockstep"], newest_only=True))
-        if not p["lockstep"]:
-            self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied,
-                                     qos.control_subscriber(False))
         self.period_ns = int(round(1e9 / p["rate_hz"]))
-        self._t0: int | None = None
-        self._last: int | None = None
+        self.burst = qos.REFERENCE_BURST
+        self.pub = self.create_publisher(JointTrajectory, "reference", qos.publisher())
+        self._t0: int | None = None       # profile time 0 [ns]
+        self._grid: int | None = None     # a tick stamp of the hardware node's clock [ns]
+        self._horizon: int | None = None  # stamp of the last reference sent [ns]
+        self._last: int | None = None     # lockstep: stamp of the last sample [ns]
         self._last_msgs: list = []
-        from .watchdog import attach
-        self.watch = attach(self, ("joint_states",), p["input_timeout"])
+        if p["lockstep"]:
+            self.create_subscription(JointState, "joint_states", self._on_state,
+                                     qos.control_subscriber(True), raw=True)
+            self.watch = attach(self, ("joint_states",), p["input_timeout"])
+        else:
+            self._sub_applied = self.create_subscription(
+                Float64MultiArray, "applied_voltage", self._on_applied,
+                qos.control_subscriber(False), raw=True)
+            self.watch = attach(self, ("applied_voltage",), p["input_timeout"])
+            self.create_timer(self.burst / 2 * self.period_ns * 1e-9, self._top_up,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _on_state(self, msg):
-        from .messages import stamp_ns
+    # --- real time ----------------------------------------------------------------------------
+    def _on_applied(self, data: bytes):
+        """Learn the tick grid and the run's start, then stop listening (one message a tick)."""
+        from ..stack.provenance import parse_label, stamp_field
+        from .messages import read_volts
+
+        if self._sub_applied is None:
+            return  # queued before the subscription went
+        self.watch.seen("applied_voltage")
+        parsed = read_volts(data)
+        fields = parse_label(parsed[0]) if parsed else {}
+        tick = stamp_field(fields, "tick_ns")
+        if tick is None:
+            return
+        if self._grid is None:
+            self.republish_config_once()
+            self._grid = tick
+            self._top_up()
+        start = stamp_field(fields, "start_ns")
+        if start is not None and self._sub_applied is not None:
+            self._t0, self._grid, self._horizon = start, start, None  # resend, timed from t0
+            self.destroy_subscription(self._sub_applied)
+            self._sub_applied = None
+            self.watch.forget("applied_voltage")
+            self._top_up()
+
+    def _top_up(self):
+        """Real time: references sent for every tick up to B ahead of now."""
+        if self._grid is None:
+            return
+        T = self.period_ns
+        now = self.get_clock().now().nanoseconds
+        slot_now = (now - self._grid) // T
+        first = slot_now + 1 if self._horizon is None else max((self._horizon - self._grid) // T + 1,
+                                                               slot_now + 1)
+        self._send([self._grid + k * T for k in range(first, slot_now + self.burst + 1)])
+
+    # --- lockstep -----------------------------------------------------------------------------
+    def _on_state(self, data: bytes):
+        from .messages import read_joint_state
 
         self.watch.seen("joint_states")
-        stamp = stamp_ns(msg)
+        sample = read_joint_state(data)
+        if sample is None:
+            return
+        stamp = sample[0]
         if self._last is not None and stamp <= self._last:
             if stamp == self._last:  # a repeated sample (lockstep start-up): answer again
                 for out in self._last_msgs:
                     self.pub.publish(out)
             return
+        stamps = []
         if self._last is None:
             self.republish_config_once()
-            if self.p["lockstep"]:
-                self._t0 = stamp
-            self._last_msgs = [self._reference(stamp)]
-        else:
-            self._last_msgs = []
-        self._last_msgs.append(self._reference(stamp + self.period_ns))
+            self._t0 = stamp
+            stamps.append(stamp)
         self._last = stamp
+        T = self.period_ns
+        if self._horizon is None or self._horizon < stamp + self.burst * T:
+            first = stamp + T if self._horizon is None else max(self._horizon + T, stamp + T)
+            stamps += [first + j * T for j in range(self.burst)]
+        self._send(stamps)
+
+    # --- both ---------------------------------------------------------------------------------
+    def _send(self, stamps: list[int]):
+        if not stamps:
+            return
+        self._last_msgs = [self._reference(stamp) for stamp in stamps]
         for out in self._last_msgs:
             self.pub.publish(out)
-
-    def _on_applied(self, msg):
-        from ..stack.provenance import parse_label, stamp_field
-        from .messages import label_of
-
-        if self._t0 is None:
-            fields = parse_label(label_of(msg))
-            if fields.get("mode") not in (None, "handshake"):
-                self._t0 = stamp_field(fields, "tick_ns")
+        self._horizon = stamps[-1]
 
     def _reference(self, stamp: int):
-        from .messages import reference_msg
+        from .messages import reference_bytes
 
         since = 0.0 if self._t0 is None else max(0.0, (stamp - self._t0) * 1e-9)
-        t = since + self.p["time_offset"]
-        return reference_msg(stamp, self.profile.sample(t))
+        return reference_bytes(stamp, self.profile.sample(since + self.p["time_offset"]))
 
 
 def main() -> int:

@@ -36,6 +36,11 @@ class InputWatch:
         self.last[name] = self.clock()
         self.count[name] += 1
 
+    def forget(self, name: str) -> None:
+        """Stop watching ``name`` (a node that has what it needed from it)."""
+        self.last.pop(name, None)
+        self.count.pop(name, None)
+
     def ages(self) -> dict[str, float]:
         now = self.clock()
         return {n: math.inf if t is None else now - t for n, t in self.last.items()}

@@ -41,6 +41,10 @@ MODULES = {
     "dd2lm_controller": "dd2lm_control.nodes.controller_node",
     "dd2lm_hw": "dd2lm_hw.hw_node",
 }
+#: Fast DDS over UDP, not shared memory: a shared-memory port is locked by the
+#: reader's process too, so the SCHED_FIFO hardware node could wait on a
+#: recorder preempted while holding it (priority inversion; bench.stack_rate).
+TRANSPORT_ENV = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 STOP_TIMEOUT = 15.0  # s a node gets to exit after SIGINT
 READY_TIMEOUT = 90.0  # s for the graph to connect
 
@@ -120,16 +124,20 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
 def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
     """The launcher's own parameter file: it comes last, so it wins."""
     observed = "dd2lm_observer" in plan.nodes
-    state_subs = 3 + observed  # recorder, trajectory, controller (+ observer)
-    common = {"lockstep": plan.lockstep}
+    # joint_states: recorder, controller (+ observer) (+ trajectory in lockstep)
+    state_subs = 2 + observed + plan.lockstep
+    doc = {f"{NAMESPACE}/{n}": {"ros__parameters": {"lockstep": plan.lockstep}} for n in plan.nodes}
     if plan.lockstep:
-        common["use_sim_time"] = True
-    doc = {f"{NAMESPACE}/{n}": {"ros__parameters": dict(common)} for n in plan.nodes}
+        # Only the recorder runs on /clock (its bag time is then sim time); the others
+        # take every time from the sample stamps and need not wake for each /clock.
+        doc[f"{NAMESPACE}/dd2lm_recorder"]["ros__parameters"]["use_sim_time"] = True
+        # No deadline to meet: normal priority for all, so the recorder keeps pace.
+        for block in doc.values():
+            block["ros__parameters"].update(rt_priority=0, nice=0)
     hw = doc[f"{NAMESPACE}/dd2lm_hw"]["ros__parameters"]
     hw.update(duration=plan.duration, ready_file=str(ready), wait_for_subscribers=state_subs,
               # recorder (+ observer) (+ trajectory in real time, for its time origin)
               wait_for_applied_subscribers=1 + observed + (not plan.lockstep))
-    hw.pop("use_sim_time", None)  # the hardware node is the clock
     for name in plan.nodes:
         if name != "dd2lm_recorder":
             doc[f"{NAMESPACE}/{name}"]["ros__parameters"]["rate_hz"] = float(plan.rate_hz)
@@ -180,6 +188,8 @@ def stack_env(domain_id: int) -> dict[str, str]:
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    for key, value in TRANSPORT_ENV.items():
+        env.setdefault(key, value)
     env["PYTHONUNBUFFERED"] = "1"
     env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
     return env

@@ -6,9 +6,11 @@ a label of ``key=value`` fields separated by ``;``:
 
 - ``voltage_command``: ``state_stamp_ns=<ns>`` — the sampling stamp of the
   joint state the command was computed from;
-- ``applied_voltage``: ``tick_ns=<ns>;state_stamp_ns=<ns or none>;mode=<mode>``
-  — the tick at which the DAQ output it, the state its command answered, and
-  why the output holds that value (``dd2lm_hw.failsafe.MODES``).
+- ``applied_voltage``: ``tick_ns=<ns>;state_stamp_ns=<ns or none>;mode=<mode>;start_ns=<ns or none>``
+  — the tick at which the DAQ output it, the state its command answered,
+  why the output holds that value (``dd2lm_hw.failsafe.MODES``), and the
+  run's first counted tick (none during the start-up handshake), from which
+  a node that joins late times the profile.
 
 A command without a label is still applied (any tool may publish one); its
 age is then unknown. Command age = tick_ns − state_stamp_ns.
