@@ -118,10 +118,22 @@ class BagWriter:
 
 @dataclass
 class Series:
-    """One topic as arrays: receive times ``t`` [s], header stamps, and values (N, k)."""
+    """One topic as arrays: sampling times ``t`` [s from the bag's start] and values (N, k)."""
     t: np.ndarray
-    stamp: np.ndarray
     values: dict[str, np.ndarray]
+
+
+def _sampled_ns(msg, received_ns: int) -> int:
+    """When a message's values were sampled: its header stamp, else the ``tick_ns`` label
+    of an ``applied_voltage``, else when the recorder received it. (Receive times are
+    not sampling times: references come ahead of their ticks, and in lockstep the
+    recorder's sim clock moves in steps.)"""
+    from .stack.provenance import ns, parse_label, stamp_field
+    if hasattr(msg, "header"):
+        return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    dims = getattr(getattr(msg, "layout", None), "dim", None)
+    tick = stamp_field(parse_label(dims[0].label), "tick_ns") if dims else None
+    return received_ns if tick is None else tick
 
 
 def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
@@ -140,7 +152,9 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
     """Read numeric topics of a bag into :class:`Series`, keyed by the names given.
 
     A missing bag or topic raises :class:`BagError` naming it and the topics
-    the bag does have. Times are relative to the earliest message in the bag.
+    the bag does have. Times are sampling times (:func:`_sampled_ns`) relative
+    to the bag's first message, in increasing order, one sample per time (the
+    last one received: a reference sent again replaces the first).
     """
     path = Path(path)
     if not path.exists():
@@ -163,8 +177,7 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
         conns = [c for c in reader.connections if c.topic in wanted]
         for conn, ts, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
-            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 if hasattr(msg, "header") else ts * 1e-9
-            rows[wanted[conn.topic]].append(((ts - t0) * 1e-9, stamp, _values(conn.msgtype, msg)))
+            rows[wanted[conn.topic]].append((_sampled_ns(msg, ts) - t0, _values(conn.msgtype, msg)))
     finally:
         reader.close()
     out = {}
@@ -172,17 +185,18 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
         topic = topic_name(name, namespace)
         if not items:
             raise BagError(f"bag {path}: topic {topic} has no messages")
-        keys = items[0][2].keys()
+        items = sorted({t: values for t, values in items}.items())  # the last per time
+        keys = items[0][1].keys()
         _check_lengths(path, topic, name, items)
-        out[name] = Series(t=np.array([i[0] for i in items]), stamp=np.array([i[1] for i in items]),
-                           values={k: np.array([i[2][k] for i in items]) for k in keys})
+        out[name] = Series(t=np.array([i[0] * 1e-9 for i in items]),
+                           values={k: np.array([i[1][k] for i in items]) for k in keys})
     return out
 
 
 def _check_lengths(path: Path, topic: str, name: str, items) -> None:
     """Every message of a topic holds as many values per field as the first one."""
-    want = {k: len(v) for k, v in items[0][2].items()}
-    for i, (_, _, values) in enumerate(items, start=1):
+    want = {k: len(v) for k, v in items[0][1].items()}
+    for i, (_, values) in enumerate(items, start=1):
         for key, n in want.items():
             if len(values[key]) != n:
                 raise BagError(f"bag {path}: topic {topic}: message {i} has {len(values[key])} "

@@ -16,10 +16,37 @@ def test_round_trip(tmp_path):
     data = read_topics(path, ["joint_states", "reference", "applied_voltage"])
     js = data["joint_states"]
     np.testing.assert_allclose(js.t, t - t[0], atol=1e-9)
-    np.testing.assert_allclose(js.stamp, t, atol=1e-9)
     np.testing.assert_allclose(js.values["position"][:, 1], -np.arange(5))
     np.testing.assert_allclose(data["reference"].values["acceleration"][0], [5, 6])
     np.testing.assert_allclose(data["applied_voltage"].values["data"][:, 0], 0.1 * np.arange(5))
+
+
+def test_times_are_sampling_times_not_receive_times(tmp_path):
+    """States at their stamps though received late, references received ahead (and one
+    sent again, whose last copy counts), applied voltages at the tick of their label."""
+    path = tmp_path / "run"
+    ticks = 1.0 + np.arange(4) * 1e-3
+    with BagWriter(path) as bag:
+        for k, tk in enumerate(ticks):
+            bag.write("reference", 1.0, reference_msg(tk, [k, 0], [0, 0], [0, 0]))  # all ahead
+        bag.write("reference", 1.0005, reference_msg(ticks[2], [9, 9], [0, 0], [0, 0]))  # again
+        for k, tk in enumerate(ticks):
+            bag.write("joint_states", tk + 0.0007 * (k % 2), joint_state_msg(tk, [k, 0], [0, 0]))
+            bag.write("applied_voltage", tk + 0.0009, _labelled([k, 0], f"tick_ns={round(tk * 1e9)}"))
+    data = read_topics(path, ["joint_states", "reference", "applied_voltage"])
+    for name in ("joint_states", "reference", "applied_voltage"):
+        np.testing.assert_allclose(data[name].t, ticks - 1.0, atol=1e-9, err_msg=name)
+    assert data["reference"].values["position"][:, 0].tolist() == [0, 1, 9, 3]
+
+
+def _labelled(values, label):
+    """An applied_voltage as the hardware node labels it."""
+    from dd2lm_control.bag import TYPESTORE
+    types = TYPESTORE.types
+    dim = types["std_msgs/msg/MultiArrayDimension"](label=label, size=2, stride=2)
+    layout = types["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0)
+    return types["std_msgs/msg/Float64MultiArray"](layout=layout,
+                                                   data=np.asarray(values, dtype=np.float64))
 
 
 def test_missing_topic_and_bag_are_named(tmp_path):
