@@ -3,7 +3,8 @@
 - kill -9 of the observer, the controller and the trajectory node in turn:
   the hardware node outputs 0 V within its command timeout (≤ 4 ticks after
   the last new command: 3 periods of holding it, then 0 V), and the
-  restarted node rejoins: commands are applied again;
+  restarted node rejoins: commands are applied again (a restarted
+  trajectory node continues the profile from the run's start);
 - kill -9 of the hardware node: the controller and observer report
   joint_states stale on /diagnostics, the controller stops
   commanding; a restarted hardware node brings the loop back;
@@ -21,6 +22,7 @@ import time
 import numpy as np
 import pytest
 
+from dd2lm_control.stack.provenance import ns, parse_label, stamp_field
 from fault_harness import (FaultRun, LiveProbe, applied_ticks, read_bag, stack_file, statuses,
                            values)
 
@@ -106,6 +108,21 @@ def test_each_node_killed_and_restarted(tmp_path):
         print(f"{name} killed: 0 V {ticks_to_zero} ticks after the last new command")
         # and the restarted node brought the commands back
         assert any(m == "command" for tk, _, m, _ in ticks if t_back < tk < t_back + 60e9)
+
+    # the restarted trajectory node picked the profile up where the run was (start_ns)
+    from dd2lm_control.trajectories import make_profile
+    t_back, t_hw_kill = events["dd2lm_trajectory"][1], events["dd2lm_hw"][0]
+    labels = [parse_label(m.layout.dim[0].label) for _, m in msgs["/dd2lm/applied_voltage"]]
+    starts = {stamp_field(f, "start_ns") for f in labels
+              if t_back < (stamp_field(f, "tick_ns") or 0) < t_hw_kill} - {None}
+    assert len(starts) == 1, starts
+    start, profile = starts.pop(), make_profile("smooth")
+    later = [(ns(m.header.stamp.sec, m.header.stamp.nanosec), m.points[0].positions)
+             for _, m in msgs["/dd2lm/reference"]]
+    later = [(stamp, q) for stamp, q in later if t_back + 0.5e9 < stamp < t_hw_kill]
+    assert later
+    for stamp, q in later:
+        np.testing.assert_allclose(q, profile.sample((stamp - start) * 1e-9).q, atol=1e-12)
 
     # hardware node dead: stale inputs reported, no command sent, loop back after restart
     t_kill, t_back = events["dd2lm_hw"]
