@@ -210,7 +210,9 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
 
     config = tmp_path / "switch.yaml"
     config.write_text(SWITCH_CONFIG)
-    plan = make_plan(config, 1.6, RATE, tmp_path / "bag", lockstep=True)
+    # long enough that the switch, asked for at 0.6 s of sim time, lands with 300 ticks to
+    # spare even when the parameter service answers late (lockstep does not wait for it)
+    plan = make_plan(config, 3.0, RATE, tmp_path / "bag", lockstep=True)
     state = {}
 
     def switch(stack):
