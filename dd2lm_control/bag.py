@@ -15,6 +15,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from .stack.provenance import ns, parse_label, stamp_field
+
 NAMESPACE = "/dd2lm"
 JOINT_NAMES = ("joint1", "joint2")
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -128,7 +130,6 @@ def _sampled_ns(msg, received_ns: int) -> int:
     of an ``applied_voltage``, else when the recorder received it. (Receive times are
     not sampling times: references come ahead of their ticks, and in lockstep the
     recorder's sim clock moves in steps.)"""
-    from .stack.provenance import ns, parse_label, stamp_field
     if hasattr(msg, "header"):
         return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     dims = getattr(getattr(msg, "layout", None), "dim", None)

@@ -368,10 +368,7 @@ class HwNode(stack_node_base()):
             now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
             label = format_label(tick_ns=now, state_stamp_ns=None, mode="shutdown")
             self.pub_applied.publish(volts_bytes(np.zeros(2), label))
-            self._publish_diagnostics(final=True)
-            from rclpy.duration import Duration
-            for pub in (self.pub_state, self.pub_applied, self.pub_diag):
-                pub.wait_for_all_acked(Duration(seconds=1.0))  # the recorder gets the last ticks
+            self._publish_diagnostics(final=True)  # (the runtime waits for the recorder's acks)
         self.daq.close()
 
 

@@ -88,7 +88,8 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
         rclpy.try_shutdown()
         return getattr(exc, "code", 2)
     from . import scheduling
-    node.scheduling = scheduling.apply(getattr(node, "p", {}), node.get_logger().warning)
+    in_force = scheduling.apply(getattr(node, "p", {}), node.get_logger().warning)
+    node.get_logger().info(f"scheduling: {in_force}")
     executor = EventsExecutor()  # after: its threads inherit the policy
     executor.add_node(node)
     try:
@@ -99,17 +100,18 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
         node.exit_code = exc.code
     finally:
-        _flush(node)
         node.close()
+        _flush(node)
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return node.exit_code
 
 
-def _flush(node, limit: float = 1.0) -> None:
+def _flush(node, limit: float = 3.0) -> None:
     """Wait up to ``limit`` s in all for reliable readers (the recorder) to acknowledge
-    what this node published: a node that stops must not take its last samples with it."""
+    what this node published, its :meth:`close` included (the hardware node's final
+    0 V): a node that stops must not take its last samples with it."""
     import time
 
     from rclpy.duration import Duration

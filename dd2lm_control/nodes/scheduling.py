@@ -17,7 +17,6 @@ normal priority, so the stack still works, only with more jitter.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 from .parameters import Spec
 
@@ -55,12 +54,3 @@ def apply(values: dict, log_warning=print) -> str:
                     "normal priority. Needs CAP_SYS_NICE or rtprio/nice limits "
                     "(/etc/security/limits.conf).")
     return "normal"
-
-
-def current(pid: int | str = "self") -> str:
-    """The policy of a process's main thread as 'fifo N', 'nice N' or 'normal'."""
-    stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    nice, rt_priority, policy = int(stat[16]), int(stat[37]), int(stat[38])
-    if policy == os.SCHED_FIFO:
-        return f"fifo {rt_priority}"
-    return f"nice {nice}" if nice else "normal"

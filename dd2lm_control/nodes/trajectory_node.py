@@ -107,16 +107,18 @@ class TrajectoryNode(stack_node_base()):
         tick = stamp_field(fields, "tick_ns")
         if tick is None:
             return
-        if self._grid is None:
+        learned = self._grid is None
+        if learned:
             self.republish_config_once()
             self._grid = tick
-            self._top_up()
         start = stamp_field(fields, "start_ns")
-        if start is not None and self._sub_applied is not None:
+        if start is not None:
             self._t0, self._grid, self._horizon = start, start, None  # resend, timed from t0
             self.destroy_subscription(self._sub_applied)
             self._sub_applied = None
             self.watch.forget("applied_voltage")
+            learned = True
+        if learned:
             self._top_up()
 
     def _top_up(self):
