@@ -9,8 +9,8 @@ and command age (p50/p99), the fraction of ticks applying a command computed
 from the previous tick's state (target ≥ 0.99 at 1 kHz), ticks the recorder
 missed (target 0) and CPU per process [% of one core]; then lockstep steps
 per wall second (target ≥ 1000). Ratios ≥ 1 meet a target. The machine's
-load average is printed first: real-time figures on a shared machine are
-pessimistic.
+load average and its CPU stalls (:mod:`bench.cpu_stalls`) are printed
+first: real-time figures on a shared machine are pessimistic.
 """
 from __future__ import annotations
 
@@ -61,8 +61,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--rates", default="250,500,1000", help="comma-separated rates [Hz]")
     ap.add_argument("--lockstep-seconds", type=float, default=5.0, help="lockstep sim time [s]")
     args = ap.parse_args(argv)
+    from .cpu_stalls import measure, summary_line
+
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
           f"on {os.cpu_count()} cores (real-time figures are pessimistic on a shared machine)")
+    print(summary_line(measure(2.0)))
     results = {}
     for rate in (float(r) for r in args.rates.split(",")):
         r = row(one_run(args.seconds, rate, lockstep=False))
@@ -75,7 +78,8 @@ def main(argv: list[str] | None = None) -> None:
               f"{results[1000.0]['recorder_missed_ticks']} ticks (target 0)")
     s = one_run(args.lockstep_seconds, 1000.0, lockstep=True)
     steps = s.get("lockstep_steps_per_s") or 0.0
-    print(f"lockstep: {steps:.0f} steps/s ({s.get('ticks')} steps in {s.get('wall_s')} s wall); "
+    print(f"lockstep: {steps:.0f} steps/s ({s.get('ticks')} steps in "
+          f"{s.get('received_span_s')} s from the first sample to the last); "
           f"ratio to the {LOCKSTEP_TARGET:.0f} steps/s target: {steps / LOCKSTEP_TARGET:.3f}; "
           f"CPU {s.get('cpu_percent')}")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")

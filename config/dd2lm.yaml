@@ -66,9 +66,9 @@
       aa_attenuation: 60.0  # stop-band attenuation [dB] (not in the thesis; assumed)
 
 # CPU scheduling of the stack's processes (dd2lm_control/nodes/scheduling.py):
-# the two ends of the 1 kHz loop (hardware node, controller) run SCHED_FIFO,
-# the recorder yields the CPU. (Giving the observer SCHED_FIFO too starved the
-# recorder on 2 cores: bench.stack_rate.)
+# the two ends of the 1 kHz loop (hardware node, controller) and the observer,
+# whose estimate is due one tick later, run SCHED_FIFO, in that order; the
+# recorder, which polls its readers (1 s of history), yields the CPU.
 # Without CAP_SYS_NICE a node warns and runs at normal priority.
 /dd2lm/dd2lm_hw:
   ros__parameters:
@@ -76,6 +76,9 @@
 /dd2lm/dd2lm_controller:
   ros__parameters:
     rt_priority: 50
+/dd2lm/dd2lm_observer:
+  ros__parameters:
+    rt_priority: 40
 /dd2lm/dd2lm_recorder:
   ros__parameters:
     nice: 10

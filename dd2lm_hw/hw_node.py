@@ -281,7 +281,8 @@ class HwNode(stack_node_base()):
         label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns,
                              mode="handshake" if handshake else decision.mode, start_ns=self.stats.t0)
         msgs = (volts_bytes(applied, label), joint_state_bytes(now, state.q, state.v))
-        self.pub_state.publish(msgs[1])  # first: the controller waits for it
+        self.pub_state.publish(msgs[1])  # first: the controller waits for it, and the
+        # observer takes it when the volts come
         self.pub_applied.publish(msgs[0])
         self._last_msgs = msgs
         self._now = now
@@ -322,8 +323,9 @@ class HwNode(stack_node_base()):
         waited = time.monotonic() - self._waiting_since
         if self.guard.stats.accepted == 0 and waited > 0.1:
             # Start-up: the first state may have gone out before every reader matched.
-            for pub, msg in zip((self.pub_applied, self.pub_state), self._last_msgs):
-                pub.publish(msg)
+            applied, state = self._last_msgs
+            self.pub_state.publish(state)  # in the tick's order: the observer wakes for the volts
+            self.pub_applied.publish(applied)
             self._waiting_since = time.monotonic()
         elif self.guard.stats.accepted and waited > self.p["lockstep_wait"]:
             self._step()

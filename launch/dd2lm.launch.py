@@ -7,7 +7,6 @@ nodes and parameters as ``dd2lm stack`` (which this machine uses, having no
 ``ros2 launch``), from the same planning code; the run lasts until Ctrl-C,
 and the stack shuts down when the hardware node exits.
 """
-import os
 import time
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from launch_ros.substitutions import FindPackageShare
 
 
 def _nodes(context):
-    from dd2lm_control.stack.launcher import NAMESPACE, TRANSPORT_ENV, launcher_settings, make_plan
+    from dd2lm_control.stack.launcher import NAMESPACE, launcher_settings, make_plan
 
     share = Path(FindPackageShare("dd2lm").perform(context))
     arg = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
@@ -34,10 +33,8 @@ def _nodes(context):
     hw.update(duration=0.0, ready_file="")  # run until stopped
     settings_file = Path(f"/tmp/dd2lm-launch-{time.time_ns()}.yaml")
     settings_file.write_text(yaml.safe_dump(settings))
-    env = {k: os.environ.get(k, v) for k, v in TRANSPORT_ENV.items()}
     return [Node(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
                  parameters=[str(arm), str(config), str(settings_file)], output="screen",
-                 additional_env=env,
                  on_exit=Shutdown() if name == "dd2lm_hw" else None)
             for name in plan.nodes]
 

@@ -98,6 +98,12 @@ def test_lockstep_run_of_each_stack_file(name, tmp_path_factory):
     assert len(commands) == ticks  # one command per state, the last one included
     assert set(json_nodes(msgs)) == {f"/dd2lm/{n}" for n in result.plan.nodes}
     assert msgs["/diagnostics"]
+    # the controller's own count: a command for every state, on its own reference and
+    # estimate (lockstep never stands in), none left out
+    counts = last_values(msgs["/diagnostics"], "dd2lm_controller: inputs")
+    assert int(counts["commands"]) == ticks
+    assert int(counts["stand_in_commands"]) == int(counts["without_stand_in"]) == 0
+    assert int(counts["uncommanded_states"]) == 0
     # lockstep: every tick after the first applies the command for the previous tick's state
     assert summary["on_time_fraction"] == 1.0 and summary["gaps"] == 0
     assert [mode for _, _, mode, _ in applied[1:]] == ["command"] * (ticks - 1)
@@ -107,6 +113,14 @@ def test_lockstep_run_of_each_stack_file(name, tmp_path_factory):
     rms = summary["rms_tracking_error_rad"]
     assert rms[0] < RMS_BOUND[name][0] and rms[1] < RMS_BOUND[name][1], rms
     assert max(summary["peak_applied_voltage_V"]) <= 24.0
+
+
+def last_values(diagnostics, name: str) -> dict:
+    """The key/values of the last status called ``name`` on /diagnostics."""
+    found = [{kv.key: kv.value for kv in st.values}
+             for _, arr in diagnostics for st in arr.status if st.name == name]
+    assert found, f"no {name} status on /diagnostics"
+    return found[-1]
 
 
 def json_nodes(msgs) -> list[str]:
@@ -145,7 +159,12 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
     result = run_stack(plan, during=kill_controller)
     assert any(f.startswith("dd2lm_controller exited with code -9") for f in result.failures), \
         result.failures
-    ticks = applied_ticks(read(result.bag)["/dd2lm/applied_voltage"])
+    msgs = read(result.bag)
+    # bag time is when DDS delivered the sample to the recorder: after its sampling
+    # stamp (one machine, one clock) and well within the recorder's 10 ms poll + load
+    delays = [t - ns(m.header.stamp.sec, m.header.stamp.nanosec) for t, m in msgs["/dd2lm/joint_states"]]
+    assert 0 < min(delays) and max(delays) < 0.5e9, (min(delays), max(delays))
+    ticks = applied_ticks(msgs["/dd2lm/applied_voltage"])
     modes = [mode for _, _, mode, _ in ticks]
     last = max(i for i, m in enumerate(modes) if m == "command")
     assert last < len(ticks) - 25, "the run went on after the kill"

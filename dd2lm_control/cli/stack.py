@@ -48,7 +48,10 @@ def run_and_summarize(args: argparse.Namespace, during=None) -> tuple[dict, obje
                    exit_codes=result.exit_codes, bag=str(result.bag), ok=result.ok,
                    failures=result.failures)
     if plan.lockstep and summary.get("ticks"):
-        summary["lockstep_steps_per_s"] = round(summary["ticks"] / max(result.wall_s, 1e-9), 1)
+        # ticks over the wall time between the first and last sample's reception:
+        # start-up and the flush on stop are not steps
+        span = summary.get("received_span_s") or result.wall_s
+        summary["lockstep_steps_per_s"] = round((summary["ticks"] - 1) / max(span, 1e-9), 1)
     return summary, result
 
 

@@ -8,6 +8,9 @@ It pairs the measured ``joint_states`` sample with the ``reference`` and
 slot — those two are published a tick ahead, stamped t_k + T, so they are
 usually waiting when the sample comes — and publishes ``voltage_command`` at
 once, labelled with the state's stamp (:mod:`dd2lm_control.stack.provenance`).
+Only ``joint_states`` wakes the node; the references and estimates are taken
+from its inbox (:mod:`dd2lm_control.nodes.inbox`) when a state comes, and in
+lockstep, while a state waits for one, every ``RETRY`` s.
 Slots are stamps rounded to the sample period from the first stamp seen.
 Feedback state:
 
@@ -42,6 +45,7 @@ from .runtime import NodeExit, run, stack_node_base
 NAME = "dd2lm_controller"
 KEEP = 128  # samples of each stream kept while waiting for the others (references come ahead)
 STALE_SLOTS = 10  # real time: how old a stand-in reference or estimate may be [ticks]
+RETRY = 2e-4  # lockstep: period of the look for a missing reference or estimate [s]
 VELOCITY_SOURCES = ("observed", "measured", "differentiated")
 TOPIC = {"state": "joint_states", "ref": "reference", "observed": "observed_joint_states"}
 
@@ -94,6 +98,7 @@ def build_switch(p: dict, params):
 class ControllerNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
+        from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
@@ -117,25 +122,40 @@ class ControllerNode(stack_node_base()):
         self.pending: dict[str, OrderedDict] = {s: OrderedDict() for s in self.streams}
         self.previous: dict[str, tuple] = {}  # stream -> (slot, sample) last used or passed over
         self._newest_state = -(2**62)
-        self.stale = 0  # commands computed with a stand-in reference or estimate
+        # sample slots of the states received; commands; those computed with a stand-in
+        # reference or estimate; states that had none young enough; states received again
+        # after their command (answered again); samples that came after their slot had
+        # been commanded. On /diagnostics, with the states left without a command.
+        self.counts = dict(states=0, commands=0, stand_in_commands=0, without_stand_in=0,
+                           repeated_states=0, late_samples=0)
         self.pub = self.create_publisher(Float64MultiArray, "voltage_command", qos.publisher())
-        sub_qos = qos.control_subscriber(p["lockstep"])
-        self.create_subscription(JointState, "joint_states", lambda m: self._arrive("state", m),
+        # Woken by joint_states only; the reference and the estimate, published ahead,
+        # are taken from the inbox when a state comes (:mod:`.inbox`).
+        self.create_subscription(JointState, "joint_states", self._on_state,
                                  qos.control_subscriber(p["lockstep"], newest_only=True), raw=True)
-        self.create_subscription(JointTrajectory, "reference", lambda m: self._arrive("ref", m),
-                                 qos.control_subscriber(p["lockstep"], depth=4 * qos.REFERENCE_BURST),
-                                 raw=True)
+        inbox = self.inbox()
+        self.boxes = {"ref": inbox.subscribe(
+            JointTrajectory, "reference",
+            qos.control_subscriber(p["lockstep"], depth=4 * qos.REFERENCE_BURST))}
         if self.source == "observed":
-            self.create_subscription(JointState, "observed_joint_states",
-                                     lambda m: self._arrive("observed", m), sub_qos, raw=True)
+            self.boxes["observed"] = inbox.subscribe(JointState, "observed_joint_states",
+                                                     qos.control_subscriber(p["lockstep"]))
+        # lockstep: a state whose reference or estimate is not in yet looks again this often
+        self._retry = self.create_timer(RETRY, self._look_again,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._retry.cancel()
         from .watchdog import attach
-        self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"])
+        self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"],
+                            counters=self._counters)
         self.period_ns = int(round(1e9 / p["rate_hz"]))
         self._origin: int | None = None
         self._t0: int | None = None
         self._last_slot = -(2**62)
         self._last_msg = None
         self._prev_q = None  # (stamp, q) for the differentiated velocity
+
+    def _counters(self) -> dict:
+        return dict(self.counts, uncommanded_states=self.counts["states"] - self.counts["commands"])
 
     def _set(self, name, value):
         if name == "controller":
@@ -149,6 +169,23 @@ class ControllerNode(stack_node_base()):
             self._origin = stamp
         return round((stamp - self._origin) / self.period_ns)
 
+    def _on_state(self, data: bytes):
+        self._collect()
+        self._arrive("state", data)
+        if self.p["lockstep"] and self.pending["state"]:
+            self._retry.reset()  # the state waits for its reference or estimate
+
+    def _collect(self):
+        """Take the references and estimates that came since the last look."""
+        for stream, box in self.boxes.items():
+            for data, _ in box.take():
+                self._arrive(stream, data)
+
+    def _look_again(self):
+        self._collect()
+        if not self.pending["state"]:
+            self._retry.cancel()
+
     def _arrive(self, stream: str, data: bytes):
         from .messages import read_joint_state, read_reference
 
@@ -161,8 +198,13 @@ class ControllerNode(stack_node_base()):
         if slot <= self._last_slot:
             if slot == self._last_slot and stream == "state" and self._last_msg is not None:
                 self.pub.publish(self._last_msg)  # a repeated sample: answer again
+                self.counts["repeated_states"] += 1
+            else:
+                self.counts["late_samples"] += 1
             return
         queue = self.pending[stream]
+        if stream == "state" and slot not in queue:
+            self.counts["states"] += 1
         queue[slot] = (stamp, value)
         while len(queue) > KEEP:
             queue.popitem(last=False)
@@ -172,13 +214,15 @@ class ControllerNode(stack_node_base()):
             if self.p["lockstep"] or slot == self._newest_state:
                 # (real time: a state that a newer one has overtaken is never commanded)
                 self._command(slot, *(self.pending[s].pop(slot) for s in self.streams))
+
         elif stream == "state" and not self.p["lockstep"]:
             # Real time: a reference or estimate lost or late by up to STALE_SLOTS
             # ticks is replaced by the newest earlier one; waiting would cost the sample.
             others = [self._stand_in(name, slot) for name in self.streams[1:]]
             if any(o is None for o in others):
+                self.counts["without_stand_in"] += 1
                 return
-            self.stale += 1
+            self.counts["stand_in_commands"] += 1
             self._command(slot, self.pending["state"].pop(slot), *others)
 
     def _stand_in(self, stream: str, slot: int):
@@ -211,6 +255,7 @@ class ControllerNode(stack_node_base()):
         self._last_slot = slot
         self._last_msg = volts_bytes(u, format_label(state_stamp_ns=stamp))
         self.pub.publish(self._last_msg)
+        self.counts["commands"] += 1
 
     def _velocity(self, stamp: int, state, observed) -> np.ndarray:
         if self.source == "observed":

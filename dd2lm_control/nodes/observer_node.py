@@ -7,7 +7,10 @@ applies from tick k on. Both are known at tick k, so the node computes that
 estimate as soon as ``joint_states`` and ``applied_voltage`` of tick k have
 arrived and publishes it on ``observed_joint_states`` stamped t_k + T: it is
 waiting for the controller when sample k+1 comes, off the loop's critical
-path. The estimate starts at the first measured angles, at rest, and is also
+path. Only ``applied_voltage``, which the hardware node publishes right after
+``joint_states``, wakes the node; the state is taken from its inbox then
+(:mod:`dd2lm_control.nodes.inbox`), and in lockstep, while a voltage waits
+for its state, every ``RETRY`` s. The estimate starts at the first measured angles, at rest, and is also
 published for the first sample itself. Ticks whose data never arrived (a
 loaded machine, best-effort delivery) are bridged with the last inputs held.
 """
@@ -23,6 +26,8 @@ from .runtime import NodeExit, run, stack_node_base
 
 NAME = "dd2lm_observer"
 MAX_BRIDGE = 100  # most missed ticks bridged at once
+KEEP = 64  # states kept waiting for their voltage
+RETRY = 2e-4  # lockstep: period of the look for a state that has not come yet [s]
 
 
 def specs() -> list[Spec]:
@@ -48,6 +53,7 @@ def specs() -> list[Spec]:
 class ObserverNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
+        from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
 
@@ -70,20 +76,34 @@ class ObserverNode(stack_node_base()):
         self.pub = self.create_publisher(JointState, "observed_joint_states", qos.publisher())
         self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos,
                                  raw=True)
-        self.create_subscription(JointState, "joint_states", self._on_state, sub_qos, raw=True)
+        self.states = self.inbox().subscribe(JointState, "joint_states", sub_qos)
+        self._retry = self.create_timer(RETRY, self._look_again,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._retry.cancel()
         from .watchdog import attach
         self.watch = attach(self, ("joint_states", "applied_voltage"), p["input_timeout"])
-        self._state = None     # (stamp, measured) waiting for its applied voltage
+        self._states: dict = {}  # stamp -> measured, waiting for their applied voltage
         self._applied = None   # (tick, volts) waiting for its state
         self._done = -1        # stamp of the last tick processed
         self._last_msgs: list = []
         self._inputs = None    # (measured, volts) of the last tick processed
         self.bridged = 0       # ticks advanced over with held inputs
 
+    def _collect(self):
+        for data, _ in self.states.take():
+            self._on_state(data)
+
+    def _look_again(self):
+        self._collect()
+        self._try()
+        if self._applied is None:
+            self._retry.cancel()
+
     def _on_applied(self, data: bytes):
         from ..stack.provenance import parse_label, stamp_field
         from .messages import read_volts
 
+        self._collect()
         self.watch.seen("applied_voltage")
         parsed = read_volts(data)
         if parsed is None:
@@ -92,8 +112,10 @@ class ObserverNode(stack_node_base()):
         volts = np.array(parsed[1], float)
         if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
             return
-        self._applied = (tick, volts)
+        self._applied = (tick, volts)  # (a voltage still waiting for its state is passed over)
         self._try()
+        if self.p["lockstep"] and self._applied is not None:
+            self._retry.reset()  # its state has not come yet
 
     def _on_state(self, data: bytes):
         from .messages import read_joint_state
@@ -108,17 +130,21 @@ class ObserverNode(stack_node_base()):
                 for out in self._last_msgs:
                     self.pub.publish(out)
             return
-        self._state = (stamp, measured)
-        self._try()
+        self._states[stamp] = measured
+        while len(self._states) > KEEP:
+            del self._states[next(iter(self._states))]
 
     def _try(self):
         """Advance once the state and the applied voltage of the same tick are both in."""
         from .messages import joint_state_bytes
 
-        if self._state is None or self._applied is None or self._state[0] != self._applied[0]:
+        if self._applied is None or self._applied[0] not in self._states:
             return
-        (stamp, measured), (_, volts) = self._state, self._applied
-        self._state = self._applied = None
+        stamp, volts = self._applied
+        measured = self._states.pop(stamp)
+        for older in [k for k in self._states if k < stamp]:
+            del self._states[older]  # their voltage never came: bridged below
+        self._applied = None
         self._last_msgs = []
         if self._done < 0:
             self.republish_config_once()

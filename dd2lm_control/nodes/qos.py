@@ -25,7 +25,8 @@
 - /clock: RELIABLE, depth 10 (rclpy's own clock subscription is reliable).
 - /diagnostics: RELIABLE, depth 10, at 1 Hz.
 - config (each node's parameters as JSON): RELIABLE, TRANSIENT_LOCAL, depth 1,
-  so a recorder that joins late still gets every node's set.
+  so a recorder that joins late still gets every node's set (its reader has
+  depth RECORDER_DEPTH: it polls, and every node's set shares the topic).
 """
 from __future__ import annotations
 
@@ -60,8 +61,10 @@ def diagnostics() -> QoSProfile:
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
-def config() -> QoSProfile:
-    """The ``config`` topic: each node's parameter set, latched for late joiners."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+def config(depth: int = 1) -> QoSProfile:
+    """The ``config`` topic: each node's parameter set, latched for late joiners. A
+    writer keeps its last set; the recorder reads with ``depth`` = RECORDER_DEPTH,
+    as the sets of all nodes share the topic and wait for its next poll."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)

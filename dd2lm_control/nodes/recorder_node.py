@@ -2,11 +2,15 @@
 
 Subscriptions are raw (the CDR bytes as they came off the wire), written with
 :meth:`dd2lm_control.bag.BagWriter.write_raw`, so recording costs no
-deserialisation. Topics: the stack's (:data:`dd2lm_control.bag.TOPICS`),
+deserialisation. The subscriptions are polled (:mod:`.inbox`): every
+``poll_period`` the recorder takes everything waiting. At 1 kHz, waking for
+each of the five messages of a tick cost more CPU than the writing; a poll
+wakes once per batch, and the readers' history (``qos.RECORDER_DEPTH``)
+holds far more than one poll's worth. Topics: the stack's (:data:`dd2lm_control.bag.TOPICS`),
 ``/diagnostics``, and ``config``, on which every node publishes its full
 parameter set as JSON (latched, so nodes that started first are recorded
-too). Bag time is the recorder's clock at reception (sim time in lockstep);
-header stamps carry the sampling times. The bag is closed cleanly on
+too). Bag time is the wall-clock time at which DDS received each message, in
+lockstep too; header stamps and labels carry the sampling times. The bag is closed cleanly on
 SIGINT/SIGTERM. It is written in closed splits of ``split_period`` seconds
 (:class:`dd2lm_control.split_bag.SplitBagWriter`), so a recorder killed with
 SIGKILL leaves a bag ``rosbags`` reads up to the last closed split.
@@ -27,6 +31,8 @@ DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 def specs() -> list[Spec]:
     return [
         Spec("bag", "", "directory of the bag to write (must not exist yet)", read_only=True),
+        Spec("poll_period", 0.01, "take what the subscriptions hold this often (a batch per "
+             "poll instead of a wake-up per message)", "s", 0.001, 1.0, read_only=True),
         Spec("split_period", 2.0, "close the bag's current MCAP split after this much wall time "
              "(a killed recorder loses at most one split)", "s", 0.05, 3600.0, read_only=True),
         Spec("lockstep", False, "lockstep run (recorded QoS is the same; kept for symmetry)",
@@ -59,39 +65,43 @@ class RecorderNode(stack_node_base()):
         ns = self.get_namespace() if self.get_namespace() != "/" else NAMESPACE
         self.writer = SplitBagWriter(p["bag"], namespace=ns, split_period=p["split_period"])
         from rclpy.clock import Clock, ClockType
+
         self.create_timer(min(0.25, p["split_period"]), self.writer.roll_if_due,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.counts: dict[str, int] = {}
         self._open = True
+        self.boxes = []
         for name, msgtype in list(TOPICS.items()) + [("/diagnostics", DIAGNOSTICS)]:
-            profile = qos.config() if name == "config" else qos.recorder()
-            self.create_subscription(_ros_type(msgtype), topic_name(name, ns),
-                                     self._writer_for(name, msgtype), profile, raw=True)
+            profile = qos.config(qos.RECORDER_DEPTH) if name == "config" else qos.recorder()
+            box = self.inbox().subscribe(_ros_type(msgtype), topic_name(name, ns), profile)
+            self.boxes.append((name, msgtype, box))
+        self.create_timer(p["poll_period"], self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _writer_for(self, name: str, msgtype: str):
-        clock = self.get_clock()
-
-        def write(data: bytes):
-            if self._open:
-                self.writer.write_raw(name, clock.now().nanoseconds * 1e-9, msgtype, data)
+    def poll(self) -> int:
+        """Write every message waiting in the subscriptions, in reception order; their count."""
+        batch = []
+        for name, msgtype, box in self.boxes:
+            batch += [(t, name, msgtype, data) for data, t in box.take()]
+        if self._open:
+            batch.sort(key=lambda m: m[0])
+            for t, name, msgtype, data in batch:
+                self.writer.write_raw(name, t * 1e-9, msgtype, data)
                 self.counts[name] = self.counts.get(name, 0) + 1
-        return write
+        return len(batch)
 
     def drain(self, executor, quiet: float = 0.25, limit: float = 10.0):
-        """Write what is still queued: spin until no message came for ``quiet`` s."""
+        """Write what is still queued: poll until nothing came for ``quiet`` s."""
         import time
         end = time.monotonic() + limit
-        last, since = -1, time.monotonic()
-        while time.monotonic() < end:
-            total = sum(self.counts.values())
-            if total != last:
-                last, since = total, time.monotonic()
-            elif time.monotonic() - since > quiet:
-                return
-            executor.spin_once(timeout_sec=0.05)
+        since = time.monotonic()
+        while time.monotonic() < end and time.monotonic() - since <= quiet:
+            if self.poll():
+                since = time.monotonic()
+            time.sleep(0.02)
 
     def close(self):
         if self._open:
+            self.poll()
             self._open = False
             self.writer.close()
             self.get_logger().info("bag closed: " + ", ".join(

@@ -32,6 +32,20 @@ def stack_node_base():
         """A node that can ask to stop (``finished``) and cleans up in :meth:`close`."""
         finished = False
         exit_code = 0
+        _inbox = None
+
+        def inbox(self):
+            """This node's polled subscriptions (:mod:`.inbox`), closed with the node."""
+            if self._inbox is None:
+                from .inbox import Inbox
+                self._inbox = Inbox(self)
+            return self._inbox
+
+        def destroy_node(self):
+            if self._inbox is not None:
+                self._inbox.close()
+                self._inbox = None
+            super().destroy_node()
 
         def close(self) -> None:
             """Called once, after the spin loop and before the context shuts down."""

@@ -15,8 +15,9 @@ slot, finds the reference waiting: it is never on the loop's critical path.
   the references already sent are sent again with the right times), and a
   restarted node picks the profile up where the run is.
 - Lockstep: sim time only moves when the loop does, so the node follows
-  ``joint_states``: from a sample at t_k it keeps references sent for at
-  least the next B ticks. Profile time 0 is the first sample, whose own
+  ``joint_states``, taken from its inbox every ``LOOK`` s (:mod:`.inbox`;
+  waking for each sample cost more than the rest of its work): from a
+  sample at t_k it keeps references sent for at least the next B ticks. Profile time 0 is the first sample, whose own
   reference is sent too.
 """
 from __future__ import annotations
@@ -28,6 +29,10 @@ from .parameters import Spec, declare, on_set_validator
 from .runtime import NodeExit, run, stack_node_base
 
 NAME = "dd2lm_trajectory"
+#: lockstep: how often the node takes the samples that came [s] (wall time; the
+#: references sent stay B … 2B ticks ahead, so below B / LOOK steps per second
+#: the controller never waits for one)
+LOOK = 2e-3
 
 
 def specs() -> list[Spec]:
@@ -82,8 +87,9 @@ class TrajectoryNode(stack_node_base()):
         self._last: int | None = None     # lockstep: stamp of the last sample [ns]
         self._last_msgs: list = []
         if p["lockstep"]:
-            self.create_subscription(JointState, "joint_states", self._on_state,
-                                     qos.control_subscriber(True), raw=True)
+            self.states = self.inbox().subscribe(JointState, "joint_states",
+                                                 qos.control_subscriber(True))
+            self.create_timer(LOOK, self._look, clock=Clock(clock_type=ClockType.STEADY_TIME))
             self.watch = attach(self, ("joint_states",), p["input_timeout"])
         else:
             self._sub_applied = self.create_subscription(
@@ -133,6 +139,10 @@ class TrajectoryNode(stack_node_base()):
         self._send([self._grid + k * T for k in range(first, slot_now + self.burst + 1)])
 
     # --- lockstep -----------------------------------------------------------------------------
+    def _look(self):
+        for data, _ in self.states.take():
+            self._on_state(data)
+
     def _on_state(self, data: bytes):
         from .messages import read_joint_state
 

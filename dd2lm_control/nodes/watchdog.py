@@ -10,7 +10,8 @@ command, has stopped commanding. The status is published on every change of
 the stale set (checked every ``CHECK`` s) and once per ``period`` s; its
 values are ``stale_inputs`` (comma separated, empty when none),
 ``<input>_age_s`` (time since the last message, ``inf`` before the first)
-and ``<input>_count``.
+and ``<input>_count``, then the node's own ``counters()`` if it gives one
+(the controller's commands, stand-ins and passed-over states).
 """
 from __future__ import annotations
 
@@ -49,7 +50,8 @@ class InputWatch:
         return tuple(n for n, age in self.ages().items() if age > self.timeout)
 
 
-def attach(node, inputs: Iterable[str], timeout: float, period: float = 1.0) -> InputWatch:
+def attach(node, inputs: Iterable[str], timeout: float, period: float = 1.0,
+           counters: Callable[[], dict] | None = None) -> InputWatch:
     """Give ``node`` an :class:`InputWatch` reported on /diagnostics (see the module docstring)."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rclpy.clock import Clock, ClockType
@@ -71,6 +73,8 @@ def attach(node, inputs: Iterable[str], timeout: float, period: float = 1.0) -> 
         for n, age in watch.ages().items():
             values += [KeyValue(key=f"{n}_age_s", value=f"{age:.4f}"),
                        KeyValue(key=f"{n}_count", value=str(watch.count[n]))]
+        if counters is not None:
+            values += [KeyValue(key=k, value=str(v)) for k, v in counters().items()]
         status = DiagnosticStatus(
             level=DiagnosticStatus.STALE if stale else DiagnosticStatus.OK, name=name,
             message=f"no {', '.join(stale)} for > {timeout:g} s" if stale else "inputs flowing",

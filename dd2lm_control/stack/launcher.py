@@ -41,10 +41,6 @@ MODULES = {
     "dd2lm_controller": "dd2lm_control.nodes.controller_node",
     "dd2lm_hw": "dd2lm_hw.hw_node",
 }
-#: Fast DDS over UDP, not shared memory: a shared-memory port is locked by the
-#: reader's process too, so the SCHED_FIFO hardware node could wait on a
-#: recorder preempted while holding it (priority inversion; bench.stack_rate).
-TRANSPORT_ENV = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 STOP_TIMEOUT = 15.0  # s a node gets to exit after SIGINT
 READY_TIMEOUT = 90.0  # s for the graph to connect
 
@@ -128,10 +124,8 @@ def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
     state_subs = 2 + observed + plan.lockstep
     doc = {f"{NAMESPACE}/{n}": {"ros__parameters": {"lockstep": plan.lockstep}} for n in plan.nodes}
     if plan.lockstep:
-        # Only the recorder runs on /clock (its bag time is then sim time); the others
-        # take every time from the sample stamps and need not wake for each /clock.
-        doc[f"{NAMESPACE}/dd2lm_recorder"]["ros__parameters"]["use_sim_time"] = True
-        # No deadline to meet: normal priority for all, so the recorder keeps pace.
+        # No node runs on /clock: each takes its times from the sample stamps, and the
+        # recorder's bag time is when DDS received the message. No deadline to meet: normal priority for all, so the recorder keeps pace.
         for block in doc.values():
             block["ros__parameters"].update(rt_priority=0, nice=0)
     hw = doc[f"{NAMESPACE}/dd2lm_hw"]["ros__parameters"]
@@ -188,8 +182,6 @@ def stack_env(domain_id: int) -> dict[str, str]:
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-    for key, value in TRANSPORT_ENV.items():
-        env.setdefault(key, value)
     env["PYTHONUNBUFFERED"] = "1"
     env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
     return env

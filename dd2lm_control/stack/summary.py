@@ -12,6 +12,8 @@ and the output mode; see :mod:`dd2lm_control.stack.provenance`), so:
   applying a command computed from the previous tick's state;
 - deadline misses: ticks that did not (the fail-safe or an older command acted);
 - gaps: consecutive sampling stamps more than 1.5 T apart;
+- received span: wall time from the first sample's reception to the last's [s] (the
+  bag time; in lockstep the steps per second are ticks over it);
 - RMS and max tracking error per joint: measured angle − reference for the same sample [rad];
 - the hardware node's counters from its last /diagnostics (rejected commands, saturation).
 """
@@ -84,6 +86,7 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
     err = np.array([a - b for a, b in pairs]) if pairs else np.zeros((0, 2))
     applied = np.array([t[3] for t in ticks]) if ticks else np.zeros((0, 2))
     span = (stamps[-1] - stamps[0]) * 1e-9
+    received = [t for t, _ in states]
     diag = _last_diagnostics(msgs["/diagnostics"])
     return {
         "ticks": int(len(stamps)),
@@ -95,6 +98,7 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
         "deadline_misses": int(len(on_time) - sum(on_time)),
         "output_modes": dict(Counter(t[2] for t in ticks)),
         "gaps": int(np.sum(dt > 1.5 * period)),
+        "received_span_s": round((max(received) - min(received)) * 1e-9, 6),
         "rms_tracking_error_rad": np.sqrt(np.mean(err ** 2, axis=0)).round(6).tolist() if len(err) else None,
         "max_tracking_error_rad": np.abs(err).max(axis=0).round(6).tolist() if len(err) else None,
         "peak_applied_voltage_V": np.abs(applied).max(axis=0).round(3).tolist() if len(applied) else None,

@@ -1,0 +1,56 @@
+"""Subscriptions that no executor spins: a node takes their messages when it chooses.
+
+Each time a process wakes for a message costs it about 100 µs of CPU on this
+2-core machine (rclpy's executor thread and Python, on top of the DDS
+receive thread, which runs either way), while a message taken in the same
+wake-up as another costs a few µs (``bench.stack_rate`` and the README's
+Timing section). So each stack node wakes for one input per tick, its
+trigger, and takes the inputs published ahead of it from an :class:`Inbox`
+then: the controller wakes for ``joint_states`` and takes the reference and
+the estimate; the observer wakes for ``applied_voltage`` (published right
+after ``joint_states``) and takes the state; the recorder wakes on a timer
+and takes everything.
+
+The inbox is a second rclpy node, ``<node>_inbox``, in the same context and
+namespace, that is never added to an executor. Its readers keep their QoS
+history until taken, so a reader's depth must hold what arrives between two
+takes.
+"""
+from __future__ import annotations
+
+
+class Mailbox:
+    """One subscription of an inbox; :meth:`take` empties it."""
+
+    def __init__(self, msg_type, handle):
+        self._type = msg_type
+        self._handle = handle
+
+    def take(self) -> list[tuple[bytes, int]]:
+        """Every waiting message as (CDR bytes, DDS reception time [ns]), oldest first."""
+        out = []
+        while (taken := self._handle.take_message(self._type, True)) is not None:
+            out.append((taken[0], taken[1]["received_timestamp"]))
+        return out
+
+
+class Inbox:
+    """The polled subscriptions of ``node`` (an rclpy node)."""
+
+    def __init__(self, node):
+        import rclpy
+
+        self._node = rclpy.create_node(f"{node.get_name()}_inbox", namespace=node.get_namespace(),
+                                       context=node.context, start_parameter_services=False)
+
+    def subscribe(self, msg_type, topic: str, qos) -> Mailbox:
+        """A raw, polled subscription to ``topic`` (resolved in the node's namespace)."""
+        sub = self._node.create_subscription(msg_type, topic, _never_called, qos, raw=True)
+        return Mailbox(msg_type, sub.handle)
+
+    def close(self) -> None:
+        self._node.destroy_node()
+
+
+def _never_called(data: bytes) -> None:
+    raise AssertionError("an inbox subscription is polled, never spun")
