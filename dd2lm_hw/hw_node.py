@@ -4,7 +4,10 @@ Each tick (``rate_hz``) it reads the DAQ's analogue inputs, converts them to
 SI with :class:`dd2lm_hw.calibration.Calibration`, lets the
 :class:`dd2lm_hw.failsafe.CommandGuard` choose the output (the latest valid
 command, or 0 V), writes it to the analogue outputs and publishes
-``applied_voltage`` then ``joint_states`` stamped at sampling. The command a
+``joint_states`` stamped at sampling, then ``applied_voltage``. In real
+time the tick first takes the newest ``voltage_command`` from the node's
+inbox (:mod:`dd2lm_control.nodes.inbox`; its DDS reception time counts for
+the command timeout), so a command does not wake the node. The command a
 tick applies was computed from an earlier state; at best from the previous
 tick's (the loop has one sample period of delay, as a sampled-data loop with
 a zero-order hold does).
@@ -156,9 +159,13 @@ class HwNode(stack_node_base()):
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.diagnostics())
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.publisher()) if self.lockstep else None
         self.publish_config(p)
-        self.sub_cmd = self.create_subscription(Float64MultiArray, "voltage_command", self._on_command,
-                                                qos.control_subscriber(self.lockstep, newest_only=True),
-                                                raw=True)
+        command_qos = qos.control_subscriber(self.lockstep, newest_only=True)
+        if self.lockstep:  # a command makes the next step: it must wake the node
+            self.sub_cmd = self.create_subscription(Float64MultiArray, "voltage_command",
+                                                    self._on_command, command_qos, raw=True)
+        else:  # the newest command is taken at the tick (:mod:`dd2lm_control.nodes.inbox`)
+            self.sub_cmd = self.inbox().subscribe(Float64MultiArray, "voltage_command",
+                                                  command_qos)
         self.stats = TickStats(self.period_ns)
         self.mode = "no_command"
         self.saturated = False
@@ -247,6 +254,8 @@ class HwNode(stack_node_base()):
 
     # --- the loop -----------------------------------------------------------------------------
     def _tick(self):
+        for data, received in self.sub_cmd.take():
+            self._on_command(data, received)
         now = self.get_clock().now().nanoseconds
         handshake = not self._answered
         if not handshake and self._plant_t is not None and now > self._plant_t:
@@ -289,7 +298,8 @@ class HwNode(stack_node_base()):
         self._last_state_stamp = now
         self._waiting_since = time.monotonic()
 
-    def _on_command(self, data: bytes):
+    def _on_command(self, data: bytes, received_ns: int | None = None):
+        """A command, received at ``received_ns`` (DDS time) or now."""
         from dd2lm_control.nodes.messages import read_volts
 
         parsed = read_volts(data)
@@ -298,7 +308,10 @@ class HwNode(stack_node_base()):
             return
         label, values = parsed
         stamp = stamp_field(parse_label(label))
-        now = self._sim_t if self.lockstep else self.get_clock().now().nanoseconds
+        if self.lockstep:
+            now = self._sim_t
+        else:
+            now = received_ns if received_ns is not None else self.get_clock().now().nanoseconds
         self.guard.submit(values, now * 1e-9, stamp)
         if stamp != self._last_state_stamp:
             return

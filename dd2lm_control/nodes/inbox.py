@@ -8,7 +8,8 @@ Timing section). So each stack node wakes for one input per tick, its
 trigger, and takes the inputs published ahead of it from an :class:`Inbox`
 then: the controller wakes for ``joint_states`` and takes the reference and
 the estimate; the observer wakes for ``applied_voltage`` (published right
-after ``joint_states``) and takes the state; the recorder wakes on a timer
+after ``joint_states``) and takes the state; the hardware node, in real
+time, takes the newest command at its tick; the recorder wakes on a timer
 and takes everything.
 
 The inbox is a second rclpy node, ``<node>_inbox``, in the same context and
@@ -22,9 +23,14 @@ from __future__ import annotations
 class Mailbox:
     """One subscription of an inbox; :meth:`take` empties it."""
 
-    def __init__(self, msg_type, handle):
+    def __init__(self, msg_type, subscription):
         self._type = msg_type
-        self._handle = handle
+        self._sub = subscription
+        self._handle = subscription.handle
+
+    def get_publisher_count(self) -> int:
+        """Matched writers, as rclpy's ``Subscription.get_publisher_count``."""
+        return self._sub.get_publisher_count()
 
     def take(self) -> list[tuple[bytes, int]]:
         """Every waiting message as (CDR bytes, DDS reception time [ns]), oldest first."""
@@ -46,7 +52,7 @@ class Inbox:
     def subscribe(self, msg_type, topic: str, qos) -> Mailbox:
         """A raw, polled subscription to ``topic`` (resolved in the node's namespace)."""
         sub = self._node.create_subscription(msg_type, topic, _never_called, qos, raw=True)
-        return Mailbox(msg_type, sub.handle)
+        return Mailbox(msg_type, sub)
 
     def close(self) -> None:
         self._node.destroy_node()
