@@ -24,18 +24,24 @@ class Calibration:
             raise ValueError(f"input channels {tuple(channels)} lack {', '.join(missing)}")
         self.channels = tuple(channels)
         self._index = {c: self.channels.index(c) for c in INPUT_CHANNELS}
+        self._picks: dict[tuple[str, str], list[int]] = {}
         s = params.sensors
         self.pot_gain = np.asarray(s.pot_gain, float)
         self.tach_gain = np.asarray(s.tach_gain, float)
         self.vmon_divider = np.asarray(s.vmon_divider, float)
         self.gain = params.amplifier.gain
 
-    def _pick(self, ai, names) -> np.ndarray:
+    def _pick(self, ai, names: tuple[str, str]) -> np.ndarray:
         ai = np.asarray(ai, float)
         if ai.shape != (len(self.channels),):
             raise ValueError(f"expected {len(self.channels)} input volts for "
                              f"{self.channels}, got shape {ai.shape}")
-        return ai[[self._index[n] for n in names]]
+        return ai[self._indices(names)]
+
+    def _indices(self, names: tuple[str, str]) -> list[int]:
+        if names not in self._picks:
+            self._picks[names] = [self._index[n] for n in names]
+        return self._picks[names]
 
     def to_joint_state(self, ai) -> JointState:
         """Joint angles [rad] and velocities [rad/s] from the input volts."""

@@ -60,7 +60,7 @@ class CommandGuard:
     def __post_init__(self):
         if not self.command_timeout > 0:
             raise ValueError(f"command_timeout = {self.command_timeout} must be > 0 s")
-        self._volts = np.zeros(2)
+        self._volts = (0.0, 0.0)
         self._stamp: int | None = None
         self._received_at: float | None = None
         self._shutdown = False
@@ -72,7 +72,7 @@ class CommandGuard:
             self.reject(reason)
             return False
         self.stats.accepted += 1
-        self._volts = np.array([float(values[0]), float(values[1])])
+        self._volts = (float(values[0]), float(values[1]))
         self._stamp = state_stamp_ns
         self._received_at = now
         return True
@@ -113,10 +113,12 @@ class CommandGuard:
         if now - self._received_at > self.command_timeout * (1 + 1e-9):
             self.stats.timeout_ticks += 1
             return Decision(np.zeros(2), "timeout", None)
-        volts = np.clip(self._volts, -self.v_max, self.v_max)
-        saturated = bool(np.any(volts != self._volts))
+        a, b = self._volts  # (two floats: scalar arithmetic is the cheap path at 1 kHz)
+        vm = self.v_max
+        ca, cb = min(max(a, -vm), vm), min(max(b, -vm), vm)
+        saturated = ca != a or cb != b
         self.stats.saturated_ticks += saturated
-        return Decision(volts, "command", self._stamp, saturated)
+        return Decision(np.array((ca, cb)), "command", self._stamp, saturated)
 
     def _outside_range(self, q) -> bool:
         if self.joint_min is None or self.joint_max is None:

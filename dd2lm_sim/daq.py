@@ -78,7 +78,7 @@ class SimulatedDaq:
         """Set the DAC outputs [V] (``ao1, ao2``); beyond ±dac_range they saturate."""
         self._check_open()
         ao = np.asarray(volts, float)
-        if ao.shape != (2,) or not np.all(np.isfinite(ao)):
+        if ao.shape != (2,) or not (math.isfinite(ao[0]) and math.isfinite(ao[1])):
             raise ValueError(f"write_outputs needs two finite volts for {OUTPUT_CHANNELS}, "
                              f"got {volts!r}")
         self._ao = self.dac.quantise(ao) if self.quantise else np.clip(

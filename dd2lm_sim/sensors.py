@@ -29,10 +29,12 @@ class Converter:
         self.full_scale = np.asarray(full_scale, float)
         self.bits = int(bits)
         self.lsb = 2.0 * self.full_scale / 2 ** self.bits
+        self._mid = 2 ** (self.bits - 1) + 0.5
+        self._top = 2 ** self.bits - 1.0
 
     def _code_values(self, volts) -> np.ndarray:
-        raw = np.floor(np.asarray(volts, float) / self.lsb + (2 ** (self.bits - 1) + 0.5))
-        return np.clip(raw, 0.0, 2 ** self.bits - 1.0)
+        raw = np.floor(np.asarray(volts, float) / self.lsb + self._mid)
+        return np.minimum(np.maximum(raw, 0.0), self._top)  # (np.clip costs 4x as much)
 
     def codes(self, volts) -> np.ndarray:
         """Integer codes 0 … 2**bits − 1 for these voltages."""
