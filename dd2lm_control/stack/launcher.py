@@ -125,7 +125,9 @@ def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
     doc = {f"{NAMESPACE}/{n}": {"ros__parameters": {"lockstep": plan.lockstep}} for n in plan.nodes}
     if plan.lockstep:
         # No node runs on /clock: each takes its times from the sample stamps, and the
-        # recorder's bag time is when DDS received the message. No deadline to meet: normal priority for all, so the recorder keeps pace.
+        # recorder's bag time is when DDS received the message. No deadline to meet:
+        # normal priority for all, so the recorder keeps pace (with the real-time
+        # priorities a lockstep bag lost samples).
         for block in doc.values():
             block["ros__parameters"].update(rt_priority=0, nice=0)
     hw = doc[f"{NAMESPACE}/dd2lm_hw"]["ros__parameters"]
