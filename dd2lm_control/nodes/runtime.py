@@ -4,10 +4,15 @@ rclpy's own signal handlers are disabled: SIGINT and SIGTERM only set a flag,
 so the node's :meth:`StackNode.close` still runs with the ROS context alive
 (the hardware node outputs 0 V and publishes that it did, the recorder closes
 its bag). The executor is rclpy's EventsExecutor: at 1 kHz the default
-executor's per-callback overhead saturates a core on this machine.
+executor's per-callback overhead saturates a core on this machine. Before
+spinning, the objects of the start-up are frozen out of the garbage
+collector (``gc.freeze``): a full collection over them paused a node for
+20-45 ms. The automatic collector is then off, and its schedule is kept by
+the spin loop between callbacks (:func:`_collect_when_due`).
 """
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 from typing import Callable, Sequence
@@ -104,11 +109,18 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     from . import scheduling
     in_force = scheduling.apply(getattr(node, "p", {}), node.get_logger().warning)
     node.get_logger().info(f"scheduling: {in_force}")
+    # The objects of the start-up (rclpy, numpy, the models: some 80 000) stay for
+    # the whole run: leave them out of every later garbage collection, whose full
+    # pass over them cost 20-45 ms, 20-45 missed ticks at 1 kHz.
+    gc.collect()
+    gc.freeze()
+    gc.disable()  # collections run between callbacks instead (_collect_when_due)
     executor = EventsExecutor()  # after: its threads inherit the policy
     executor.add_node(node)
     try:
         while not stop and not node.finished:
-            executor.spin_once(timeout_sec=POLL)
+            executor.spin_once(timeout_sec=POLL)  # (returns after each callback)
+            _collect_when_due()
         node.drain(executor)
     except NodeExit as exc:
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
@@ -120,6 +132,16 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
         node.destroy_node()
         rclpy.try_shutdown()
     return node.exit_code
+
+
+def _collect_when_due() -> None:
+    """The garbage collector's own schedule (its thresholds), run after a callback
+    has done its tick's work, not inside one: a collection of the young objects
+    (about 0.1 ms, a few a second) no longer delays a sample or a command."""
+    t0, t1, t2 = gc.get_threshold()
+    c0, c1, c2 = gc.get_count()
+    if c0 > t0:
+        gc.collect(2 if c1 >= t1 and c2 >= t2 else 1 if c1 >= t1 else 0)
 
 
 def _flush(node, limit: float = 3.0) -> None:
