@@ -10,8 +10,8 @@ waiting for the controller when sample k+1 comes, off the loop's critical
 path. Only ``applied_voltage``, which the hardware node publishes right after
 ``joint_states``, wakes the node; the state is taken from its inbox then
 (:mod:`dd2lm_control.nodes.inbox`), and in lockstep, while a voltage waits
-for its state, every ``RETRY`` s. The estimate starts at the first measured angles, at rest, and is also
-published for the first sample itself. Ticks whose data never arrived (a
+for its state, every ``RETRY`` s. The estimate starts at the first measured
+angles, at rest, and is also published for the first sample itself. Ticks whose data never arrived (a
 loaded machine, best-effort delivery) are bridged with the last inputs held.
 """
 from __future__ import annotations

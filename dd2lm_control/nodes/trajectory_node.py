@@ -17,8 +17,8 @@ slot, finds the reference waiting: it is never on the loop's critical path.
 - Lockstep: sim time only moves when the loop does, so the node follows
   ``joint_states``, taken from its inbox every ``LOOK`` s (:mod:`.inbox`;
   waking for each sample cost more than the rest of its work): from a
-  sample at t_k it keeps references sent for at least the next B ticks. Profile time 0 is the first sample, whose own
-  reference is sent too.
+  sample at t_k it keeps references sent for at least the next B ticks.
+  Profile time 0 is the first sample, whose own reference is sent too.
 """
 from __future__ import annotations
 
