@@ -104,3 +104,28 @@ def test_launch_file_compiles_and_plans_the_same_nodes(tmp_path):
     assert settings["/dd2lm/dd2lm_recorder"]["ros__parameters"]["bag"] == str(tmp_path / "bag")
     measured = make_plan(ROOT / "config" / "stack" / "independent_joint.yaml", 1.0)
     assert "dd2lm_observer" not in measured.nodes
+
+
+def test_an_inbox_keeps_its_own_name_and_the_topic_remaps(tmp_path):
+    """ros2 launch renames a node with a global ``__node:=``; its inbox must not take that
+    name too, while global topic remaps still reach the inbox's readers."""
+    import rclpy
+    from std_msgs.msg import String
+
+    from dd2lm_control.nodes.inbox import Inbox
+
+    context = rclpy.Context()
+    rclpy.init(args=["x", "--ros-args", "-r", "__node:=renamed", "-r", "chatter:=talk"],
+               context=context)
+    try:
+        node = rclpy.create_node("original", namespace="/dd2lm", context=context)
+        inbox = Inbox(node)
+        box = inbox.subscribe(String, "chatter", 10)
+        assert node.get_fully_qualified_name() == "/dd2lm/renamed"
+        assert inbox.fully_qualified_name == "/dd2lm/renamed_inbox"
+        assert box.topic_name == "/dd2lm/talk"
+        assert box.take() == []
+        inbox.close()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

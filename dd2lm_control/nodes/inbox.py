@@ -28,6 +28,11 @@ class Mailbox:
         self._sub = subscription
         self._handle = subscription.handle
 
+    @property
+    def topic_name(self) -> str:
+        """The resolved topic (remaps applied)."""
+        return self._sub.topic_name
+
     def get_publisher_count(self) -> int:
         """Matched writers, as rclpy's ``Subscription.get_publisher_count``."""
         return self._sub.get_publisher_count()
@@ -46,8 +51,16 @@ class Inbox:
     def __init__(self, node):
         import rclpy
 
-        self._node = rclpy.create_node(f"{node.get_name()}_inbox", namespace=node.get_namespace(),
-                                       context=node.context, start_parameter_services=False)
+        name = f"{node.get_name()}_inbox"
+        # A local name remap: a global ``__node:=`` (ros2 launch's ``name=``) would
+        # otherwise give the inbox the node's own name. Topic remaps still apply.
+        self._node = rclpy.create_node(name, namespace=node.get_namespace(), context=node.context,
+                                       start_parameter_services=False,
+                                       cli_args=["--ros-args", "-r", f"__node:={name}"])
+
+    @property
+    def fully_qualified_name(self) -> str:
+        return self._node.get_fully_qualified_name()
 
     def subscribe(self, msg_type, topic: str, qos) -> Mailbox:
         """A raw, polled subscription to ``topic`` (resolved in the node's namespace)."""
