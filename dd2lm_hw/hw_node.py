@@ -14,8 +14,9 @@ a zero-order hold does).
 
 The simulated plant moves one period under a tick's output right after
 that tick has published (off the loop's critical path: the controller is
-working on the sample meanwhile). Real time: a timer drives the ticks; a
-tick that comes late first lets the arm move on by the lateness. Lockstep
+working on the sample meanwhile). Real time: a thread of its own drives
+the ticks (:meth:`HwNode._run_clock`); a tick that comes late first lets
+the arm move on by the lateness. Lockstep
 (simulated arm only): the next sample is taken only when the command for
 the last published state has arrived (or ``lockstep_wait`` of wall time
 passed), and the node publishes ``/clock`` (sim time) so a run is deterministic.
@@ -25,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -174,6 +176,8 @@ class HwNode(stack_node_base()):
         self._last_msgs = ()
         self._clock_started = False
         self._timer = None
+        self._clock_thread: threading.Thread | None = None  # real time: the sample clock
+        self._clock_stop = threading.Event()
         self._waiting_since = time.monotonic()
         self._sim_t = 0
         self._plant_t: int | None = None  # real time: how far the simulated arm has moved [ns]
@@ -241,7 +245,9 @@ class HwNode(stack_node_base()):
             # counted, the plant held) until a command answers one: the run
             # proper starts only once the whole loop is closed.
             self._answered = not p["wait_for_subscribers"]
-            self._timer = self.create_timer(self.period, self._tick)
+            self._clock_thread = threading.Thread(target=self._run_clock, name="dd2lm_hw_clock",
+                                                  daemon=True)
+            self._clock_thread.start()
         if self._answered:
             self._announce()
 
@@ -253,6 +259,32 @@ class HwNode(stack_node_base()):
                                f"{'lockstep' if self.lockstep else 'real time'}, backend {p['backend']}")
 
     # --- the loop -----------------------------------------------------------------------------
+    def _run_clock(self):
+        """Real time: the sample clock on its own thread, at ``rate_hz`` on the node's clock.
+
+        (An executor timer wakes two threads a tick: its timer thread, then the
+        executor's.) A tick that comes more than a period late skips to the next
+        grid point; the skipped slots are counted (:class:`TickStats`)."""
+        from dd2lm_control.nodes.runtime import collect_when_due
+
+        clock, T = self.get_clock(), self.period_ns
+        next_ns = clock.now().nanoseconds + T
+        try:
+            while not self._clock_stop.is_set() and not self.finished:
+                wait = next_ns - clock.now().nanoseconds
+                if wait > 0:
+                    time.sleep(wait * 1e-9)
+                self._tick()
+                collect_when_due()  # (the collector waits for the tick, not inside it)
+                next_ns += T
+                late = clock.now().nanoseconds - next_ns
+                if late > 0:
+                    next_ns += (late // T + 1) * T
+        except Exception as exc:  # a DAQ or plant failure ends the run, loudly
+            self.get_logger().error(f"sample clock stopped: {exc!r}")
+            self.exit_code = 1
+            self.finished = True
+
     def _tick(self):
         for data, received in self.sub_cmd.take():
             self._on_command(data, received)
@@ -375,6 +407,10 @@ class HwNode(stack_node_base()):
     def close(self):
         """0 V out, say so, close the DAQ (on shutdown, SIGINT and SIGTERM)."""
         from dd2lm_control.nodes.messages import volts_bytes
+
+        self._clock_stop.set()
+        if self._clock_thread is not None:
+            self._clock_thread.join(timeout=1.0)  # no tick after the shutdown sample
 
         self.guard.shutdown()
         self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))

@@ -33,13 +33,13 @@ def test_collections_follow_the_thresholds_generation_by_generation(manual_gc):
     hold = []
     for _ in range(12):
         hold.append([[] for _ in range(60)])  # 60 more live containers than before: > 50
-        runtime._collect_when_due()
+        runtime.collect_when_due()
     # after 3 young collections one of generation 1, and after 2 of those one of 2
     assert manual_gc == [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 2]
 
 
 def test_nothing_is_collected_below_the_threshold(manual_gc):
-    runtime._collect_when_due()
+    runtime.collect_when_due()
     assert manual_gc == []
 
 
@@ -50,5 +50,5 @@ def test_cyclic_garbage_is_freed_with_the_automatic_collector_off(manual_gc):
     hold = []
     for _ in range(20):
         hold.append([[] for _ in range(60)])
-        runtime._collect_when_due()
+        runtime.collect_when_due()
     assert alive() is None

@@ -8,7 +8,7 @@ executor's per-callback overhead saturates a core on this machine. Before
 spinning, the objects of the start-up are frozen out of the garbage
 collector (``gc.freeze``): a full collection over them paused a node for
 20-45 ms. The automatic collector is then off, and its schedule is kept by
-the spin loop between callbacks (:func:`_collect_when_due`).
+the spin loop between callbacks (:func:`collect_when_due`).
 """
 from __future__ import annotations
 
@@ -114,13 +114,13 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     # pass over them cost 20-45 ms, 20-45 missed ticks at 1 kHz.
     gc.collect()
     gc.freeze()
-    gc.disable()  # collections run between callbacks instead (_collect_when_due)
+    gc.disable()  # collections run between callbacks instead (collect_when_due)
     executor = EventsExecutor()  # after: its threads inherit the policy
     executor.add_node(node)
     try:
         while not stop and not node.finished:
             executor.spin_once(timeout_sec=POLL)  # (returns after each callback)
-            _collect_when_due()
+            collect_when_due()
         node.drain(executor)
     except NodeExit as exc:
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
@@ -134,7 +134,7 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     return node.exit_code
 
 
-def _collect_when_due() -> None:
+def collect_when_due() -> None:
     """The garbage collector's own schedule (its thresholds), run after a callback
     has done its tick's work, not inside one: a collection of the young objects
     (about 0.1 ms, a few a second) no longer delays a sample or a command."""
