@@ -10,7 +10,7 @@ usually waiting when the sample comes — and publishes ``voltage_command`` at
 once, labelled with the state's stamp (:mod:`dd2lm_control.stack.provenance`).
 Only ``joint_states`` wakes the node; the references and estimates are taken
 from its inbox (:mod:`dd2lm_control.nodes.inbox`) when a state comes, and in
-lockstep, while a state waits for one, every ``RETRY`` s.
+lockstep, while a state waits for one, every ``inbox.RETRY`` s.
 Slots are stamps rounded to the sample period from the first stamp seen.
 Feedback state:
 
@@ -45,7 +45,6 @@ from .runtime import NodeExit, run, stack_node_base
 NAME = "dd2lm_controller"
 KEEP = 128  # samples of each stream kept while waiting for the others (references come ahead)
 STALE_SLOTS = 10  # real time: how old a stand-in reference or estimate may be [ticks]
-RETRY = 2e-4  # lockstep: period of the look for a missing reference or estimate [s]
 VELOCITY_SOURCES = ("observed", "measured", "differentiated")
 TOPIC = {"state": "joint_states", "ref": "reference", "observed": "observed_joint_states"}
 
@@ -98,13 +97,13 @@ def build_switch(p: dict, params):
 class ControllerNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
-        from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import JointTrajectory
 
         from ..filters import ButterworthLowPass
         from . import qos
+        from .inbox import retry_timer
 
         own = specs()
         self.p = p = declare(self, own + arm_specs() + scheduling.specs(), argv)
@@ -140,10 +139,7 @@ class ControllerNode(stack_node_base()):
         if self.source == "observed":
             self.boxes["observed"] = inbox.subscribe(JointState, "observed_joint_states",
                                                      qos.control_subscriber(p["lockstep"]))
-        # lockstep: a state whose reference or estimate is not in yet looks again this often
-        self._retry = self.create_timer(RETRY, self._look_again,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._retry.cancel()
+        self._retry = retry_timer(self, self._look_again)  # lockstep: a state waits for them
         from .watchdog import attach
         self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"],
                             counters=self._counters)
@@ -214,7 +210,6 @@ class ControllerNode(stack_node_base()):
             if self.p["lockstep"] or slot == self._newest_state:
                 # (real time: a state that a newer one has overtaken is never commanded)
                 self._command(slot, *(self.pending[s].pop(slot) for s in self.streams))
-
         elif stream == "state" and not self.p["lockstep"]:
             # Real time: a reference or estimate lost or late by up to STALE_SLOTS
             # ticks is replaced by the newest earlier one; waiting would cost the sample.

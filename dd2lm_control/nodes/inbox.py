@@ -19,6 +19,9 @@ takes.
 """
 from __future__ import annotations
 
+#: lockstep: how often a node that lacks an input published ahead looks again [s]
+RETRY = 2e-4
+
 
 class Mailbox:
     """One subscription of an inbox; :meth:`take` empties it."""
@@ -69,6 +72,16 @@ class Inbox:
 
     def close(self) -> None:
         self._node.destroy_node()
+
+
+def retry_timer(node, look):
+    """A steady timer of period RETRY calling ``look``, created cancelled: ``reset()`` it
+    while a lockstep sample waits for an input that has not come, ``cancel()`` it after."""
+    from rclpy.clock import Clock, ClockType
+
+    timer = node.create_timer(RETRY, look, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    timer.cancel()
+    return timer
 
 
 def _never_called(data: bytes) -> None:

@@ -10,7 +10,7 @@ waiting for the controller when sample k+1 comes, off the loop's critical
 path. Only ``applied_voltage``, which the hardware node publishes right after
 ``joint_states``, wakes the node; the state is taken from its inbox then
 (:mod:`dd2lm_control.nodes.inbox`), and in lockstep, while a voltage waits
-for its state, every ``RETRY`` s. The estimate starts at the first measured
+for its state, every ``inbox.RETRY`` s. The estimate starts at the first measured
 angles, at rest, and is also published for the first sample itself. Ticks whose data never arrived (a
 loaded machine, best-effort delivery) are bridged with the last inputs held.
 """
@@ -27,7 +27,6 @@ from .runtime import NodeExit, run, stack_node_base
 NAME = "dd2lm_observer"
 MAX_BRIDGE = 100  # most missed ticks bridged at once
 KEEP = 64  # states kept waiting for their voltage
-RETRY = 2e-4  # lockstep: period of the look for a state that has not come yet [s]
 
 
 def specs() -> list[Spec]:
@@ -53,12 +52,12 @@ def specs() -> list[Spec]:
 class ObserverNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace="/dd2lm")
-        from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
 
         from ..observer import Observer
         from . import qos
+        from .inbox import retry_timer
 
         own = specs()
         self.p = p = declare(self, own + arm_specs() + scheduling.specs(), argv)
@@ -77,9 +76,7 @@ class ObserverNode(stack_node_base()):
         self.create_subscription(Float64MultiArray, "applied_voltage", self._on_applied, sub_qos,
                                  raw=True)
         self.states = self.inbox().subscribe(JointState, "joint_states", sub_qos)
-        self._retry = self.create_timer(RETRY, self._look_again,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._retry.cancel()
+        self._retry = retry_timer(self, self._look_again)  # lockstep: a voltage waits for it
         from .watchdog import attach
         self.watch = attach(self, ("joint_states", "applied_voltage"), p["input_timeout"])
         self._states: dict = {}  # stamp -> measured, waiting for their applied voltage
