@@ -128,8 +128,8 @@ class Series:
 def _sampled_ns(msg, received_ns: int) -> int:
     """When a message's values were sampled: its header stamp, else the ``tick_ns`` label
     of an ``applied_voltage``, else when the recorder received it. (Receive times are
-    not sampling times: references come ahead of their ticks, and in lockstep the
-    recorder's sim clock moves in steps.)"""
+    not sampling times: references come ahead of their ticks, and every sample
+    arrives some time after it was taken.)"""
     if hasattr(msg, "header"):
         return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     dims = getattr(getattr(msg, "layout", None), "dim", None)

@@ -175,7 +175,6 @@ class HwNode(stack_node_base()):
         self._last_state_stamp = None  # stamp of the last published state [ns]
         self._last_msgs = ()
         self._clock_started = False
-        self._timer = None
         self._clock_thread: threading.Thread | None = None  # real time: the sample clock
         self._clock_stop = threading.Event()
         self._waiting_since = time.monotonic()
@@ -239,7 +238,7 @@ class HwNode(stack_node_base()):
             self._publish_clock()
             self._sample(0)
             self._advance(self.period)
-            self._timer = self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
+            self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
         else:
             # Under the launcher, the first samples are a handshake (0 V out, not
             # counted, the plant held) until a command answers one: the run

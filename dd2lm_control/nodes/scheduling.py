@@ -4,9 +4,10 @@ The 1 kHz loop's critical path is the hardware node's tick → the controller
 → the hardware node (the observer's estimate and the reference are published
 a tick ahead). On a machine with fewer cores than nodes, a state sample that
 wakes four processes at once waits behind whichever the kernel picks first;
-giving the two ends of the loop ``SCHED_FIFO`` priority (``rt_priority``)
-and the recorder a positive ``nice`` lets the command come back within the
-period (``bench.stack_rate``). Every thread of the process gets the policy:
+giving the two ends of the loop and then the observer, whose estimate is
+due a tick later, ``SCHED_FIFO`` priority (``rt_priority``) and the
+recorder a positive ``nice`` lets the command come back within the period
+(``bench.stack_rate``). Every thread of the process gets the policy:
 the DDS receive threads deliver the samples, and threads started later (the
 executor's) inherit it from the main thread.
 
