@@ -20,6 +20,9 @@ the arm move on by the lateness. Lockstep
 (simulated arm only): the next sample is taken only when the command for
 the last published state has arrived (or ``lockstep_wait`` of wall time
 passed), and the node publishes ``/clock`` (sim time) so a run is deterministic.
+As the plant does not move while the node waits, that sample is read and
+serialised right after the plant's step, and goes out first when the command
+comes (the output, ``applied_voltage``, ``/clock`` and the next step follow).
 """
 from __future__ import annotations
 
@@ -174,6 +177,7 @@ class HwNode(stack_node_base()):
         self._now = 0                 # stamp of the last tick [ns]
         self._last_state_stamp = None  # stamp of the last published state [ns]
         self._last_msgs = ()
+        self._ahead = None  # lockstep: the next sample's (state, joint_states message)
         self._clock_started = False
         self._clock_thread: threading.Thread | None = None  # real time: the sample clock
         self._clock_stop = threading.Event()
@@ -236,8 +240,9 @@ class HwNode(stack_node_base()):
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics, clock=self._steady())
         if self.lockstep:
             self._publish_clock()
-            self._sample(0)
+            self._output(0, *self._read(0))
             self._advance(self.period)
+            self._ahead = self._read(self.period_ns)
             self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
         else:
             # Under the launcher, the first samples are a handshake (0 V out, not
@@ -304,11 +309,23 @@ class HwNode(stack_node_base()):
         for _ in range(n):
             self.daq.advance(dt / n)
 
-    def _sample(self, now: int, handshake: bool = False):
-        from dd2lm_control.nodes.messages import joint_state_bytes, volts_bytes
+    def _read(self, now: int):
+        """The DAQ's inputs in SI, and their ``joint_states`` message stamped ``now`` [ns]."""
+        from dd2lm_control.nodes.messages import joint_state_bytes
 
-        ai = self.daq.read_inputs()
-        state = self.calibration.to_joint_state(ai)
+        state = self.calibration.to_joint_state(self.daq.read_inputs())
+        return state, joint_state_bytes(now, state.q, state.v)
+
+    def _sample(self, now: int, handshake: bool = False):
+        """Real time: one tick's inputs, output and messages (the output first)."""
+        self._output(now, *self._read(now), handshake=handshake)
+
+    def _output(self, now: int, state, state_msg: bytes, handshake: bool = False,
+                state_sent: bool = False):
+        """Choose and write the output for the sample ``state`` taken at ``now`` [ns]; publish
+        ``joint_states`` (unless ``state_sent``) and then ``applied_voltage``."""
+        from dd2lm_control.nodes.messages import volts_bytes
+
         decision = self.guard.decide(now * 1e-9, state.q)
         ao = self.calibration.motor_to_dac(decision.volts)
         self.daq.write_outputs(ao)
@@ -320,9 +337,9 @@ class HwNode(stack_node_base()):
         self.mode, self.saturated = decision.mode, decision.saturated
         label = format_label(tick_ns=now, state_stamp_ns=decision.state_stamp_ns,
                              mode="handshake" if handshake else decision.mode, start_ns=self.stats.t0)
-        msgs = (volts_bytes(applied, label), joint_state_bytes(now, state.q, state.v))
-        self.pub_state.publish(msgs[1])  # first: the controller waits for it, and the
-        # observer takes it when the volts come
+        msgs = (volts_bytes(applied, label), state_msg)
+        if not state_sent:  # first: the controller waits for it, and the observer
+            self.pub_state.publish(state_msg)  # takes it when the volts come
         self.pub_applied.publish(msgs[0])
         self._last_msgs = msgs
         self._now = now
@@ -353,13 +370,17 @@ class HwNode(stack_node_base()):
             self._announce()
 
     def _step(self):
-        """Lockstep: one period of the plant, then the next sample at the new sim time."""
+        """Lockstep: the next sample, read when the plant stopped, goes out at once; then
+        the output for it, /clock, one period of the plant and the reading after it."""
         if self.finished:
             return
         self._sim_t += self.period_ns
+        state, state_msg = self._ahead
+        self.pub_state.publish(state_msg)  # (the plant has not moved since the reading)
+        self._output(self._sim_t, state, state_msg, state_sent=True)
         self._publish_clock()
-        self._sample(self._sim_t)
         self._advance(self.period)
+        self._ahead = self._read(self._sim_t + self.period_ns)
         if self.p["duration"] and self._sim_t * 1e-9 >= self.p["duration"] - 0.5 * self.period:
             self.finished = True
 
