@@ -10,7 +10,10 @@ usually waiting when the sample comes — and publishes ``voltage_command`` at
 once, labelled with the state's stamp (:mod:`dd2lm_control.stack.provenance`).
 Only ``joint_states`` wakes the node; the references and estimates are taken
 from its inbox (:mod:`dd2lm_control.nodes.inbox`) when a state comes, and in
-lockstep, while a state waits for one, every ``inbox.RETRY`` s.
+lockstep, while a state waits for a reference, every ``inbox.RETRY`` s. In
+lockstep the estimate wakes the node too: it is often the last input of a
+step to come, and looking for it every RETRY took a core's third while it
+waited.
 Slots are stamps rounded to the sample period from the first stamp seen.
 Feedback state:
 
@@ -136,9 +139,14 @@ class ControllerNode(stack_node_base()):
         self.boxes = {"ref": inbox.subscribe(
             JointTrajectory, "reference",
             qos.control_subscriber(p["lockstep"], depth=4 * qos.REFERENCE_BURST))}
-        if self.source == "observed":
+        if self.source == "observed" and p["lockstep"]:
+            # Lockstep: the estimate is often the last input of a step to come, and
+            # a state waiting for it would otherwise be looked at again every RETRY.
+            self.create_subscription(JointState, "observed_joint_states", self._on_estimate,
+                                     qos.control_subscriber(True), raw=True)
+        elif self.source == "observed":
             self.boxes["observed"] = inbox.subscribe(JointState, "observed_joint_states",
-                                                     qos.control_subscriber(p["lockstep"]))
+                                                     qos.control_subscriber(False))
         self._retry = retry_timer(self, self._look_again)  # lockstep: a state waits for them
         from .watchdog import attach
         self.watch = attach(self, (TOPIC[s] for s in self.streams), p["input_timeout"],
@@ -168,8 +176,12 @@ class ControllerNode(stack_node_base()):
     def _on_state(self, data: bytes):
         self._collect()
         self._arrive("state", data)
-        if self.p["lockstep"] and self.pending["state"]:
-            self._retry.reset()  # the state waits for its reference or estimate
+        if self.p["lockstep"] and self._lacks_polled():
+            self._retry.reset()
+
+    def _on_estimate(self, data: bytes):
+        self._collect()
+        self._arrive("observed", data)
 
     def _collect(self):
         """Take the references and estimates that came since the last look."""
@@ -179,8 +191,12 @@ class ControllerNode(stack_node_base()):
 
     def _look_again(self):
         self._collect()
-        if not self.pending["state"]:
+        if not self._lacks_polled():
             self._retry.cancel()
+
+    def _lacks_polled(self) -> bool:
+        """A state waits for an input that only a look at the inbox brings."""
+        return any(slot not in self.pending[s] for slot in self.pending["state"] for s in self.boxes)
 
     def _arrive(self, stream: str, data: bytes):
         from .messages import read_joint_state, read_reference
