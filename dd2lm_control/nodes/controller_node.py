@@ -12,8 +12,8 @@ Only ``joint_states`` wakes the node; the references and estimates are taken
 from its inbox (:mod:`dd2lm_control.nodes.inbox`) when a state comes, and in
 lockstep, while a state waits for a reference, every ``inbox.RETRY`` s. In
 lockstep the estimate wakes the node too: it is often the last input of a
-step to come, and looking for it every RETRY took a core's third while it
-waited.
+step to come, and a state that looked for it every RETRY waited up to RETRY
+longer than needed, waking the node for nothing meanwhile.
 Slots are stamps rounded to the sample period from the first stamp seen.
 Feedback state:
 
