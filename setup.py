@@ -1,4 +1,4 @@
-"""ament_python package dd2lm: one ROS 2 package, three Python packages."""
+"""ament_python package dd2lm: one ROS 2 package, four Python packages in layers (docs/architecture.md)."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -8,7 +8,7 @@ PACKAGE = "dd2lm"
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(include=["dd2lm_sim*", "dd2lm_control*", "dd2lm_hw*"]),
+    packages=find_packages(include=["dd2lm", "dd2lm.*", "dd2lm_sim*", "dd2lm_control*", "dd2lm_hw*"]),
     package_data={"": ["*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
@@ -27,12 +27,12 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "dd2lm = dd2lm_control.cli.main:main",
-            "dd2lm_hw_node = dd2lm_hw.hw_node:main",
-            "dd2lm_observer_node = dd2lm_control.nodes.observer_node:main",
-            "dd2lm_controller_node = dd2lm_control.nodes.controller_node:main",
-            "dd2lm_trajectory_node = dd2lm_control.nodes.trajectory_node:main",
-            "dd2lm_recorder_node = dd2lm_control.nodes.recorder_node:main",
+            "dd2lm = dd2lm.cli.main:main",
+            "dd2lm_hw_node = dd2lm.nodes.hw_node:main",
+            "dd2lm_observer_node = dd2lm.nodes.observer_node:main",
+            "dd2lm_controller_node = dd2lm.nodes.controller_node:main",
+            "dd2lm_trajectory_node = dd2lm.nodes.trajectory_node:main",
+            "dd2lm_recorder_node = dd2lm.nodes.recorder_node:main",
         ],
     },
 )

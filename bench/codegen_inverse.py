@@ -86,7 +86,7 @@ def main() -> None:
     print(f"generated forward xdot(x, u) per call:      {t_xdot * 1e6:.3f} us  "
           f"(E, rhs + numpy.linalg.solve: {t_solve * 1e6:.3f} us, ratio {t_xdot / t_solve:.2f})")
 
-    from dd2lm_sim.bondgraph.observer import observer_model
+    from dd2lm_control.observer.form import observer_model
     lambdified = observer_model(params)
     u_obs, l_obs = np.array(u), np.array([0.1, -0.2, 0.3, -0.4])
     ul = tuple(u) + tuple(l_obs.tolist())

@@ -62,10 +62,9 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     from dd2lm_control.experiments import run
     from dd2lm_control.experiments.arms import ModelArm
-    from dd2lm_control.signals import JointState
-    from dd2lm_sim.params import load_params
-
     from dd2lm_control.observer import observer_form
+    from dd2lm_sim.params import load_params
+    from dd2lm_sim.signals import JointState
 
     params = load_params()
     names = args.form or FORM_CHOICES

@@ -20,6 +20,8 @@ import json
 import time
 from pathlib import Path
 
+from dd2lm_control import interface
+
 TARGET_GROWTH = 0.05  # fraction of the warmed-up resident memory
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -41,10 +43,10 @@ def hw_diagnostics(bag: Path) -> list[tuple[int, dict]]:
     from dd2lm_control.bag import TYPESTORE
     out = []
     with AnyReader([bag], default_typestore=TYPESTORE) as reader:
-        conns = [c for c in reader.connections if c.topic == "/diagnostics"]
+        conns = [c for c in reader.connections if c.topic == interface.DIAGNOSTICS]
         for conn, t, raw in reader.messages(connections=conns):
             for s in reader.deserialize(raw, conn.msgtype).status:
-                if s.name.startswith("dd2lm_hw"):
+                if s.name.startswith(interface.HW_NODE):
                     out.append((t, {kv.key: kv.value for kv in s.values}))
     return out
 
@@ -65,7 +67,7 @@ def misses_per_minute(diag: list[tuple[int, dict]]) -> list[int]:
 
 
 def soak(minutes: float, config: Path, rate: float, out_dir: Path) -> dict:
-    from dd2lm_control.stack.launcher import Stack, make_plan
+    from dd2lm.stack.launcher import Stack, make_plan
 
     duration = minutes * 60.0
     plan = make_plan(config, duration, rate, out_dir / "bag")
@@ -77,7 +79,7 @@ def soak(minutes: float, config: Path, rate: float, out_dir: Path) -> dict:
         if not stack.wait_ready():
             raise SystemExit("soak: the stack did not start: " + "; ".join(stack.failures))
         t0 = time.monotonic()
-        hw = stack.procs["dd2lm_hw"]
+        hw = stack.procs[interface.HW_NODE]
         while hw.poll() is None and time.monotonic() - t0 < duration + 60:
             samples.append((time.monotonic() - t0,
                             {n: rss_bytes(p.pid) for n, p in stack.procs.items()}))

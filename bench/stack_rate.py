@@ -29,7 +29,7 @@ LOCKSTEP_TARGET = 1000.0
 
 
 def one_run(seconds: float, rate: float | None, lockstep: bool) -> dict:
-    from dd2lm_control.cli.stack import run_and_summarize
+    from dd2lm.cli.stack import run_and_summarize
 
     tmp = Path(tempfile.mkdtemp(prefix="dd2lm-bench-"))
     try:

@@ -65,7 +65,7 @@
       aa_ripple: 0.5     # pass-band ripple [dB] (not in the thesis; assumed)
       aa_attenuation: 60.0  # stop-band attenuation [dB] (not in the thesis; assumed)
 
-# CPU scheduling of the stack's processes (dd2lm_control/nodes/scheduling.py):
+# CPU scheduling of the stack's processes (dd2lm/ros/scheduling.py):
 # the two ends of the 1 kHz loop (hardware node, controller) and the observer,
 # whose estimate is due one tick later, run SCHED_FIFO, in that order; the
 # recorder, which polls its readers (1 s of history), yields the CPU.

@@ -15,34 +15,25 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from .stack.provenance import ns, parse_label, stamp_field
+from dd2lm_control.interface import (
+    ARRAY_TYPE,
+    JOINT_NAMES,
+    JOINT_STATE_TYPE,
+    NAMESPACE,
+    STRING_TYPE,
+    TOPICS,
+    TRAJECTORY_TYPE,
+    ns,
+    parse_label,
+    stamp_field,
+    topic_name,
+)
 
-NAMESPACE = "/dd2lm"
-JOINT_NAMES = ("joint1", "joint2")
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-
-JOINT_STATE = "sensor_msgs/msg/JointState"
-TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
-ARRAY = "std_msgs/msg/Float64MultiArray"
-STRING = "std_msgs/msg/String"
-
-#: The stack's topics (relative to the namespace) and their message types.
-TOPICS = {
-    "joint_states": JOINT_STATE,
-    "observed_joint_states": JOINT_STATE,
-    "reference": TRAJECTORY,
-    "voltage_command": ARRAY,
-    "applied_voltage": ARRAY,
-    "config": STRING,
-}
 
 
 class BagError(ValueError):
     """A bag is missing, unreadable or lacks a topic a tool needs."""
-
-
-def topic_name(name: str, namespace: str = NAMESPACE) -> str:
-    return name if name.startswith("/") else f"{namespace}/{name}"
 
 
 def _stamp(t: float):
@@ -57,7 +48,7 @@ def _header(t: float, frame: str = ""):
 
 def joint_state_msg(t: float, q: Sequence[float], v: Sequence[float]):
     """sensor_msgs/JointState for joints 1-2: positions [rad], velocities [rad/s]."""
-    return TYPESTORE.types[JOINT_STATE](
+    return TYPESTORE.types[JOINT_STATE_TYPE](
         header=_header(t), name=list(JOINT_NAMES), position=np.asarray(q, dtype=np.float64),
         velocity=np.asarray(v, dtype=np.float64), effort=np.zeros(0, dtype=np.float64))
 
@@ -69,18 +60,18 @@ def reference_msg(t: float, q, v, a):
         positions=np.asarray(q, np.float64), velocities=np.asarray(v, np.float64),
         accelerations=np.asarray(a, np.float64), effort=np.zeros(0, np.float64),
         time_from_start=types["builtin_interfaces/msg/Duration"](sec=0, nanosec=0))
-    return types[TRAJECTORY](header=_header(t), joint_names=list(JOINT_NAMES), points=[point])
+    return types[TRAJECTORY_TYPE](header=_header(t), joint_names=list(JOINT_NAMES), points=[point])
 
 
 def array_msg(values: Sequence[float]):
     """std_msgs/Float64MultiArray with an empty layout."""
     types = TYPESTORE.types
     layout = types["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
-    return types[ARRAY](layout=layout, data=np.asarray(values, dtype=np.float64))
+    return types[ARRAY_TYPE](layout=layout, data=np.asarray(values, dtype=np.float64))
 
 
 def string_msg(text: str):
-    return TYPESTORE.types[STRING](data=text)
+    return TYPESTORE.types[STRING_TYPE](data=text)
 
 
 class BagWriter:
@@ -138,13 +129,13 @@ def _sampled_ns(msg, received_ns: int) -> int:
 
 
 def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
-    if msgtype == JOINT_STATE:
+    if msgtype == JOINT_STATE_TYPE:
         return {"position": np.asarray(msg.position, float), "velocity": np.asarray(msg.velocity, float)}
-    if msgtype == TRAJECTORY:
+    if msgtype == TRAJECTORY_TYPE:
         p = msg.points[0]
         return {"position": np.asarray(p.positions, float), "velocity": np.asarray(p.velocities, float),
                 "acceleration": np.asarray(p.accelerations, float)}
-    if msgtype == ARRAY:
+    if msgtype == ARRAY_TYPE:
         return {"data": np.asarray(msg.data, float)}
     raise BagError(f"unsupported message type {msgtype}")
 

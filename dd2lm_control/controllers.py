@@ -1,8 +1,8 @@
 """Joint-space controllers of chapters 1, 5 and 6 behind one interface.
 
 Every controller has ``reset()`` and ``update(t, state, ref) -> volts``: t [s],
-``state`` a measured or observed :class:`~dd2lm_control.signals.JointState`,
-``ref`` a :class:`~dd2lm_control.signals.Reference`; the result is the two
+``state`` a measured or observed :class:`~dd2lm_sim.signals.JointState`,
+``ref`` a :class:`~dd2lm_sim.signals.Reference`; the result is the two
 armature voltages [V], clamped to the amplifier's ±v_max. The same object
 runs in the offline simulation loop and inside the ROS node.
 
@@ -27,8 +27,8 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from . import gains as G
-from .signals import JointState, Reference
+from dd2lm_control import gains as G
+from dd2lm_sim.signals import JointState, Reference
 
 
 def clamp(u: np.ndarray, v_max: float) -> np.ndarray:

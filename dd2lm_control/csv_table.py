@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import csv
-import sys
 import math
+import sys
 from typing import Sequence, TextIO
 
 import numpy as np

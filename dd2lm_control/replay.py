@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .signals import JointState
-from .validation.record import ArmRecord
+from dd2lm_control import interface
+from dd2lm_control.validation.arm_record import ArmRecord
+from dd2lm_sim.signals import JointState
 
 
 @dataclass(frozen=True)
@@ -73,28 +74,28 @@ def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, config: dict) 
     estimates on observed_joint_states, the reference (if recorded) and the config."""
     import json
 
-    from .bag import BagWriter, array_msg, joint_state_msg, reference_msg, string_msg
+    from dd2lm_control.bag import BagWriter, array_msg, joint_state_msg, reference_msg, string_msg
 
     path = Path(path)
     if path.exists():
         raise ValueError(f"bag {path} already exists; choose another --out directory")
     ref = rec.reference_at(r.t) if rec.t_ref is not None else None
     with BagWriter(path) as bag:
-        bag.write("config", float(r.t[0]), string_msg(json.dumps(config)))
+        bag.write(interface.CONFIG, float(r.t[0]), string_msg(json.dumps(config)))
         for k, t in enumerate(r.t):
             t = float(t)
-            bag.write("joint_states", t, joint_state_msg(t, r.q[k], r.v[k]))
-            bag.write("observed_joint_states", t, joint_state_msg(t, r.q_obs[k], r.v_obs[k]))
-            bag.write("applied_voltage", t, array_msg(r.u[k]))
+            bag.write(interface.JOINT_STATES, t, joint_state_msg(t, r.q[k], r.v[k]))
+            bag.write(interface.OBSERVED_JOINT_STATES, t, joint_state_msg(t, r.q_obs[k], r.v_obs[k]))
+            bag.write(interface.APPLIED_VOLTAGE, t, array_msg(r.u[k]))
             if ref is not None:
-                bag.write("reference", t, reference_msg(t, ref[0][k], ref[1][k], ref[2][k]))
+                bag.write(interface.REFERENCE, t, reference_msg(t, ref[0][k], ref[1][k], ref[2][k]))
     return path
 
 
 def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
     """Observed against measured and differentiated velocities (figures 5.9-5.11): one
     figure per pole set, and one of joint 2's observed velocity for all pole sets."""
-    from .plotting import joint_figure, pyplot, save, save_joint_figure
+    from dd2lm_control.plotting import joint_figure, pyplot, save, save_joint_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

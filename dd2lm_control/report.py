@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .validation.record import ArmRecord
+from dd2lm_control.validation.arm_record import ArmRecord
 
 
 def _timing(t: np.ndarray) -> dict:
@@ -46,7 +46,7 @@ def run_summary(rec: ArmRecord, v_max: float) -> dict:
 
 
 def _plots(rec: ArmRecord, out: Path, v_max: float, command) -> list[Path]:
-    from .plotting import joint_figure, save_joint_figure
+    from dd2lm_control.plotting import joint_figure, save_joint_figure
 
     panels = {
         "positions": ("angle [rad]", [("actual", rec.t, rec.q, "C0-", 1.0)]

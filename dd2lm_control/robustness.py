@@ -48,7 +48,7 @@ def scaled(params, label: str, factor: float):
 
 def _evaluate(task) -> Variant:
     """Worker: run the scenario's first run on the arm of one variant."""
-    from .experiments import build_runs, run
+    from dd2lm_control.experiments import build_runs, run
 
     scenario, options, params, label, factor, friction = task
     spec = build_runs(scenario, params, options)[0]          # controller with nominal parameters
@@ -70,7 +70,7 @@ def sweep(scenario: str, params, options, friction: str | None = None, jobs: int
             raise ValueError(f"factor {factor!r} must be > 0")
     tasks = [(scenario, options, params, None, None, friction)]
     tasks += [(scenario, options, params, label, f, friction) for label in labels for f in factors]
-    from .experiments import build_runs
+    from dd2lm_control.experiments import build_runs
     build_runs(scenario, params, options)                  # a bad scenario fails here, not in a worker
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         results = list(pool.map(_evaluate, tasks))
@@ -93,7 +93,7 @@ def table(nominal: Variant, variants: list[Variant]) -> list[dict]:
 
 def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_figure: int = 3) -> list[Path]:
     """Figures like 4.25-4.26: link positions for ×factor against nominal and the set point."""
-    from .plotting import pyplot, save
+    from dd2lm_control.plotting import pyplot, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import yaml
 
-from .bag import NAMESPACE, BagWriter
+from dd2lm_control.bag import NAMESPACE, BagWriter
 
 INFO = "rosbag2_bagfile_information"
 

@@ -20,7 +20,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .signals import Reference
+from dd2lm_sim.signals import Reference
 
 
 @dataclass(frozen=True)

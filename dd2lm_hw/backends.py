@@ -59,7 +59,7 @@ def open_sim(params, options: SimOptions) -> Daq:
 
 def open_comedi(options: ComediOptions) -> Daq:
     """A Comedi board; raises :class:`BackendError` with the reason if it is not there."""
-    from .comedi import ComediDaq, ComediError
+    from dd2lm_hw.comedi import ComediDaq, ComediError
 
     try:
         return ComediDaq(options.device, options.ai_subdevice, options.ao_subdevice,

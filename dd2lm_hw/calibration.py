@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from dd2lm_control.signals import JointState
 from dd2lm_sim.daq import INPUT_CHANNELS
 from dd2lm_sim.params import Params
+from dd2lm_sim.signals import JointState
 
 
 class Calibration:

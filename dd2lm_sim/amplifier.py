@@ -22,7 +22,7 @@ i_lim; with armature inductance the same band makes di/dt ≤ 0 at the limit.
 """
 from __future__ import annotations
 
-from .params import Params
+from dd2lm_sim.params import Params
 
 
 def amplifier_output(demand: float, back_emf: float, ra: float, i_lim: float,

@@ -14,18 +14,18 @@ from typing import Callable
 
 import numpy as np
 
-from .friction import check_model, friction_torque
-from .motor import torque_from_voltage, voltage_from_torque
-from .params import Params
+from dd2lm_sim.friction import check_model, friction_torque
+from dd2lm_sim.motor import torque_from_voltage, voltage_from_torque
+from dd2lm_sim.params import Params
 
 
 def _pinocchio(params: Params):
-    from .rigid_body import PinocchioArm
+    from dd2lm_sim.rigid_body import PinocchioArm
     return PinocchioArm(params)
 
 
 def _bondgraph(params: Params):
-    from .bondgraph.backend import BondGraphArm
+    from dd2lm_sim.bondgraph.backend import BondGraphArm
     return BondGraphArm(params)
 
 
@@ -53,7 +53,7 @@ def scalar_mass_bias(backend):
     own = getattr(backend, "mass_bias", None)
     if callable(own):
         return own
-    from .rigid_body import PinocchioArm
+    from dd2lm_sim.rigid_body import PinocchioArm
     if isinstance(backend, PinocchioArm):
         return _pinocchio_mass_bias(backend)
     if hasattr(backend, "mass_matrix") and hasattr(backend, "bias"):

@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from .params import Params
-from .sensors import AntiAliasFilter, Converter, tach_ripple
+from dd2lm_sim.params import Params
+from dd2lm_sim.sensors import AntiAliasFilter, Converter, tach_ripple
 
 INPUT_CHANNELS = ("pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2")
 OUTPUT_CHANNELS = ("ao1", "ao2")

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import Params
+from dd2lm_sim.params import Params
 
 FRICTION_MODELS = ("none", "viscous", "stiction")
 

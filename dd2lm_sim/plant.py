@@ -18,12 +18,12 @@ import math
 
 import numpy as np
 
-from .amplifier import CurrentReserve
-from .arm_model import rigid_backend, state_mass_bias
-from .friction import joint_frictions
-from .integrators import check_integrator, fixed_step, ivp_segment
-from .params import Params
-from .plant_equations import Layout, make_equations
+from dd2lm_sim.amplifier import CurrentReserve
+from dd2lm_sim.arm_model import rigid_backend, state_mass_bias
+from dd2lm_sim.friction import joint_frictions
+from dd2lm_sim.integrators import check_integrator, fixed_step, ivp_segment
+from dd2lm_sim.params import Params
+from dd2lm_sim.plant_equations import Layout, make_equations
 
 _MAX_EVENTS_PER_STEP = 50
 _VELOCITY_TOL = 1e-10  # rad/s: a located velocity zero is this close

@@ -17,7 +17,8 @@ own row of the dynamics.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from .amplifier import amplifier_output
+
+from dd2lm_sim.amplifier import amplifier_output
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .params import Params
+from dd2lm_sim.params import Params
 
 JOINT_NAMES = ("joint1", "joint2")
 

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy import signal
 
-from .params import Params
+from dd2lm_sim.params import Params
 
 
 class Converter:

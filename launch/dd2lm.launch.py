@@ -19,7 +19,8 @@ from launch_ros.substitutions import FindPackageShare
 
 
 def _nodes(context):
-    from dd2lm_control.stack.launcher import NAMESPACE, launcher_settings, make_plan
+    from dd2lm.stack.launcher import launcher_settings, make_plan
+    from dd2lm_control.interface import HW_NODE, NAMESPACE
 
     share = Path(FindPackageShare("dd2lm").perform(context))
     arg = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
@@ -29,13 +30,13 @@ def _nodes(context):
     bag = Path(arg("bag") or f"runs/{time.strftime('%Y%m%d-%H%M%S')}")
     plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true")
     settings = launcher_settings(plan, bag, Path())
-    hw = settings[f"{NAMESPACE}/dd2lm_hw"]["ros__parameters"]
+    hw = settings[f"{NAMESPACE}/{HW_NODE}"]["ros__parameters"]
     hw.update(duration=0.0, ready_file="")  # run until stopped
     settings_file = Path(f"/tmp/dd2lm-launch-{time.time_ns()}.yaml")
     settings_file.write_text(yaml.safe_dump(settings))
     return [Node(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
                  parameters=[str(arm), str(config), str(settings_file)], output="screen",
-                 on_exit=Shutdown() if name == "dd2lm_hw" else None)
+                 on_exit=Shutdown() if name == HW_NODE else None)
             for name in plan.nodes]
 
 

@@ -1,5 +1,11 @@
-"""Shared fixtures: the thesis parameters and a seeded random generator."""
+"""Shared fixtures (the thesis parameters, a seeded random generator) and the test groups.
+
+Tests under ``test/unit/`` run in one process in milliseconds to seconds; those under
+``test/integration/`` start ROS 2 nodes as processes and carry the ``integration`` marker
+(``pytest -m "not integration"`` runs the unit tests alone).
+"""
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,3 +30,12 @@ def params():
 @pytest.fixture
 def rng():
     return np.random.default_rng(19930101)
+
+
+INTEGRATION = Path(__file__).resolve().parent / "integration"
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if INTEGRATION in Path(item.fspath).parents:
+            item.add_marker(pytest.mark.integration)

@@ -11,9 +11,9 @@ import json
 import re
 from pathlib import Path
 
-from .loop import RunResult, RunSpec, run
-from .metrics import metrics
-from .scenarios import SCENARIOS, ScenarioOptions, build_runs
+from dd2lm_control.experiments.loop import RunResult, RunSpec, run
+from dd2lm_control.experiments.metrics import metrics
+from dd2lm_control.experiments.scenarios import SCENARIOS, ScenarioOptions, build_runs
 
 __all__ = ["SCENARIOS", "ScenarioOptions", "RunSpec", "RunResult", "run", "metrics",
            "build_runs", "run_scenario"]
@@ -27,7 +27,7 @@ def run_scenario(name: str, params, options: ScenarioOptions | None = None,
                  out_dir: str | Path | None = None, write_bag: bool = True,
                  plots: bool = True) -> tuple[dict, list[RunResult]]:
     """Run scenario ``name``; returns its report (config and metrics per run) and results."""
-    from . import record
+    from dd2lm_control.experiments import run_output
 
     options = options or ScenarioOptions()
     specs = build_runs(name, params, options)
@@ -37,21 +37,21 @@ def run_scenario(name: str, params, options: ScenarioOptions | None = None,
     if root is not None:
         root.mkdir(parents=True, exist_ok=True)
     for res in results:
-        entry = {"config": record.summary(res), "metrics": metrics(res)}
+        entry = {"config": run_output.summary(res), "metrics": metrics(res)}
         if root is not None:
             run_dir = root / _slug(res.spec.label)
             run_dir.mkdir(exist_ok=True)
             files = []
             if write_bag:
-                files.append(record.write_bag(res, run_dir / "bag", entry["config"]))
+                files.append(run_output.write_bag(res, run_dir / "bag", entry["config"]))
             if plots:
-                files += record.plot_run(res, run_dir, f"{name} ({res.spec.label})")
+                files += run_output.plot_run(res, run_dir, f"{name} ({res.spec.label})")
             entry["files"] = [str(f) for f in files]
         report["runs"].append(entry)
     if root is not None:
         if plots and len(results) > 1:
-            report["comparison_plot"] = str(record.plot_comparison(results, root, name))
+            report["comparison_plot"] = str(run_output.plot_comparison(results, root, name))
         if plots and all(r.v_obs is not None for r in results) and name.startswith("observer"):
-            report["observer_plot"] = str(record.plot_observer(results, root, name))
+            report["observer_plot"] = str(run_output.plot_observer(results, root, name))
         (root / "metrics.json").write_text(json.dumps(report, indent=2))
     return report, results

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..signals import JointState
+from dd2lm_sim.signals import JointState
 
 ARMS = ("model", "daq")
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..signals import JointState
-from .arms import ArmSpec, build_arm
+from dd2lm_control.experiments.arms import ArmSpec, build_arm
+from dd2lm_sim.signals import JointState
 
 FEEDBACK = ("true", "measured", "observed")
 
@@ -77,7 +77,7 @@ class RunResult:
 
 def run(spec: RunSpec, params) -> RunResult:
     """Simulate ``spec`` and return its time series."""
-    from ..observer import Observer
+    from dd2lm_control.observer import Observer
 
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
@@ -95,7 +95,7 @@ def run(spec: RunSpec, params) -> RunResult:
     est = observer.estimate() if observer is not None else None
     lowpass = None
     if spec.velocity_filter_hz:
-        from ..filters import ButterworthLowPass
+        from dd2lm_control.filters import ButterworthLowPass
         lowpass = ButterworthLowPass(spec.velocity_filter_hz, spec.rate)
         lowpass.reset(np.asarray(spec.v0, float))
     diff_joints = [j for j in (0, 1) if spec.differentiate[j]]

@@ -10,12 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Callable
 
-from .. import gains as G
-from ..controllers import make_controller
-from ..filters import TACHOMETER_CUTOFF_HZ
-from ..trajectories import make_profile
-from .arms import QUIET, ArmSpec, MeasurementNoise
-from .loop import RunSpec
+from dd2lm_control import gains as G
+from dd2lm_control.controllers import make_controller
+from dd2lm_control.experiments.arms import QUIET, ArmSpec, MeasurementNoise
+from dd2lm_control.experiments.loop import RunSpec
+from dd2lm_control.filters import TACHOMETER_CUTOFF_HZ
+from dd2lm_control.trajectories import make_profile
 
 
 @dataclass(frozen=True)
@@ -136,7 +136,7 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
 }
 
 # The identification experiments of §4.2.3 (the identification part's scenarios).
-from ..identification.scenarios import SCENARIOS as _IDENTIFICATION  # noqa: E402
+from dd2lm_control.identification.scenarios import SCENARIOS as _IDENTIFICATION  # noqa: E402
 
 SCENARIOS.update(_IDENTIFICATION)
 

@@ -10,11 +10,21 @@ from __future__ import annotations
 
 import dataclasses
 
-from .prepare import prepare
-from .record import IdentificationError, JointRecord, make_record, record_from_bag, uniform_segments
-from .result import IdentificationResult, MotorConstants, motor_constants
-from .svd import identify_svd
-from .svf import DEFAULT_POLE, identify_svf
+from dd2lm_control.identification.joint_record import (
+    IdentificationError,
+    JointRecord,
+    make_record,
+    record_from_bag,
+    uniform_segments,
+)
+from dd2lm_control.identification.prepare import prepare
+from dd2lm_control.identification.result import (
+    IdentificationResult,
+    MotorConstants,
+    motor_constants,
+)
+from dd2lm_control.identification.svd import identify_svd
+from dd2lm_control.identification.svf import DEFAULT_POLE, identify_svf
 
 METHODS = ("svf", "svd", "linear")
 

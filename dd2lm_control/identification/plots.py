@@ -13,7 +13,7 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
     ``segments``/``prepared`` are the raw and filtered segments, ``sim`` a list of
     (q, v) open-loop simulations, one per segment.
     """
-    from ..plotting import joint_figure, save
+    from dd2lm_control.plotting import joint_figure, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, filtfilt
 
-from .record import IdentificationError, Segment
+from dd2lm_control.identification.joint_record import IdentificationError, Segment
 
 
 @dataclass(frozen=True)

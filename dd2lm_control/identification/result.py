@@ -5,7 +5,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .record import IdentificationError
+from dd2lm_control.identification.joint_record import IdentificationError
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..signals import Reference
+from dd2lm_sim.signals import Reference
 
 #: Arm-parameter overrides that hold the other joint still.
 HOLD_JOINT1 = {"f1_1": 100.0, "f2_1": 100.0}
@@ -60,9 +60,9 @@ class IdentificationSetPoint:
 
 def _builder(name: str):
     def build(params, opts):
-        from ..controllers import make_controller
-        from ..experiments.arms import ArmSpec, MeasurementNoise
-        from ..experiments.loop import RunSpec
+        from dd2lm_control.controllers import make_controller
+        from dd2lm_control.experiments.arms import ArmSpec, MeasurementNoise
+        from dd2lm_control.experiments.loop import RunSpec
 
         _, joint, overrides, (kp, kv) = CONFIGURATIONS[name]
         gains = {"kp": [0.0, 0.0], "kv": [0.0, 0.0]}

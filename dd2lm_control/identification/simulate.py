@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .result import IdentificationResult, MotorConstants
+from dd2lm_control.identification.result import IdentificationResult, MotorConstants
 
 
 def simulate_joint(result: IdentificationResult, motor: MotorConstants, t, u, q0: float, v0: float,

@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
-from .prepare import MIN_STRETCH, Prepared, moving_stretches
-from .record import IdentificationError
-from .result import IdentificationResult, MotorConstants, least_squares
+from dd2lm_control.identification.joint_record import IdentificationError
+from dd2lm_control.identification.prepare import MIN_STRETCH, Prepared, moving_stretches
+from dd2lm_control.identification.result import IdentificationResult, MotorConstants, least_squares
 
 
 def identify_svd(data: list[Prepared], motor: MotorConstants, threshold: float = 0.0) -> IdentificationResult:

@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import cont2discrete, lfilter
 
-from .prepare import MIN_STRETCH, Prepared, moving_stretches
-from .record import IdentificationError
-from .result import IdentificationResult, MotorConstants, least_squares
+from dd2lm_control.identification.joint_record import IdentificationError
+from dd2lm_control.identification.prepare import MIN_STRETCH, Prepared, moving_stretches
+from dd2lm_control.identification.result import IdentificationResult, MotorConstants, least_squares
 
 #: Default state-variable filter pole λ [rad/s].
 DEFAULT_POLE = 10.0

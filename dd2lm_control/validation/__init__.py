@@ -1,8 +1,8 @@
 """Model validation against recorded runs (§4.3): open-loop and closed-loop simulations of a
 bag with the arm model, their RMS error and variance accounted for per joint."""
-from .arm_sim import ArmSimulator
-from .record import ArmRecord, arm_record_from_bag
-from .runs import Simulation, agreement, closed_loop, open_loop
+from dd2lm_control.validation.arm_record import ArmRecord, arm_record_from_bag
+from dd2lm_control.validation.arm_sim import ArmSimulator
+from dd2lm_control.validation.runs import Simulation, agreement, closed_loop, open_loop
 
 __all__ = ["ArmRecord", "ArmSimulator", "Simulation", "agreement", "arm_record_from_bag",
            "closed_loop", "open_loop", "validate"]

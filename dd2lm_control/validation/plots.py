@@ -7,7 +7,7 @@ from pathlib import Path
 def plot_validation(out_dir: str | Path, rec, sims: dict, mode: str) -> list[Path]:
     """``sims`` maps a friction model name to its :class:`~.runs.Simulation`; writes
     ``<mode>_positions.png`` and ``<mode>_velocities.png``."""
-    from ..plotting import joint_figure, save_joint_figure
+    from dd2lm_control.plotting import joint_figure, save_joint_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -5,9 +5,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..signals import JointState, Reference
-from .arm_sim import ArmSimulator
-from .record import ArmRecord
+from dd2lm_control.validation.arm_record import ArmRecord
+from dd2lm_control.validation.arm_sim import ArmSimulator
+from dd2lm_sim.signals import JointState, Reference
 
 
 @dataclass(frozen=True)

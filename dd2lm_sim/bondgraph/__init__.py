@@ -12,7 +12,7 @@ _EXPORTS = {
     "bind_parameters": "model", "load_model": "model", "model_from_dict": "model",
     "Form": "forms", "dd2lm_forms": "forms", "model_form": "forms",
     "linearise": "linearise", "load_form": "numeric", "JointMap": "numeric",
-    "observer_model": "observer", "BondGraphArm": "backend", "planar_arm": "nlink",
+    "BondGraphArm": "backend", "planar_arm": "nlink",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .numeric import JointMap, _floats, load_form
+from dd2lm_sim.bondgraph.numeric import JointMap, _floats, load_form
 
 
 class BondGraphArm:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
-from .model import JUNCTIONS, BondGraph, Bond, ModelError
+from dd2lm_sim.bondgraph.model import JUNCTIONS, Bond, BondGraph, ModelError
 
 
 @dataclass(frozen=True)

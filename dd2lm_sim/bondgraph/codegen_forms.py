@@ -15,8 +15,8 @@ from typing import Mapping
 
 import sympy as sp
 
-from .exprset import ExpressionSet, Function
-from .trig_reduce import reduce_trig
+from dd2lm_sim.bondgraph.exprset import ExpressionSet, Function
+from dd2lm_sim.bondgraph.trig_reduce import reduce_trig
 
 MAX_SOLVED_BLOCK = 3
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 import json
 from typing import Mapping
 
-from .codegen_python import GENERATOR_VERSION
-from .exprset import ExpressionSet
+from dd2lm_sim.bondgraph.codegen_python import GENERATOR_VERSION
+from dd2lm_sim.bondgraph.exprset import ExpressionSet
 
 SCHEMA = "dd2lm.expressions/1"
 

@@ -13,7 +13,7 @@ from typing import Mapping
 
 import sympy as sp
 
-from .exprset import ExpressionSet, Function
+from dd2lm_sim.bondgraph.exprset import ExpressionSet, Function
 
 #: entries with more operations than this are printed as derived, not brought over a common denominator
 TOGETHER_MAX_OPS = 600

@@ -21,7 +21,7 @@ import sympy as sp
 from sympy.printing.precedence import PRECEDENCE, precedence
 from sympy.printing.pycode import PythonCodePrinter
 
-from .exprset import ExpressionSet
+from dd2lm_sim.bondgraph.exprset import ExpressionSet
 
 #: Bumped whenever the generated text changes for the same input (part of the cache key).
 GENERATOR_VERSION = 2

@@ -59,8 +59,8 @@ def bond_graph_dot(model, causality=None, problem: str = ""):
 
 def draw_model(model, out: str | Path) -> Path:
     """Render ``model`` to ``out`` (.svg, .png, .pdf, or .dot/.gv for the Graphviz source)."""
-    from .causality import assign_causality
-    from .model import ModelError
+    from dd2lm_sim.bondgraph.causality import assign_causality
+    from dd2lm_sim.bondgraph.model import ModelError
 
     out = Path(out)
     if out.suffix.lower() not in FORMATS:

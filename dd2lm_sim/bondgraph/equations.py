@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.utilities.iterables import strongly_connected_components
 
-from .causality import Causality, assign_causality
-from .model import JUNCTIONS, BondGraph, ModelError
+from dd2lm_sim.bondgraph.causality import Causality, assign_causality
+from dd2lm_sim.bondgraph.model import JUNCTIONS, BondGraph, ModelError
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .equations import derive
-from .model import BondGraph, ModelError, load_model
-from .transform import add_observer_inputs, replace_actuators
+from dd2lm_sim.bondgraph.equations import derive
+from dd2lm_sim.bondgraph.model import BondGraph, ModelError, load_model
+from dd2lm_sim.bondgraph.transform import add_observer_inputs, replace_actuators
 
 
 @dataclass(frozen=True)
@@ -208,7 +208,7 @@ def inverse_form(model: BondGraph, friction: bool = True) -> Form:
 
 
 def model_hash(model_path: str | Path | None) -> str:
-    from .model import DEFAULT_MODEL_FILE
+    from dd2lm_sim.bondgraph.model import DEFAULT_MODEL_FILE
     path = Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -230,7 +230,7 @@ def _form_cached(path: str, digest: str, name: str) -> Form:
 
 def model_form(name: str, model_path: str | Path | None = None) -> Form:
     """One form of a model file (default: the DD2lm), cached by the file's hash."""
-    from .model import DEFAULT_MODEL_FILE
+    from dd2lm_sim.bondgraph.model import DEFAULT_MODEL_FILE
     if name not in FORM_BUILDERS:
         raise ModelError(f"unknown form '{name}'; choose one of {', '.join(FORM_BUILDERS)}")
     path = str(Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE)

@@ -13,9 +13,8 @@ import types
 from pathlib import Path
 from typing import Mapping
 
+from dd2lm_sim.bondgraph import cache
 from dd2lm_sim.params import bind_values
-
-from . import cache
 
 #: same file as model.DEFAULT_MODEL_FILE (not imported from there: model.py needs sympy)
 DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
@@ -32,16 +31,16 @@ def model_bytes(model: str | Path | None) -> tuple[Path, bytes]:
 
 def form_source(form: str, path: Path, cache_key: str = "") -> str:
     """Derive ``form`` of the model at ``path`` and emit its Python module (runs sympy)."""
-    from .codegen_python import generate_module
+    from dd2lm_sim.bondgraph.codegen_python import generate_module
 
     return generate_module(derive_expression_set(form, path), cache_key)
 
 
 def derive_expression_set(form: str, path: Path | None = None, simplify: bool = True, xdot: bool = True):
     """The :class:`ExpressionSet` of ``form`` of a model file (runs sympy); see ``codegen_forms.expression_set``."""
-    from .codegen_forms import expression_set
-    from .forms import model_form
-    from .model import load_model
+    from dd2lm_sim.bondgraph.codegen_forms import expression_set
+    from dd2lm_sim.bondgraph.forms import model_form
+    from dd2lm_sim.bondgraph.model import load_model
 
     path = Path(path) if path is not None else DEFAULT_MODEL_FILE
     derived = model_form(form, path)

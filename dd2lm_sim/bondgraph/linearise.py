@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from .forms import Form
+from dd2lm_sim.bondgraph.forms import Form
 
 _CACHE: dict[int, tuple[Form, dict]] = {}
 

@@ -13,18 +13,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cache
-from .generated import model_bytes, parameter_values
+from dd2lm_sim.bondgraph import cache
+from dd2lm_sim.bondgraph.generated import model_bytes, parameter_values
 
 VARIANT = "numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias, forward jacobians"
 
 
 def _source(form_name: str, path: Path, key: str) -> str:
-    from .codegen_forms import expression_set
-    from .codegen_python import generate_module
-    from .exprset import Function
-    from .forms import model_form
-    from .model import load_model
+    from dd2lm_sim.bondgraph.codegen_forms import expression_set
+    from dd2lm_sim.bondgraph.codegen_python import generate_module
+    from dd2lm_sim.bondgraph.exprset import Function
+    from dd2lm_sim.bondgraph.forms import model_form
+    from dd2lm_sim.bondgraph.model import load_model
 
     form = model_form(form_name, path)
     model = load_model(path)
@@ -52,8 +52,8 @@ def _jacobians(form):
     """``jacobian_A/B/C/D(x, u)``: ∂rhs/∂x, ∂rhs/∂u, ∂y/∂x, ∂y/∂u, exactly as
     :func:`dd2lm_sim.bondgraph.linearise.linearise` forms them (eq 5.16-5.20),
     so a linearisation needs no sympy at run time."""
-    from .exprset import Function
-    from .linearise import _smooth_part
+    from dd2lm_sim.bondgraph.exprset import Function
+    from dd2lm_sim.bondgraph.linearise import _smooth_part
 
     parts = {"A": (form.rhs, form.states), "B": (form.rhs, form.inputs),
              "C": (form.y, form.states), "D": (form.y, form.inputs)}
@@ -70,8 +70,8 @@ def _mass_bias(form):
     """
     import sympy as sp
 
-    from .exprset import Function
-    from .trig_reduce import reduce_trig
+    from dd2lm_sim.bondgraph.exprset import Function
+    from dd2lm_sim.bondgraph.trig_reduce import reduce_trig
 
     M = form.y.jacobian(form.inputs).applyfunc(reduce_trig)
     if M.free_symbols & set(form.inputs):

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from collections import deque
 
-from .model import BondGraph, Bond, Element, ModelError
+from dd2lm_sim.bondgraph.model import Bond, BondGraph, Element, ModelError
 
 
 def _rebuild(model: BondGraph, elements: dict[str, Element], pairs: list[tuple]) -> BondGraph:
@@ -69,7 +69,7 @@ def add_observer_inputs(model: BondGraph, prefix: str = "l_") -> tuple[BondGraph
     Only integral-causality storage gets an input; pass states in ``model``
     order. Returns the new model and the input names.
     """
-    from .causality import assign_causality
+    from dd2lm_sim.bondgraph.causality import assign_causality
     states = assign_causality(model).integral
     elements = dict(model.elements)
     pairs = _pairs(model)

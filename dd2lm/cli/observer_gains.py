@@ -1,0 +1,58 @@
+"""``dd2lm observer-gains``: design the observer gain T by pole placement (getgains.m)."""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+
+from dd2lm.cli.common import add_param_args, params_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("observer-gains", help="observer gain T by pole placement (eq 5.26, getgains.m)",
+                       description="Place the poles of E⁻¹A − L·C for the observer linearised at a state, "
+                                   "print T = E·L and the achieved poles.")
+    p.add_argument("--poles", default="-10,-10,-10,-10", help="four poles [1/s] (default -10,-10,-10,-10)")
+    p.add_argument("--outputs", default="th1,th2,w1",
+                   help="fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default th1,th2,w1, §5.3.2)")
+    p.add_argument("--at", default="0,0,0,0", metavar="H1,H2,TH1,TH2",
+                   help="state to linearise at: momenta [N·m·s], angles [rad] (default: at rest, 0)")
+    p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
+                   help="observer model (default: the generated bond-graph form)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    add_param_args(p)
+    # let "--poles -10,-10,-10,-10" read as a value, not as an option
+    p._negative_number_matcher = re.compile(r"^-[0-9.]")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from dd2lm_control.observer import design_gain, observer_form
+
+    try:
+        x0 = np.array([float(v) for v in args.at.split(",")])
+    except ValueError:
+        raise ValueError(f"--at {args.at!r} must be four numbers h1,h2,th1,th2") from None
+    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"--at {args.at!r} must be four finite numbers h1,h2,th1,th2")
+    form = observer_form(params_from_args(args), args.form)
+    gain = design_gain(form, args.poles, args.outputs, x0)
+
+    def cplx(z):
+        return [float(v.real) if abs(v.imag) < 1e-9 * max(1.0, abs(v)) else [float(v.real), float(v.imag)]
+                for v in z]
+
+    report = {"form": args.form, "states": list(form.state_names), "outputs": list(gain.outputs),
+              "linearised_at": x0.tolist(), "T": gain.T.tolist(), "requested_poles": cplx(gain.requested),
+              "achieved_poles": cplx(gain.achieved), "open_loop_poles": cplx(gain.open_loop)}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"observer gain T (rows {', '.join(form.state_names)}; columns {', '.join(gain.outputs)}):")
+    for name, row in zip(form.state_names, gain.T):
+        print(f"  {name:>4} " + " ".join(f"{v:12.5g}" for v in row))
+    print(f"achieved poles: {', '.join(f'{v:.6g}' for v in cplx(gain.achieved))}")
+    print(f"open-loop poles of E⁻¹A: {', '.join(f'{v:.4g}' for v in cplx(gain.open_loop))}")
+    return 0

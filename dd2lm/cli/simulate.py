@@ -1,0 +1,78 @@
+"""``dd2lm simulate``: run one of the thesis's experiments offline.
+
+Controller + observer + simulated arm in one process; writes a bag with the
+ROS stack's topics, PNG plots and metrics.json under ``--out``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+from dd2lm.cli.common import add_param_args, params_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="run a thesis experiment offline (controller + observer + arm)",
+                       description="Run a scenario: controller + observer + simulated arm in one process. "
+                                   "Writes OUT/SCENARIO/RUN/{bag,positions.png,velocities.png,voltages.png} "
+                                   "and OUT/SCENARIO/metrics.json.")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--scenario", metavar="NAME", help="scenario to run (see --list)")
+    what.add_argument("--list", action="store_true", help="name the scenarios, one line each")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="write bags, plots and metrics.json under DIR (default: print metrics only)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--arm", choices=("model", "daq"), default=None,
+                   help="model: the forward model (SIMULAB configuration); daq: the simulated "
+                        "hardware behind its DAQ (default: the scenario's choice)")
+    p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
+                   help="observer model: the generated bond-graph form or appendix B by hand "
+                        "(default: bondgraph)")
+    p.add_argument("--backend", default="bondgraph",
+                   help="inverse-model backend of the controllers: bondgraph (generated) or pinocchio")
+    p.add_argument("--rate", type=float, default=None,
+                   help="sample rate [Hz] (default: the scenario's, 1000 unless it says)")
+    p.add_argument("--duration", type=float, default=None, help="seconds to run (default: the profile's)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--differentiate", type=int, action="append", default=[], choices=(1, 2), metavar="J",
+                   help="measure joint J's velocity as the difference of its position, as the thesis "
+                        "did for link 2 (repeatable)")
+    p.add_argument("--no-bag", action="store_true", help="with --out: skip the bag")
+    add_param_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dd2lm_control.experiments import SCENARIOS, ScenarioOptions, run_scenario
+
+    if args.list:
+        width = max(map(len, SCENARIOS))
+        for name, (description, _) in SCENARIOS.items():
+            print(f"{name:<{width}}  {description}")
+        return 0
+    if args.duration is not None and not args.duration > 0:
+        raise ValueError(f"--duration {args.duration} must be > 0 s")
+    params = params_from_args(args)
+    options = ScenarioOptions(arm=args.arm, form=args.form, backend=args.backend, rate=args.rate,
+                              seed=args.seed, duration=args.duration,
+                              differentiate=(1 in args.differentiate, 2 in args.differentiate))
+    report, _ = run_scenario(args.scenario, params, options, args.out, write_bag=not args.no_bag)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"{report['scenario']}: {report['description']}")
+    for entry in report["runs"]:
+        m = entry["metrics"]
+        line = (f"  {entry['config']['label']:<32} rms error {_pair(m['rms_position_error_rad'])} rad, "
+                f"max {_pair(m['max_position_error_rad'])} rad, rms volts {_pair(m['rms_voltage_V'], 2)} V, "
+                f"saturated {_pair(m['saturated_fraction'], 3)}")
+        if "rms_velocity_estimate_error_rad_s" in m:
+            line += f", velocity estimate rms error {_pair(m['rms_velocity_estimate_error_rad_s'])} rad/s"
+        print(line)
+    if args.out:
+        print(f"wrote {args.out}/{report['scenario']}/ (metrics.json, plots{'' if args.no_bag else ', bags'})")
+    return 0
+
+
+def _pair(values, digits: int = 4) -> str:
+    return "/".join(f"{v:.{digits}g}" for v in values)

@@ -1,0 +1,66 @@
+"""``dd2lm stack``: run the ROS 2 stack, one process per node, and print its summary."""
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("stack", help="run the ROS 2 stack (one process per node) and summarise it",
+                       description="Start the hardware, observer, controller, trajectory and "
+                       "recorder nodes, run, stop them cleanly and print a JSON summary.")
+    p.add_argument("--config", required=True, metavar="FILE",
+                   help="stack parameter file, e.g. config/stack/computed_torque.yaml")
+    p.add_argument("--duration", type=float, default=5.0, metavar="S",
+                   help="run length [s] (sim time in lockstep; default 5)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="sample rate [Hz] (default: the file's, else 1000)")
+    p.add_argument("--bag", default=None, metavar="DIR",
+                   help="keep the bag here (default: a temporary directory, removed after)")
+    p.add_argument("--lockstep", action="store_true",
+                   help="step the simulated arm only when each command has arrived (sim time, "
+                        "deterministic)")
+    p.add_argument("--domain-id", type=int, default=None, metavar="N",
+                   help="ROS_DOMAIN_ID of the run (default: one in 100-230 that no "
+                        "DDS participant on this machine uses)")
+    p.set_defaults(func=run)
+
+
+def run_and_summarize(args: argparse.Namespace, during=None) -> tuple[dict, object]:
+    """Run the stack for ``args`` and return (summary dict, RunResult)."""
+    from dd2lm.stack.launcher import StackError, make_plan, run_stack
+    from dd2lm.stack.summary import summarize
+    from dd2lm_control.bag import BagError
+
+    try:
+        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep,
+                         args.domain_id)
+    except StackError as exc:
+        raise ValueError(str(exc)) from exc
+    result = run_stack(plan, during)
+    rate = plan.rate_hz
+    summary = {"config": str(plan.config), "mode": "lockstep" if plan.lockstep else "real_time",
+               "nominal_rate_hz": float(rate), "nodes": plan.nodes}
+    try:
+        summary.update(summarize(result.bag, float(rate)))
+    except BagError as exc:
+        result.failures.append(f"no summary: {exc}")
+    summary.update(cpu_percent=result.cpu, wall_s=round(result.wall_s, 3),
+                   exit_codes=result.exit_codes, bag=str(result.bag), ok=result.ok,
+                   failures=result.failures)
+    if plan.lockstep and summary.get("ticks"):
+        # ticks over the wall time between the first and last sample's reception:
+        # start-up and the flush on stop are not steps
+        span = summary.get("received_span_s") or result.wall_s
+        summary["lockstep_steps_per_s"] = round((summary["ticks"] - 1) / max(span, 1e-9), 1)
+    return summary, result
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import shutil
+
+    summary, result = run_and_summarize(args)
+    print(json.dumps(summary, indent=2))
+    if result.ok and args.bag is None:
+        shutil.rmtree(result.bag.parent, ignore_errors=True)
+    return 0 if result.ok else 1

@@ -1,0 +1,91 @@
+"""``dd2lm validate BAG --mode open-loop|closed-loop --friction ...``: the model against a run (§4.3)."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from dd2lm.cli.common import add_param_args, params_from_args
+
+DESCRIPTION = """Simulate a recorded run with the arm model and compare. open-loop feeds the
+recorded applied voltages to the model from the first measured state;
+closed-loop feeds the recorded reference through the controller named by the
+bag's config topic (or --controller) and the model. Prints the RMS error and
+the variance accounted for (VAF) of positions and velocities per joint for
+each friction model, and with --out writes plots like figures 4.16-4.24."""
+
+FRICTIONS = ("none", "viscous", "stiction")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from dd2lm_sim.arm_model import BACKENDS
+
+    p = sub.add_parser("validate", help="compare the arm model with a recorded run",
+                       description=DESCRIPTION)
+    p.add_argument("bag", metavar="BAG", help="rosbag2 directory with joint_states and applied_voltage")
+    p.add_argument("--mode", choices=("open-loop", "closed-loop"), default="open-loop",
+                   help="simulation mode (default: open-loop)")
+    p.add_argument("--friction", nargs="+", choices=FRICTIONS, default=["stiction"], metavar="MODEL",
+                   help="friction model(s) to simulate: none, viscous, stiction (default: stiction)")
+    p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS), help="rigid-body model")
+    p.add_argument("--max-step", type=float, default=1e-3, metavar="S",
+                   help="largest integration step (default: 0.001 s)")
+    p.add_argument("--controller", default=None, help="closed loop: controller name (default: the bag's)")
+    p.add_argument("--kp", type=float, nargs="+", default=None, help="closed loop: kp, one or per joint")
+    p.add_argument("--kv", type=float, nargs="+", default=None, help="closed loop: kv, one or per joint")
+    p.add_argument("--out", metavar="DIR", help="write plots and metrics.json here")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    add_param_args(p)
+    p.set_defaults(func=run)
+
+
+def controller_for(args, rec, params):
+    """The closed-loop controller: --controller/--kp/--kv over the bag's config topic."""
+    from dd2lm_control.controllers import make_controller
+
+    cfg = (rec.config or {}).get("controller") or {}
+    cfg = cfg if isinstance(cfg, dict) else {"controller": cfg}
+    name = args.controller or cfg.get("controller")
+    if not name:
+        raise ValueError(f"{rec.source}: the config topic names no controller; pass --controller NAME")
+    gains = {k: cfg[k] for k in ("kp", "kv", "v_max") if k in cfg and name == cfg.get("controller")}
+    for key in ("kp", "kv"):
+        value = getattr(args, key)
+        if value is not None:
+            if len(value) not in (1, 2):
+                raise ValueError(f"--{key} takes one value or one per joint, got {len(value)}")
+            gains[key] = value[0] if len(value) == 1 else tuple(value)
+    return make_controller(name, params, args.backend, **gains)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from dd2lm_control.validation import ArmSimulator, arm_record_from_bag, validate
+    from dd2lm_control.validation.plots import plot_validation
+    from dd2lm_sim.arm_model import ArmModel
+
+    params = params_from_args(args)
+    rec = arm_record_from_bag(args.bag)
+    if args.mode == "closed-loop":
+        rec.reference_at(rec.t[:1])          # names the missing reference topic before anything runs
+    sims, report = {}, {"bag": str(args.bag), "mode": args.mode, "friction": {}}
+    for friction in dict.fromkeys(args.friction):
+        sim = ArmSimulator(ArmModel(params, args.backend, friction), args.max_step)
+        controller = controller_for(args, rec, params) if args.mode == "closed-loop" else None
+        sims[friction], report["friction"][friction] = validate(rec, sim, args.mode, controller)
+    if args.out:
+        out = Path(args.out)
+        report["plots"] = [str(p) for p in plot_validation(out, rec, sims, args.mode)]
+        (out / "metrics.json").write_text(json.dumps(report, indent=2))
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"{args.mode} validation of {args.bag} ({len(rec.t)} samples, {rec.t[-1] - rec.t[0]:.3g} s)")
+    print(f"{'friction':<10} {'joint':>5} {'rms q [rad]':>12} {'VAF q [%]':>10} {'rms v [rad/s]':>14} {'VAF v [%]':>10}")
+    for friction, m in report["friction"].items():
+        for j in range(2):
+            print(f"{friction:<10} {j + 1:>5} {m['position']['rms'][j]:>12.4g} {m['position']['vaf'][j]:>10.2f} "
+                  f"{m['velocity']['rms'][j]:>14.4g} {m['velocity']['vaf'][j]:>10.2f}")
+    for p in report.get("plots", []):
+        print(f"wrote {p}")
+    return 0

@@ -1,0 +1,115 @@
+"""``dd2lm_recorder_node``: every stack topic into a rosbag2 bag (MCAP, ``rosbags``).
+
+Subscriptions are raw (the CDR bytes as they came off the wire), written with
+:meth:`dd2lm_control.bag.BagWriter.write_raw`, so recording costs no
+deserialisation. The subscriptions are polled (:mod:`.inbox`): every
+``poll_period`` the recorder takes everything waiting. At 1 kHz, waking for
+each of the five messages of a tick cost more CPU than the writing; a poll
+wakes once per batch, and the readers' history (``interface.RECORDER_DEPTH``)
+holds far more than one poll's worth. Topics: the stack's (:data:`dd2lm_control.interface.TOPICS`),
+``/diagnostics``, and ``config``, on which every node publishes its full
+parameter set as JSON (latched, so nodes that started first are recorded
+too). Bag time is the wall-clock time at which DDS received each message, in
+lockstep too; header stamps and labels carry the sampling times. The bag is closed cleanly on
+SIGINT/SIGTERM. It is written in closed splits of ``split_period`` seconds
+(:class:`dd2lm_control.split_bag.SplitBagWriter`), so a recorder killed with
+SIGKILL leaves a bag ``rosbags`` reads up to the last closed split.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from dd2lm.ros import scheduling
+from dd2lm.ros.parameters import Spec, declare, on_set_validator
+from dd2lm.ros.runtime import NodeExit, run, stack_node_base
+from dd2lm_control import interface
+
+NAME = interface.RECORDER_NODE
+
+
+def specs() -> list[Spec]:
+    return [
+        Spec("bag", "", "directory of the bag to write (must not exist yet)", read_only=True),
+        Spec("poll_period", 0.01, "take what the subscriptions hold this often (a batch per "
+             "poll instead of a wake-up per message)", "s", 0.001, 1.0, read_only=True),
+        Spec("split_period", 2.0, "close the bag's current MCAP split after this much wall time "
+             "(a killed recorder loses at most one split)", "s", 0.05, 3600.0, read_only=True),
+        Spec("lockstep", False, "lockstep run (recorded QoS is the same; kept for symmetry)",
+             read_only=True),
+    ]
+
+
+def _ros_type(msgtype: str):
+    """The rclpy message class for 'pkg/msg/Name'."""
+    import importlib
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+class RecorderNode(stack_node_base()):
+    def __init__(self, argv):
+        super().__init__(NAME, namespace=interface.NAMESPACE)
+        from dd2lm.ros import qos
+        from dd2lm_control.split_bag import SplitBagWriter
+
+        self.p = p = declare(self, specs() + scheduling.specs(), argv)
+        on_set_validator(self, specs())
+        if not p["bag"]:
+            raise NodeExit("parameter 'bag' is empty: give the directory to write the bag to")
+        if Path(p["bag"]).exists():
+            raise NodeExit(f"parameter 'bag' = {p['bag']!r}: the directory exists; a bag is "
+                           "never overwritten")
+        self.publish_config(p)
+        ns = self.get_namespace() if self.get_namespace() != "/" else interface.NAMESPACE
+        self.writer = SplitBagWriter(p["bag"], namespace=ns, split_period=p["split_period"])
+        from rclpy.clock import Clock, ClockType
+
+        self.create_timer(min(0.25, p["split_period"]), self.writer.roll_if_due,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.counts: dict[str, int] = {}
+        self._open = True
+        self.boxes = []
+        for name, msgtype in interface.RECORDED.items():
+            profile = qos.profile(interface.config_qos(interface.RECORDER_DEPTH)) if name == interface.CONFIG else qos.profile(interface.recorder_qos())
+            box = self.inbox().subscribe(_ros_type(msgtype), interface.topic_name(name, ns), profile)
+            self.boxes.append((name, msgtype, box))
+        self.create_timer(p["poll_period"], self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def poll(self) -> int:
+        """Write every message waiting in the subscriptions, in reception order; their count."""
+        batch = []
+        for name, msgtype, box in self.boxes:
+            batch += [(t, name, msgtype, data) for data, t in box.take()]
+        if self._open:
+            batch.sort(key=lambda m: m[0])
+            for t, name, msgtype, data in batch:
+                self.writer.write_raw(name, t * 1e-9, msgtype, data)
+                self.counts[name] = self.counts.get(name, 0) + 1
+        return len(batch)
+
+    def drain(self, executor, quiet: float = 0.25, limit: float = 10.0):
+        """Write what is still queued: poll until nothing came for ``quiet`` s."""
+        import time
+        end = time.monotonic() + limit
+        since = time.monotonic()
+        while time.monotonic() < end and time.monotonic() - since <= quiet:
+            if self.poll():
+                since = time.monotonic()
+            time.sleep(0.02)
+
+    def close(self):
+        if self._open:
+            self.poll()
+            self._open = False
+            self.writer.close()
+            self.get_logger().info("bag closed: " + ", ".join(
+                f"{k} {v}" for k, v in sorted(self.counts.items())))
+
+
+def main() -> int:
+    return run(RecorderNode, "dd2lm_recorder_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

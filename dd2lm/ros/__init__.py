@@ -1,0 +1,1 @@
+"""What every stack node shares: parameters, QoS, the wire codec, inboxes, scheduling, the runtime."""

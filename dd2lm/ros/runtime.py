@@ -1,0 +1,161 @@
+"""Running one stack node as a process: init, spin, clean stop on SIGINT/SIGTERM.
+
+rclpy's own signal handlers are disabled: SIGINT and SIGTERM only set a flag,
+so the node's :meth:`StackNode.close` still runs with the ROS context alive
+(the hardware node outputs 0 V and publishes that it did, the recorder closes
+its bag). The executor is rclpy's EventsExecutor: at 1 kHz the default
+executor's per-callback overhead saturates a core on this machine. Before
+spinning, the objects of the start-up are frozen out of the garbage
+collector (``gc.freeze``): a full collection over them paused a node for
+20-45 ms. The automatic collector is then off, and its schedule is kept by
+the spin loop between callbacks (:func:`collect_when_due`).
+"""
+from __future__ import annotations
+
+import gc
+import signal
+import sys
+from typing import Callable, Sequence
+
+#: How often the spin loop returns to Python to look at the stop flag [s].
+POLL = 0.02
+
+
+class NodeExit(Exception):
+    """Raised by a node that cannot run; the message is printed, exit status ``code``."""
+
+    def __init__(self, message: str, code: int = 2):
+        super().__init__(message)
+        self.code = code
+
+
+def stack_node_base():
+    """The rclpy ``Node`` subclass every stack node derives from (imported lazily)."""
+    from rclpy.node import Node
+
+    class StackNode(Node):
+        """A node that can ask to stop (``finished``) and cleans up in :meth:`close`."""
+        finished = False
+        exit_code = 0
+        _inbox = None
+
+        def inbox(self):
+            """This node's polled subscriptions (:mod:`.inbox`), closed with the node."""
+            if self._inbox is None:
+                from dd2lm.ros.inbox import Inbox
+                self._inbox = Inbox(self)
+            return self._inbox
+
+        def destroy_node(self):
+            if self._inbox is not None:
+                self._inbox.close()
+                self._inbox = None
+            super().destroy_node()
+
+        def close(self) -> None:
+            """Called once, after the spin loop and before the context shuts down."""
+
+        def drain(self, executor) -> None:
+            """Called after a stop request, before :meth:`close`: finish queued work."""
+
+        def publish_config(self, values: dict) -> None:
+            """Publish this node's full parameter set as JSON on ``config`` (latched)."""
+            import json
+
+            from std_msgs.msg import String
+
+            from dd2lm.ros import qos
+            from dd2lm_control import interface
+            if not hasattr(self, "_config_pub"):
+                self._config_pub = self.create_publisher(String, interface.CONFIG, qos.profile(interface.config_qos()))
+            self._config_pub.publish(String(data=json.dumps(
+                {"node": self.get_fully_qualified_name(), "parameters": values})))
+            self._config = values
+
+        def republish_config_once(self) -> None:
+            """Publish the parameter set again once the data flows (a late-joining
+            recorder can miss a latched sample sent while discovery was under way)."""
+            if not getattr(self, "_config_again", False):
+                self._config_again = True
+                self.publish_config(self._config)
+
+    return StackNode
+
+
+def run(make_node: Callable[[Sequence[str]], object], name: str,
+        argv: Sequence[str] | None = None) -> int:
+    """Create the node with ``make_node(argv)``, spin it until stopped, return the exit code."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from dd2lm.ros.parameters import ParameterFileError
+
+    argv = list(sys.argv if argv is None else argv)
+    stop: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: stop.append(signum))
+    signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl's RCLError: e.g. a parameter file it cannot parse
+        print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        return 2
+    node = None
+    try:
+        node = make_node(argv)
+    except (ParameterFileError, NodeExit) as exc:
+        print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        return getattr(exc, "code", 2)
+    from dd2lm.ros import scheduling
+    in_force = scheduling.apply(getattr(node, "p", {}), node.get_logger().warning)
+    node.get_logger().info(f"scheduling: {in_force}")
+    # The objects of the start-up (rclpy, numpy, the models: some 80 000) stay for
+    # the whole run: leave them out of every later garbage collection, whose full
+    # pass over them cost 20-45 ms, 20-45 missed ticks at 1 kHz.
+    gc.collect()
+    gc.freeze()
+    gc.disable()  # collections run between callbacks instead (collect_when_due)
+    executor = EventsExecutor()  # after: its threads inherit the policy
+    executor.add_node(node)
+    try:
+        while not stop and not node.finished:
+            executor.spin_once(timeout_sec=POLL)  # (returns after each callback)
+            collect_when_due()
+        node.drain(executor)
+    except NodeExit as exc:
+        print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        node.exit_code = exc.code
+    finally:
+        node.close()
+        _flush(node)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return node.exit_code
+
+
+def collect_when_due() -> None:
+    """The garbage collector's own schedule (its thresholds), run after a callback
+    has done its tick's work, not inside one: a collection of the young objects
+    (about 0.1 ms, a few a second) no longer delays a sample or a command."""
+    t0, t1, t2 = gc.get_threshold()
+    c0, c1, c2 = gc.get_count()
+    if c0 > t0:
+        gc.collect(2 if c1 >= t1 and c2 >= t2 else 1 if c1 >= t1 else 0)
+
+
+def _flush(node, limit: float = 3.0) -> None:
+    """Wait up to ``limit`` s in all for reliable readers (the recorder) to acknowledge
+    what this node published, its :meth:`close` included (the hardware node's final
+    0 V): a node that stops must not take its last samples with it."""
+    import time
+
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + limit
+    for pub in list(node.publishers):
+        left = end - time.monotonic()
+        if left <= 0:
+            return
+        pub.wait_for_all_acked(Duration(seconds=left))

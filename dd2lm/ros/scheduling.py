@@ -1,0 +1,57 @@
+"""CPU scheduling of a node's process: real-time priority or nice value, for every thread.
+
+The 1 kHz loop's critical path is the hardware node's tick → the controller
+→ the hardware node (the observer's estimate and the reference are published
+a tick ahead). On a machine with fewer cores than nodes, a state sample that
+wakes four processes at once waits behind whichever the kernel picks first;
+giving the two ends of the loop and then the observer, whose estimate is
+due a tick later, ``SCHED_FIFO`` priority (``rt_priority``) and the
+recorder a positive ``nice`` lets the command come back within the period
+(``bench.stack_rate``). Every thread of the process gets the policy:
+the DDS receive threads deliver the samples, and threads started later (the
+executor's) inherit it from the main thread.
+
+Raising priority needs CAP_SYS_NICE (root, or ``rtprio``/``nice`` limits in
+/etc/security/limits.conf); without it the node logs a warning and runs at
+normal priority, so the stack still works, only with more jitter.
+"""
+from __future__ import annotations
+
+import os
+
+from dd2lm.ros.parameters import Spec
+
+
+def specs() -> list[Spec]:
+    return [
+        Spec("rt_priority", 0, "SCHED_FIFO priority of every thread of this node's process; "
+             "0 keeps the normal scheduler", "", 0, 99, read_only=True),
+        Spec("nice", 0, "nice value of every thread of this node's process (normal scheduler "
+             "only; positive yields the CPU to the control loop)", "", -20, 19, read_only=True),
+    ]
+
+
+def _each_thread(set_one) -> None:
+    """``set_one(tid)`` for every thread of this process (one that has just exited is skipped)."""
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            set_one(int(tid))
+        except ProcessLookupError:
+            continue
+
+
+def apply(values: dict, log_warning=print) -> str:
+    """Apply ``rt_priority`` / ``nice`` from ``values``; returns what is in force, e.g. 'fifo 60'."""
+    prio, nice = int(values.get("rt_priority", 0)), int(values.get("nice", 0))
+    try:
+        if prio:
+            _each_thread(lambda tid: os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(prio)))
+            return f"fifo {prio}"
+        if nice:
+            _each_thread(lambda tid: os.setpriority(os.PRIO_PROCESS, tid, nice))
+            return f"nice {nice}"
+    except OSError as exc:  # PermissionError without CAP_SYS_NICE
+        log_warning(f"scheduling rt_priority={prio} nice={nice} not applied ({exc}); running at "
+                    "normal priority. Needs CAP_SYS_NICE or rtprio/nice limits "
+                    "(/etc/security/limits.conf).")
+    return "normal"

@@ -1,0 +1,1 @@
+"""The stack launcher (`dd2lm stack`) and its run summary."""

@@ -1,0 +1,138 @@
+"""The run summary, computed from the bag alone.
+
+Per tick the hardware node records ``joint_states`` (stamped at sampling) and
+``applied_voltage`` (labelled with the tick, the state its command answered,
+and the output mode; see :mod:`dd2lm_control.interface`), so:
+
+- achieved rate: ticks over the span of the sampling stamps [Hz] (the
+  real-time start-up handshake's samples, mode ``handshake``, are left out);
+- tick jitter: |Δt − T| between consecutive sampling stamps [µs];
+- command age: tick − stamp of the state the applied command was computed
+  from [ms]; ``on_time_fraction`` is the share of ticks (after the first)
+  applying a command computed from the previous tick's state;
+- deadline misses: ticks that did not (the fail-safe or an older command acted);
+- gaps: consecutive sampling stamps more than 1.5 T apart;
+- received span: wall time from the first sample's reception to the last's [s] (the
+  bag time; in lockstep the steps per second are ticks over it);
+- RMS and max tracking error per joint: measured angle − reference for the same sample [rad];
+- the hardware node's counters from its last /diagnostics (rejected commands, saturation).
+"""
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+from dd2lm_control import interface
+from dd2lm_control.bag import TYPESTORE, BagError
+from dd2lm_control.interface import NAMESPACE, RECORDED, ns, parse_label, stamp_field, topic_name
+
+
+def _percentiles(x, scale: float) -> dict:
+    if len(x) == 0:
+        return {"p50": None, "p99": None, "max": None}
+    x = np.asarray(x, float) * scale
+    return {"p50": round(float(np.percentile(x, 50)), 3), "p99": round(float(np.percentile(x, 99)), 3),
+            "max": round(float(x.max()), 3)}
+
+
+def read_bag(path: Path, namespace: str = NAMESPACE) -> dict:
+    """The messages the summary needs, deserialised, in bag order."""
+    if not Path(path).exists():
+        raise BagError(f"bag {path} does not exist")
+    out: dict[str, list] = {name: [] for name in RECORDED}
+    wanted = {topic_name(n, namespace): n for n in out}
+    with AnyReader([Path(path)], default_typestore=TYPESTORE) as reader:
+        conns = [c for c in reader.connections if c.topic in wanted]
+        for conn, t, raw in reader.messages(connections=conns):
+            out[wanted[conn.topic]].append((t, reader.deserialize(raw, conn.msgtype)))
+    return out
+
+
+def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
+    """The summary fields of the module docstring for the bag at ``path``."""
+    msgs = read_bag(path, namespace)
+    period = 1e9 / rate_hz
+    ticks, seen, handshake = [], set(), set()
+    for _, m in msgs[interface.APPLIED_VOLTAGE]:
+        f = parse_label(m.layout.dim[0].label if m.layout.dim else "")
+        tick, mode = stamp_field(f, "tick_ns"), f.get("mode", "?")
+        if mode == "handshake":
+            handshake.add(tick)
+        elif mode != "shutdown" and tick not in seen:
+            seen.add(tick)
+            ticks.append((tick, stamp_field(f), mode, np.array(m.data, float)))
+    states = [s for s in _unique(msgs[interface.JOINT_STATES], _stamp) if _stamp(s[1]) not in handshake]
+    if not states:
+        raise BagError(f"bag {path}: no joint_states: the stack never ran")
+    stamps = np.array([_stamp(m) for _, m in states])
+    q = np.array([m.position for _, m in states])
+    dt = np.diff(stamps)
+    ages, on_time, prev = [], [], None
+    for tick, state, mode, _ in ticks:
+        if mode == "command" and tick is not None and state is not None:
+            ages.append(tick - state)
+        if prev is not None:
+            on_time.append(mode == "command" and state == prev)
+        prev = tick
+    def slot(stamp):  # references are stamped t_k + T ahead of the sample they are for
+        return round((stamp - stamps[0]) / period)
+
+    refs = {slot(ns(m.header.stamp.sec, m.header.stamp.nanosec)): np.array(m.points[0].positions)
+            for _, m in msgs[interface.REFERENCE] if m.points}
+    pairs = [(q[i], refs[slot(s)]) for i, s in enumerate(stamps) if slot(s) in refs]
+    err = np.array([a - b for a, b in pairs]) if pairs else np.zeros((0, 2))
+    applied = np.array([t[3] for t in ticks]) if ticks else np.zeros((0, 2))
+    span = (stamps[-1] - stamps[0]) * 1e-9
+    received = [t for t, _ in states]
+    diag = _last_diagnostics(msgs[interface.DIAGNOSTICS])
+    return {
+        "ticks": int(len(stamps)),
+        "sim_time_s": round(span, 6),
+        "achieved_rate_hz": round((len(stamps) - 1) / span, 2) if span > 0 else None,
+        "tick_jitter_us": _percentiles(np.abs(dt - period), 1e-3),
+        "command_age_ms": _percentiles(ages, 1e-6),
+        "on_time_fraction": round(float(np.mean(on_time)), 5) if on_time else None,
+        "deadline_misses": int(len(on_time) - sum(on_time)),
+        "output_modes": dict(Counter(t[2] for t in ticks)),
+        "gaps": int(np.sum(dt > 1.5 * period)),
+        "received_span_s": round((max(received) - min(received)) * 1e-9, 6),
+        "rms_tracking_error_rad": np.sqrt(np.mean(err ** 2, axis=0)).round(6).tolist() if len(err) else None,
+        "max_tracking_error_rad": np.abs(err).max(axis=0).round(6).tolist() if len(err) else None,
+        "peak_applied_voltage_V": np.abs(applied).max(axis=0).round(3).tolist() if len(applied) else None,
+        "rejected_commands": _int(diag.get("rejected_commands")),
+        "saturated_ticks": _int(diag.get("saturated_ticks")),
+        "hw_ticks": _int(diag.get("ticks")),
+        "messages": {name: len(v) for name, v in msgs.items()},
+        "configs": [json.loads(m.data)["node"] for _, m in msgs[interface.CONFIG]],
+    }
+
+
+def _stamp(msg) -> int:
+    return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+
+
+def _unique(items, key):
+    """Items with the first occurrence of each key (a lockstep start repeats its first sample)."""
+    seen, out = set(), []
+    for item in items:
+        k = key(item[1])
+        if k not in seen:
+            seen.add(k)
+            out.append(item)
+    return out
+
+
+def _last_diagnostics(items) -> dict:
+    for _, arr in reversed(items):
+        for status in arr.status:
+            if status.name.startswith(interface.HW_NODE):
+                return {kv.key: kv.value for kv in status.values}
+    return {}
+
+
+def _int(value):
+    return int(value) if value is not None else None

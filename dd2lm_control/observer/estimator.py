@@ -1,0 +1,221 @@
+"""Full-order nonlinear bond-graph observer (chapter 5, eq 5.23-5.25).
+
+The observer runs the arm's constrained-state model with the fed-back output
+error as the observer inputs:
+
+    E(x̂)·dx̂/dt = χ̇(x̂, u) + T·(y − ŷ),   ŷ = selected outputs of x̂
+
+integrated once per sample by Euler (as on the real arm, §5.4.1) or RK4,
+with u and y held over the sample. T is designed by pole placement on the
+model linearised at a chosen state (eq 5.26): place the eigenvalues of
+E⁻¹A − L·C with :func:`scipy.signal.place_poles`, then T = E·L, as
+``getgains.m`` does (appendix E). By default the fed-back outputs are θ1,
+θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use.
+
+The model is an "observer form" object (contract in docs/architecture.md):
+the generated bond-graph form (``dd2lm_control.observer.form.observer_model``,
+the default; its ``plain_functions`` let ``update`` run in plain floats) or
+the hand transcription of appendix B (:mod:`dd2lm_control.observer.appendix_b`,
+the tests' cross-check).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from operator import mul
+from typing import Sequence
+
+import numpy as np
+from scipy.signal import place_poles
+
+from dd2lm_sim.signals import JointState
+
+DEFAULT_OUTPUTS = ("th1", "th2", "w1")
+DEFAULT_POLES = (-10.0, -10.0, -10.0, -10.0)
+INTEGRATORS = ("euler", "rk4")
+FORMS = ("bondgraph", "appendix-b")
+
+#: How each observer output is read from a measured JointState (q [rad], v [rad/s]):
+#: joint angles th1, th2, joint velocities w1, w2, absolute velocities wa1, wa2.
+_MEASURED = {
+    "th1": lambda q, v: q[0], "th2": lambda q, v: q[1],
+    "w1": lambda q, v: v[0], "w2": lambda q, v: v[1],
+    "wa1": lambda q, v: v[0], "wa2": lambda q, v: v[0] + v[1],
+}
+#: Other names accepted for the joint velocities (θ̇1, θ̇2).
+ALIASES = {"dth1": "w1", "dth2": "w2"}
+
+
+def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
+    """The observer form called ``form`` (``bondgraph`` or ``appendix-b``)."""
+    if form == "appendix-b":
+        from dd2lm_control.observer.appendix_b import AppendixBObserverForm
+        return AppendixBObserverForm(params, friction)
+    if form == "bondgraph":
+        from dd2lm_control.observer.form import observer_model
+        return observer_model(params)
+    raise ValueError(f"unknown observer form '{form}'; choose one of {', '.join(FORMS)}")
+
+
+def parse_outputs(outputs: str | Sequence[str]) -> tuple[str, ...]:
+    names = tuple(o.strip() for o in (outputs.split(",") if isinstance(outputs, str) else outputs))
+    names = tuple(ALIASES.get(n, n) for n in names)
+    bad = [n for n in names if n not in _MEASURED]
+    if not names or bad:
+        raise ValueError(f"outputs {list(names)}: each must be one of {', '.join(_MEASURED)}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"outputs {list(names)} repeat a name")
+    return names
+
+
+def parse_poles(poles: str | Sequence[float]) -> np.ndarray:
+    try:
+        values = [complex(p) for p in (poles.split(",") if isinstance(poles, str) else poles)]
+    except ValueError:
+        raise ValueError(f"poles {poles!r} must be numbers, e.g. -10,-10,-10,-10") from None
+    arr = np.array(values)
+    if np.all(arr.imag == 0):
+        arr = arr.real
+    if np.any(~np.isfinite(arr)) or np.any(np.real(arr) >= 0):
+        raise ValueError(f"poles {np.asarray(values).tolist()} must all have negative real parts (1/s)")
+    return arr
+
+
+def _separate_repeats(poles: np.ndarray, rank: int) -> np.ndarray:
+    """Nudge copies of a pole beyond multiplicity ``rank`` by 1e-5 relative (as getgains.m)."""
+    out = np.array(poles, dtype=poles.dtype)
+    for i in range(len(out)):
+        same = [j for j in range(i) if out[j] == out[i]]
+        if len(same) >= rank:
+            out[i] = out[i] * (1.0 + 1e-5 * (len(same) - rank + 1))
+    return out
+
+
+@dataclass(frozen=True)
+class ObserverGain:
+    """T (n × p) for the outputs, L = E⁻¹T, and the achieved poles of E⁻¹A − L·C."""
+    T: np.ndarray
+    L: np.ndarray
+    outputs: tuple[str, ...]
+    output_index: tuple[int, ...]
+    requested: np.ndarray
+    achieved: np.ndarray
+    open_loop: np.ndarray
+
+
+def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=None) -> ObserverGain:
+    """Pole placement on the form linearised at x0 (default: at rest, θ2 = 0; eq 5.26)."""
+    names = parse_outputs(outputs)
+    poles = parse_poles(poles)
+    n = len(form.state_names)
+    if len(poles) != n:
+        raise ValueError(f"poles: {len(poles)} given, the observer has {n} states")
+    missing = [o for o in names if o not in form.output_names]
+    if missing:
+        raise ValueError(f"outputs {missing} are not outputs of the observer form "
+                         f"({', '.join(form.output_names)})")
+    index = tuple(form.output_names.index(o) for o in names)
+    x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
+    u0 = np.zeros(2) if u0 is None else np.asarray(u0, float)
+    lin = form.linearize(x0, u0)
+    E = lin["E"]
+    a = np.linalg.solve(E, lin["A"])
+    c = lin["C"][list(index), :]
+    if np.linalg.matrix_rank(np.vstack([c @ np.linalg.matrix_power(a, k) for k in range(n)])) < n:
+        raise ValueError(f"outputs {list(names)} do not make the linearised model observable")
+    placed = place_poles(a.T, c.T, _separate_repeats(poles, len(names)))
+    L = placed.gain_matrix.T
+    achieved = np.linalg.eigvals(a - L @ c)
+    return ObserverGain(T=E @ L, L=L, outputs=names, output_index=index, requested=poles,
+                        achieved=np.sort_complex(achieved), open_loop=np.sort_complex(np.linalg.eigvals(a)))
+
+
+class Observer:
+    """The nonlinear observer of eq 5.23-5.25 on an observer form (see module doc).
+
+    ``reset(q, v)`` sets the estimate; ``update(dt, measured, applied_volts)``
+    advances it by one sample of dt [s] with the measured joint state and the
+    armature voltages [V] applied over that sample, and returns the estimate.
+    """
+
+    def __init__(self, params, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS,
+                 integrator: str = "euler", form="bondgraph", friction: str = "viscous",
+                 x_lin=None):
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"integrator '{integrator}' is not one of {', '.join(INTEGRATORS)}")
+        self.form = observer_form(params, form, friction) if isinstance(form, str) else form
+        self.form_name = form if isinstance(form, str) else type(form).__name__
+        self.gain = design_gain(self.form, poles, outputs, x_lin)
+        self.integrator = integrator
+        self._T = self.gain.T
+        self._index = list(self.gain.output_index)
+        self._read = [_MEASURED[o] for o in self.gain.outputs]
+        self._y = np.zeros(len(self._index))
+        self.x = np.zeros(len(self.form.state_names))
+        solve = getattr(self.form, "xdot", None)
+        self._xdot = solve if solve is not None else (
+            lambda x, u, l: np.linalg.solve(self.form.E(x), self.form.rhs(x, u, l)))
+        plain = getattr(self.form, "plain_functions", None)
+        self._plain = plain() if plain is not None else None
+        self._T_rows = tuple(tuple(float(t) for t in row) for row in np.real(self._T))
+
+    def reset(self, q, v) -> None:
+        """Start the estimate at joint angles q [rad] and velocities v [rad/s]."""
+        self.x = np.asarray(self.form.state_from_joint(np.asarray(q, float), np.asarray(v, float)), float)
+
+    def derivative(self, x: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """dx̂/dt from E(x̂)·dx̂/dt = χ̇(x̂, u) + T·(y − ŷ) (the form's ``xdot`` if it has one)."""
+        error = y - self.form.outputs(x, u)[self._index]
+        return self._xdot(x, u, self._T @ error)
+
+    def update(self, dt: float, measured: JointState, applied_volts) -> JointState:
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt = {dt} must be a sample time > 0 s")
+        if self._plain is not None:
+            self._update_plain(dt, measured, applied_volts)
+            return self.estimate()
+        q, v = measured.q, measured.v
+        y = self._y
+        for k, read in enumerate(self._read):
+            y[k] = read(q, v)
+        u = np.asarray(applied_volts, float)
+        x, f = self.x, self.derivative
+        if self.integrator == "euler":
+            self.x = x + dt * f(x, u, y)
+        else:
+            k1 = f(x, u, y)
+            k2 = f(x + 0.5 * dt * k1, u, y)
+            k3 = f(x + 0.5 * dt * k2, u, y)
+            k4 = f(x + dt * k3, u, y)
+            self.x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return self.estimate()
+
+    def _update_plain(self, dt: float, measured: JointState, applied_volts) -> None:
+        """:meth:`update` in plain floats, for forms with ``plain_functions`` (same equations)."""
+        xdot, outputs = self._plain
+        q, v = measured.q.tolist(), measured.v.tolist()
+        y = [read(q, v) for read in self._read]
+        u = np.asarray(applied_volts, float).tolist()
+        index, T = self._index, self._T_rows
+
+        def f(x):
+            yh = outputs(x, u)
+            e = [yk - yh[i] for yk, i in zip(y, index)]
+            return xdot(x, u, [sum(map(mul, row, e)) for row in T])
+
+        x = self.x.tolist()
+        if self.integrator == "euler":
+            x = [a + dt * b for a, b in zip(x, f(x))]
+        else:
+            h = 0.5 * dt
+            k1 = f(x)
+            k2 = f([a + h * b for a, b in zip(x, k1)])
+            k3 = f([a + h * b for a, b in zip(x, k2)])
+            k4 = f([a + dt * b for a, b in zip(x, k3)])
+            d6 = dt / 6.0
+            x = [a + d6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        self.x = np.array(x)
+
+    def estimate(self) -> JointState:
+        q, v = self.form.joint_from_state(self.x)
+        return JointState(np.asarray(q, float), np.asarray(v, float))

@@ -1,0 +1,111 @@
+"""Observer form of the arm for ``dd2lm_control.observer`` (§5.2, appendix B).
+
+Karnopp's bond-graph observer: the model with one observer input l_i per
+state, so that E(x)·ẋ = f(x, u) + l. The gain T of eq 5.23 enters as
+l = T·(y − ŷ) for the selected outputs. Evaluation uses the generated,
+cached modules; only :meth:`ObserverForm.linearize` runs sympy (once).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from dd2lm_sim.bondgraph.numeric import JointMap, load_form
+
+
+class ObserverForm:
+    """Numeric observer equations; x states, u motor volts [V], l observer inputs."""
+
+    def __init__(self, params, model_path=None, outputs=None):
+        self._obs = load_form("observer", params, model_path)
+        self._fwd = load_form("forward", params, model_path)
+        self._model_path = model_path
+        self.state_names = self._obs.state_names
+        self.input_names = self._fwd.input_names
+        self._n_l = len(self._obs.input_names) - len(self.input_names)
+        every = self._obs.output_names
+        chosen = tuple(outputs) if outputs is not None else every
+        unknown = [o for o in chosen if o not in every]
+        if unknown:
+            raise ValueError(f"unknown observer output '{unknown[0]}'; choose from "
+                             f"{', '.join(every)}")
+        self.output_names = chosen
+        self._rows = [every.index(o) for o in chosen]
+        self._map = JointMap(self._fwd)
+        self._lin = None
+        fns = self._obs.fns
+        self._xdot = getattr(fns, "xdot", None)
+        self._y = fns.y
+        self._zeros = (0.0,) * self._n_l
+        self._angles = tuple(self._fwd.angle_index)
+        self._velocities = self._fwd.fns.joint_velocities
+
+    def E(self, x) -> np.ndarray:
+        return self._obs.E(x)
+
+    def rhs(self, x, u, l) -> np.ndarray:
+        """Right-hand side of E(x)·ẋ = f(x, u) + l."""
+        return self._obs.rhs(x, np.r_[u, l])
+
+    def xdot(self, x, u, l) -> np.ndarray:
+        """ẋ of E(x)·ẋ = f(x, u) + l: the generated explicit ẋ when the form has one."""
+        if self._xdot is None:
+            return np.linalg.solve(self.E(x), self.rhs(x, u, l))
+        return np.array(self._xdot(_plain(x), (*_plain(u), *_plain(l))))
+
+    def outputs(self, x, u) -> np.ndarray:
+        """The selected outputs ŷ(x, u)."""
+        y = self._y(_plain(x), (*_plain(u), *self._zeros))
+        return np.array([y[i] for i in self._rows])
+
+    def plain_functions(self):
+        """``(xdot(x, u, l), outputs(x, u))`` on sequences of floats, returning tuples.
+
+        The observer's per-sample path: the generated functions without numpy
+        (outputs in ``output_names`` order); None when the form has no explicit ẋ.
+        """
+        if self._xdot is None:
+            return None
+        gen_xdot, gen_y, zeros, rows = self._xdot, self._y, self._zeros, self._rows
+
+        def xdot(x, u, l):
+            return gen_xdot(x, (*u, *l))
+
+        if rows == list(range(len(self._obs.output_names))):
+            def outputs(x, u):
+                return gen_y(x, (*u, *zeros))
+        else:
+            def outputs(x, u):
+                y = gen_y(x, (*u, *zeros))
+                return tuple(y[i] for i in rows)
+        return xdot, outputs
+
+    def linearize(self, x0, u0) -> dict[str, np.ndarray]:
+        """A, B, C, D, E of the forward model at (x0, u0); C, D for the chosen outputs.
+
+        From the generated Jacobians of the forward module (the same matrices
+        as :func:`~dd2lm_sim.bondgraph.linearise.linearise`; no sympy).
+        """
+        fns = self._fwd.fns
+        x0, u0 = np.asarray(x0, float), np.asarray(u0, float)
+        lin = {k: np.array(getattr(fns, f"jacobian_{k}")(x0, u0), float) for k in "ABCD"}
+        lin["E"] = self._fwd.E(x0, u0) if self._fwd._E_needs_u else self._fwd.E(x0)
+        lin["C"], lin["D"] = lin["C"][self._rows], lin["D"][self._rows]
+        return lin
+
+    def state_from_joint(self, q, v) -> np.ndarray:
+        return self._map.state(q, v)
+
+    def joint_from_state(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles [rad] and velocities [rad/s] of the states x."""
+        x = _plain(x)
+        return np.array([x[i] for i in self._angles]), np.array(self._velocities(x))
+
+
+def observer_model(params, model=None, outputs=None) -> ObserverForm:
+    """Observer form of ``model`` (default: the DD2lm file) for ``params``."""
+    return ObserverForm(params, model, outputs)
+
+
+def _plain(v):
+    """A short vector as Python floats (ndarray.tolist is the fast way out of numpy)."""
+    return v.tolist() if type(v) is np.ndarray else v

@@ -1,1 +1,0 @@
-"""The stack launcher (`dd2lm stack`), its run summary and command provenance labels."""

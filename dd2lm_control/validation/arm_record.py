@@ -1,0 +1,105 @@
+"""A recorded run of the whole arm, read from a bag for validation and reports."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dd2lm_control import interface
+from dd2lm_control.bag import BagError, read_topics, topic_name
+
+
+@dataclass(frozen=True)
+class ArmRecord:
+    """Measured joint angles q (N, 2) [rad] and velocities v (N, 2) [rad/s] at times t [s];
+    applied voltages u (M, 2) [V] at times t_u, each held until the next; the
+    reference (θd, θ̇d, θ̈d) at t_ref if recorded; observed states if recorded; the
+    run's ``config`` (parsed JSON, or {})."""
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    t_u: np.ndarray
+    u: np.ndarray
+    t_ref: np.ndarray | None = None
+    q_ref: np.ndarray | None = None
+    v_ref: np.ndarray | None = None
+    a_ref: np.ndarray | None = None
+    t_obs: np.ndarray | None = None
+    q_obs: np.ndarray | None = None
+    v_obs: np.ndarray | None = None
+    config: dict | None = None
+    source: str = "bag"
+
+    def reference_at(self, t: np.ndarray):
+        """(θd, θ̇d, θ̈d) held from the last reference sample at or before each t."""
+        if self.t_ref is None:
+            raise BagError(f"{self.source} has no topic {topic_name('reference')} (needed for closed loop)")
+        k = np.clip(np.searchsorted(self.t_ref, t + 1e-9, side="right") - 1, 0, len(self.t_ref) - 1)
+        return self.q_ref[k], self.v_ref[k], self.a_ref[k]
+
+
+def _topics(path: Path) -> set[str]:
+    from rosbags.highlevel import AnyReader
+
+    from dd2lm_control.bag import TYPESTORE
+    try:
+        with AnyReader([path], default_typestore=TYPESTORE) as reader:
+            return {c.topic for c in reader.connections if c.msgcount > 0}
+    except Exception as exc:
+        raise BagError(f"cannot read bag {path}: {exc}") from exc
+
+
+def _pairs(name: str, x: np.ndarray, path) -> np.ndarray:
+    if x.ndim != 2 or x.shape[1] < 2:
+        raise BagError(f"bag {path}: {topic_name(name)} needs 2 joints per message, has "
+                       f"{x.shape[1] if x.ndim == 2 else 0}")
+    if not np.all(np.isfinite(x)):
+        raise BagError(f"bag {path}: {topic_name(name)} contains NaN or infinite values")
+    return x[:, :2]
+
+
+def arm_record_from_bag(path: str | Path) -> ArmRecord:
+    """Read joint_states and applied_voltage (required), reference, observed_joint_states and
+    config (when present) from a bag."""
+    path = Path(path)
+    wanted = [interface.JOINT_STATES, interface.APPLIED_VOLTAGE]
+    present = _topics(path) if path.exists() else set()
+    optional = [n for n in (interface.REFERENCE, interface.OBSERVED_JOINT_STATES) if topic_name(n) in present]
+    data = read_topics(path, wanted + optional)
+    js, av = data[interface.JOINT_STATES], data[interface.APPLIED_VOLTAGE]
+    if js.values["velocity"].ndim != 2 or js.values["velocity"].shape[1] < 2:
+        raise BagError(f"bag {path}: {topic_name('joint_states')} has no velocities")
+    rec = dict(t=js.t, q=_pairs(interface.JOINT_STATES, js.values["position"], path),
+               v=_pairs(interface.JOINT_STATES, js.values["velocity"], path),
+               t_u=av.t, u=_pairs(interface.APPLIED_VOLTAGE, av.values["data"], path), source=str(path))
+    if interface.REFERENCE in data:
+        r = data[interface.REFERENCE]
+        rec.update(t_ref=r.t, q_ref=_pairs(interface.REFERENCE, r.values["position"], path),
+                   v_ref=_pairs(interface.REFERENCE, r.values["velocity"], path),
+                   a_ref=_pairs(interface.REFERENCE, r.values["acceleration"], path))
+    if interface.OBSERVED_JOINT_STATES in data:
+        o = data[interface.OBSERVED_JOINT_STATES]
+        rec.update(t_obs=o.t, q_obs=_pairs(interface.OBSERVED_JOINT_STATES, o.values["position"], path),
+                   v_obs=_pairs(interface.OBSERVED_JOINT_STATES, o.values["velocity"], path))
+    rec["config"] = _config(path) if topic_name(interface.CONFIG) in present else {}
+    if len(rec["t"]) < 2:
+        raise BagError(f"bag {path}: too few samples: {topic_name('joint_states')} has {len(rec['t'])} "
+                       "message(s), need at least 2")
+    return ArmRecord(**rec)
+
+
+def _config(path: Path) -> dict:
+    from rosbags.highlevel import AnyReader
+
+    from dd2lm_control.bag import TYPESTORE
+    with AnyReader([path], default_typestore=TYPESTORE) as reader:
+        conns = [c for c in reader.connections if c.topic == topic_name(interface.CONFIG)]
+        for conn, _, raw in reader.messages(connections=conns):
+            try:
+                value = json.loads(reader.deserialize(raw, conn.msgtype).data)
+            except ValueError:
+                return {}
+            return value if isinstance(value, dict) else {}
+    return {}

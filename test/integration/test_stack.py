@@ -1,0 +1,286 @@
+"""The ROS 2 stack end to end: one process per node, as `dd2lm stack` runs it.
+
+Lockstep runs of every config/stack file (deterministic, sim time), read back
+from the bag with rosbags' AnyReader; real-time fail-safes (controller killed,
+bad commands); a run-time controller switch without a voltage jump.
+"""
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from stack_probe import Probe
+
+from dd2lm.stack.launcher import make_plan, run_stack
+from dd2lm.stack.summary import summarize
+from dd2lm_control import interface
+from dd2lm_control.bag import TYPESTORE
+from dd2lm_control.interface import ns, parse_label, stamp_field
+
+ROOT = Path(__file__).resolve().parents[2]
+STACK = ROOT / "config" / "stack"
+DURATION = 2.0  # s of sim time per lockstep run
+RATE = 1000.0
+
+#: RMS tracking-error bound per joint [rad] over the first 2 s (measured values in comments).
+RMS_BOUND = {
+    "independent_joint": (0.20, 0.15),          # ~0.15, 0.10: PD lags on the ramps
+    "pd_velocity_ff": (0.06, 0.16),             # ~0.04, 0.12
+    "feedforward": (0.02, 0.05),                # ~0.008, 0.03: the inverse model does the work
+    "computed_torque": (0.03, 0.10),            # ~0.018, 0.070 (bond-graph inverse model)
+    "computed_torque_pinocchio": (0.03, 0.10),  # ~0.014, 0.056
+    "observer_pd": (0.22, 0.20),                # ~0.16, 0.14
+}
+_RUNS: dict = {}
+
+
+def read(bag: Path) -> dict:
+    """Every message of the bag by topic: (bag time, deserialised message)."""
+    out: dict[str, list] = {}
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        for conn, t, raw in reader.messages():
+            out.setdefault(conn.topic, []).append((t, reader.deserialize(raw, conn.msgtype)))
+    return out
+
+
+def unique_stamps(items) -> list[int]:
+    return sorted({ns(m.header.stamp.sec, m.header.stamp.nanosec) for _, m in items})
+
+
+def applied_ticks(items) -> list[tuple[int, int | None, str, np.ndarray]]:
+    """(tick, state stamp, mode, volts) per tick, first copy of each, without the shutdown entry."""
+    seen, out = set(), []
+    for _, m in items:
+        f = parse_label(m.layout.dim[0].label)
+        tick = stamp_field(f, "tick_ns")
+        if f["mode"] != "shutdown" and tick not in seen:
+            seen.add(tick)
+            out.append((tick, stamp_field(f), f["mode"], np.array(m.data)))
+    return out
+
+
+def lockstep_run(name: str, tmp_path_factory, duration: float = DURATION):
+    key = (name, duration)
+    if key not in _RUNS:
+        bag = tmp_path_factory.mktemp(name) / "bag"
+        plan = make_plan(STACK / f"{name}.yaml", duration, RATE, bag, lockstep=True)
+        result = run_stack(plan)
+        assert result.ok, "\n".join(result.failures)
+        _RUNS[key] = (result, summarize(bag, RATE), read(bag))
+    return _RUNS[key]
+
+
+@pytest.mark.parametrize("name", sorted(RMS_BOUND))
+def test_lockstep_run_of_each_stack_file(name, tmp_path_factory):
+    result, summary, msgs = lockstep_run(name, tmp_path_factory)
+    ticks = int(round(DURATION * RATE)) + 1
+    observed = interface.OBSERVER_NODE in result.plan.nodes
+    assert observed == (name in ("computed_torque", "computed_torque_pinocchio", "observer_pd"))
+    # every topic at the expected count (a lockstep start may repeat its first sample)
+    assert len(unique_stamps(msgs[interface.topic_name(interface.JOINT_STATES)])) == ticks
+    # references: one for every tick, on the sample grid, and at most 2 bursts ahead
+    from dd2lm_control.interface import REFERENCE_BURST
+    refs = unique_stamps(msgs[interface.topic_name(interface.REFERENCE)])
+    period = round(1e9 / RATE)
+    assert refs == [k * period for k in range(len(refs))]
+    assert ticks + 1 <= len(refs) <= ticks + 2 * REFERENCE_BURST
+    if observed:
+        assert len(unique_stamps(msgs[interface.topic_name(interface.OBSERVED_JOINT_STATES)])) == ticks + 1
+    else:
+        assert interface.topic_name(interface.OBSERVED_JOINT_STATES) not in msgs
+    applied = applied_ticks(msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
+    assert len(applied) == ticks
+    commands = {stamp_field(parse_label(m.layout.dim[0].label)) for _, m in msgs[interface.topic_name(interface.VOLTAGE_COMMAND)]}
+    assert len(commands) == ticks  # one command per state, the last one included
+    assert set(json_nodes(msgs)) == {f"/dd2lm/{n}" for n in result.plan.nodes}
+    assert msgs[interface.DIAGNOSTICS]
+    # the controller's own count: a command for every state, on its own reference and
+    # estimate (lockstep never stands in), none left out
+    counts = last_values(msgs[interface.DIAGNOSTICS], "dd2lm_controller: inputs")
+    assert int(counts["commands"]) == ticks
+    assert int(counts["stand_in_commands"]) == int(counts["without_stand_in"]) == 0
+    assert int(counts["uncommanded_states"]) == 0
+    # lockstep: every tick after the first applies the command for the previous tick's state
+    assert summary["on_time_fraction"] == 1.0 and summary["gaps"] == 0
+    assert [mode for _, _, mode, _ in applied[1:]] == ["command"] * (ticks - 1)
+    assert all(state == prev for (_, state, _, _), (prev, _, _, _) in zip(applied[1:], applied))
+    assert summary["achieved_rate_hz"] == pytest.approx(RATE, rel=1e-9)
+    # closed-loop tracking within the bound, inside the amplifier's range
+    rms = summary["rms_tracking_error_rad"]
+    assert rms[0] < RMS_BOUND[name][0] and rms[1] < RMS_BOUND[name][1], rms
+    assert max(summary["peak_applied_voltage_V"]) <= 24.0
+
+
+def last_values(diagnostics, name: str) -> dict:
+    """The key/values of the last status called ``name`` on /diagnostics."""
+    found = [{kv.key: kv.value for kv in st.values}
+             for _, arr in diagnostics for st in arr.status if st.name == name]
+    assert found, f"no {name} status on /diagnostics"
+    return found[-1]
+
+
+def json_nodes(msgs) -> list[str]:
+    return [json.loads(m.data)["node"] for _, m in msgs[interface.topic_name(interface.CONFIG)]]
+
+
+def test_model_based_control_tracks_far_better_than_pd(tmp_path_factory):
+    """§6.4.3's finding in the stack: the inverse model beats independent-joint PD."""
+    pd = lockstep_run("independent_joint", tmp_path_factory)[1]["rms_tracking_error_rad"]
+    ff = lockstep_run("feedforward", tmp_path_factory)[1]["rms_tracking_error_rad"]
+    assert ff[0] * 3 < pd[0] and ff[1] * 3 < pd[1]
+
+
+def test_lockstep_runs_are_deterministic(tmp_path_factory):
+    """Same seed, same sim time: the shorter run is a prefix of the longer one, exactly."""
+    long = applied_ticks(lockstep_run("pd_velocity_ff", tmp_path_factory)[2][interface.topic_name(interface.APPLIED_VOLTAGE)])
+    short = applied_ticks(lockstep_run("pd_velocity_ff", tmp_path_factory, 0.5)[2][interface.topic_name(interface.APPLIED_VOLTAGE)])
+    assert len(short) == 501
+    assert np.array_equal(np.array([v for *_, v in short]), np.array([v for *_, v in long[:501]]))
+
+
+def real_time_plan(tmp_path, name="pd_velocity_ff", duration=2.5, rate=250.0):
+    return make_plan(STACK / f"{name}.yaml", duration, rate, tmp_path / "bag")
+
+
+def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path):
+    plan = real_time_plan(tmp_path)
+    state = {}
+
+    def kill_controller(stack):
+        state.setdefault("t0", time.monotonic())
+        if "killed" not in state and time.monotonic() - state["t0"] > 1.0:
+            os.kill(stack.procs[interface.CONTROLLER_NODE].pid, signal.SIGKILL)
+            state["killed"] = True
+
+    result = run_stack(plan, during=kill_controller)
+    assert any(f.startswith("dd2lm_controller exited with code -9") for f in result.failures), \
+        result.failures
+    msgs = read(result.bag)
+    # bag time is when DDS delivered the sample to the recorder: after its sampling
+    # stamp (one machine, one clock) and well within the recorder's 10 ms poll + load
+    delays = [t - ns(m.header.stamp.sec, m.header.stamp.nanosec) for t, m in msgs[interface.topic_name(interface.JOINT_STATES)]]
+    assert 0 < min(delays) and max(delays) < 0.5e9, (min(delays), max(delays))
+    ticks = applied_ticks(msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
+    modes = [mode for _, _, mode, _ in ticks]
+    last = max(i for i, m in enumerate(modes) if m == "command")
+    assert last < len(ticks) - 25, "the run went on after the kill"
+    # the last new command, then at most 3 periods of holding it, then 0 V to the end
+    first_new = min(i for i, t in enumerate(ticks) if t[1] == ticks[last][1])
+    zero = last + 1
+    assert zero - first_new <= 4, modes[first_new:zero + 1]
+    assert set(modes[zero:]) == {"timeout"}
+    assert all(np.all(v == 0.0) for *_, v in ticks[zero:])
+    period = 1e9 / plan.rate_hz
+    print(f"0 V {(ticks[zero][0] - ticks[first_new][0]) / period:.2f} periods after the last new command")
+
+
+def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
+    """Junk on voltage_command from another participant, in lockstep so every one arrives.
+
+    The run lasts long enough (4 s of sim time) for the probe to discover the
+    node and deliver all 70 even when lockstep runs at full speed.
+    """
+    plan = make_plan(STACK / "pd_velocity_ff.yaml", 4.0, RATE, tmp_path / "bag", lockstep=True)
+    bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
+           [-1e9, 1.0]] * 10
+    state = {}
+
+    def inject(stack):
+        if "sent" not in state:
+            probe = Probe(int(stack.env["ROS_DOMAIN_ID"]))
+            try:
+                state["sent"] = probe.publish_commands(bad, ["state_stamp_ns=1"] * len(bad), matched=2)
+            finally:
+                probe.close()
+
+    result = run_stack(plan, during=inject)
+    assert result.ok, result.failures
+    assert result.exit_codes[interface.HW_NODE] == 0
+    summary = summarize(result.bag, plan.rate_hz)
+    assert state["sent"] == len(bad)
+    assert summary["rejected_commands"] == len(bad), summary
+    volts = np.array([v for *_, v in applied_ticks(read(result.bag)[interface.topic_name(interface.APPLIED_VOLTAGE)])])
+    assert np.all(np.isfinite(volts)) and np.abs(volts).max() <= 24.0
+    assert summary["on_time_fraction"] == 1.0  # the loop never noticed
+
+
+SWITCH_CONFIG = """\
+/dd2lm/dd2lm_hw:
+  ros__parameters:
+    sim_noise: false
+    sim_friction: viscous
+/dd2lm/dd2lm_trajectory:
+  ros__parameters:
+    profile: smooth
+/dd2lm/dd2lm_controller:
+  ros__parameters:
+    controller: pd_velocity_ff
+    velocity_source: measured
+"""
+
+
+def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params):
+    from dd2lm_control.controllers import make_controller
+    from dd2lm_sim.signals import JointState, Reference
+
+    config = tmp_path / "switch.yaml"
+    config.write_text(SWITCH_CONFIG)
+    # long enough that the switch, asked for at 0.6 s of sim time, lands with 300 ticks to
+    # spare even when the parameter service answers late (lockstep does not wait for it)
+    plan = make_plan(config, 3.0, RATE, tmp_path / "bag", lockstep=True)
+    state = {}
+
+    def switch(stack):
+        if "done" not in state:
+            probe = Probe(int(stack.env["ROS_DOMAIN_ID"]))
+            try:
+                state["t"] = probe.wait_sim_time(0.6)  # the arm is moving by then
+                state["bogus"] = probe.set_parameter(interface.CONTROLLER_NODE, "controller", "bogus")
+                state["done"] = probe.set_parameter(interface.CONTROLLER_NODE, "controller", "computed_torque")
+            finally:
+                probe.close()
+
+    result = run_stack(plan, during=switch)
+    assert result.ok, result.failures
+    assert not state["bogus"].successful and "'bogus'" in state["bogus"].reason
+    assert "one of independent_joint" in state["bogus"].reason
+    assert state["done"].successful
+    msgs = read(result.bag)
+    q = {ns(m.header.stamp.sec, m.header.stamp.nanosec): (np.array(m.position), np.array(m.velocity))
+         for _, m in msgs[interface.topic_name(interface.JOINT_STATES)]}
+    refs = {ns(m.header.stamp.sec, m.header.stamp.nanosec): m.points[0] for _, m in msgs[interface.topic_name(interface.REFERENCE)]}
+    cmds = sorted({stamp_field(parse_label(m.layout.dim[0].label)): np.array(m.data)
+                   for _, m in msgs[interface.topic_name(interface.VOLTAGE_COMMAND)]}.items())
+    pd = make_controller("pd_velocity_ff", params)
+    ct = make_controller("computed_torque", params, "pinocchio")
+    laws = []
+    present = [(stamp, u) for stamp, u in cmds if stamp in refs and stamp in q]
+    assert len(present) >= 0.99 * len(cmds)
+    for stamp, u in present:
+        p = refs[stamp]
+        s, r = JointState(*q[stamp]), Reference(np.array(p.positions), np.array(p.velocities),
+                                                  np.array(p.accelerations))
+        laws.append((u, pd.law(0.0, s, r), ct.law(0.0, s, r)))
+    before = [np.allclose(u, a, atol=1e-9) for u, a, _ in laws]
+    k = before.index(False)  # the first command of the new law
+    assert all(before[:k]) and 100 < k < len(laws) - 300, k
+    u_prev, u_sw = laws[k - 1][0], laws[k][0]
+    naive_jump = np.abs(laws[k][2] - laws[k][1]).max()
+    assert naive_jump > 0.5, "the two laws agree at the switch: the test shows nothing"
+    assert np.abs(u_sw - u_prev).max() < 0.1 * naive_jump
+    steps = np.abs(np.diff([u for u, _, _ in laws], axis=0)).max(axis=1)
+    assert steps[k - 1] <= 2.0 * steps[max(0, k - 50):k - 1].max() + 1e-3
+    # after the switch: the computed-torque law plus the jump as an offset decaying with
+    # the switch's time constant (blend, 0.2 s)
+    offset = laws[k - 1][0] - laws[k][2]
+    t_k = present[k][0]
+    for (stamp, u), (_, _, ct_law) in list(zip(present, laws))[k::100]:
+        expected = ct_law + offset * np.exp(-(stamp - t_k) * 1e-9 / 0.2)
+        assert np.allclose(u, np.clip(expected, -24, 24), atol=1e-9)
+    configs = [json.loads(m.data) for _, m in msgs[interface.topic_name(interface.CONFIG)]]
+    assert any(c["node"] == "/dd2lm/dd2lm_controller" and c["parameters"]["controller"] ==
+               "computed_torque" for c in configs)  # the switch is on record

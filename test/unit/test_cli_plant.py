@@ -1,0 +1,64 @@
+"""``dd2lm plant``: the simulated arm open loop from a CSV of voltages."""
+import io
+import sys
+
+import numpy as np
+import pytest
+
+from dd2lm.cli.main import main
+from dd2lm_sim.params import load_params
+from dd2lm_sim.plant import Plant
+
+
+def run(argv, stdin, capsys, monkeypatch):
+    monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def table(text):
+    lines = text.strip().splitlines()
+    return lines[0].split(","), np.array([[float(x) for x in r.split(",")] for r in lines[1:]])
+
+
+def voltages(n=200, dt=1e-3):
+    t = np.arange(n) * dt
+    rows = "\n".join(f"{float(a)!r},{float(3 * np.sin(20 * a))!r},{-1.0 if a < 0.1 else 2.0}"
+                     for a in t)
+    return "t,u1,u2\n" + rows + "\n", t
+
+
+def test_matches_a_direct_plant_run(capsys, monkeypatch):
+    text, t = voltages()
+    code, out, err = run(["plant", "-", "--friction", "stiction,viscous", "--q0", "0.2,-0.1"],
+                         text, capsys, monkeypatch)
+    assert code == 0, err
+    header, data = table(out)
+    assert header[:9] == ["t", "q1", "q2", "v1", "v2", "i1", "i2", "ua1", "ua2"]
+    plant = Plant(load_params(), friction=("stiction", "viscous"))
+    plant.reset(q=(0.2, -0.1))
+    for k in range(len(t) - 1):
+        plant.step(t[k + 1] - t[k], (3 * np.sin(20 * t[k]), -1.0 if t[k] < 0.1 else 2.0))
+    np.testing.assert_allclose(data[-1, 1:5], np.r_[plant.q, plant.v], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data[:, 0], t)
+
+
+def test_sensors_are_seeded(capsys, monkeypatch):
+    text, _ = voltages(50)
+    outs = [run(["plant", "-", "--sensors", "--seed", str(s)], text, capsys, monkeypatch)[1]
+            for s in (1, 1, 2)]
+    assert outs[0] == outs[1] != outs[2]
+    header, data = table(outs[0])
+    assert header[-6:] == ["pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2"]
+
+
+@pytest.mark.parametrize("text, argv, message", [
+    ("t,u1,u2\n0,1,1\n0.001,1,1\n0.001,1,1\n", [], "row 4, column 't': time must increase"),
+    ("t,u1\n0,1\n", [], "missing column 'u2'"),
+    ("t,u1,u2\n0,1,1\n0.001,1,1\n", ["--friction", "sticky"], "friction model 'sticky'"),
+    ("t,u1,u2\n0,1,1\n0.001,1,1\n", ["--set", "v_max=-1"], "amplifier.v_max = -1.0 is out of range"),
+])
+def test_errors_name_the_problem(capsys, monkeypatch, text, argv, message):
+    code, out, err = run(["plant", "-", *argv], text, capsys, monkeypatch)
+    assert code == 2 and message in err and out == ""

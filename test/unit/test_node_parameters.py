@@ -1,0 +1,93 @@
+"""Node parameters: declared with descriptors, validated, bad files fail at start naming the parameter."""
+from pathlib import Path
+
+import pytest
+
+from dd2lm.ros.parameters import ParameterFileError, Spec, arm_specs, unknown_in_files
+from dd2lm_control import interface
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_doubles_accept_integers_and_check_the_range():
+    s = Spec("kp", 1.0, "gain", "V/rad", 0.0, 100.0)
+    assert s.validate(10, "n") == 10.0 and isinstance(s.validate(10, "n"), float)
+    with pytest.raises(ParameterFileError, match=r"parameter 'kp' = 200 .*\[0, 100\] V/rad"):
+        s.validate(200, "n")
+    with pytest.raises(ParameterFileError, match="parameter 'kp' = 'x'"):
+        s.validate("x", "n")
+    with pytest.raises(ParameterFileError, match="kp"):
+        s.validate(True, "n")
+
+
+def test_arrays_choices_and_integers():
+    a = Spec("poles", [-1.0, -1.0], "poles", lo=-10.0, hi=0.0, length=2)
+    assert a.validate([-2, -3], "n") == [-2.0, -3.0]
+    with pytest.raises(ParameterFileError, match="length 3"):
+        a.validate([-1, -1, -1], "n")
+    c = Spec("controller", "a", "law", choices=("a", "b"))
+    with pytest.raises(ParameterFileError, match="one of a, b"):
+        c.validate("z", "n")
+    i = Spec("seed", 0, "seed", lo=0, hi=10)
+    with pytest.raises(ParameterFileError, match="an integer"):
+        i.validate(1.5, "n")
+
+
+def test_arm_parameters_have_ranges_from_the_typed_loader():
+    specs = {s.name: s for s in arm_specs()}
+    ra = specs["motor.ra_1"]
+    assert ra.default == 3.4 and ra.lo == 0.0 and ra.unit == "ohm" and ra.read_only
+
+
+def test_unknown_keys_are_found_in_node_blocks(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("/dd2lm/dd2lm_controller:\n  ros__parameters:\n    kpp: 1.0\n    controller: x\n")
+    assert unknown_in_files([f], "/dd2lm/dd2lm_controller", {"controller"}) == [(f, "kpp")]
+    assert unknown_in_files([f], "/dd2lm/dd2lm_hw", {"rate_hz"}) == []
+
+
+def test_launch_file_compiles_and_plans_the_same_nodes(tmp_path):
+    """launch/dd2lm.launch.py needs a ROS install to run; here: it compiles, and the
+    planning it shares with `dd2lm stack` gives every node the launcher's settings."""
+    import py_compile
+
+    from dd2lm.stack.launcher import launcher_settings, make_plan
+
+    py_compile.compile(str(ROOT / "launch" / "dd2lm.launch.py"), doraise=True)
+    plan = make_plan(ROOT / "config" / "stack" / "computed_torque.yaml", 1.0)
+    assert plan.nodes == [interface.RECORDER_NODE, interface.TRAJECTORY_NODE, interface.OBSERVER_NODE,
+                          interface.CONTROLLER_NODE, interface.HW_NODE]
+    settings = launcher_settings(plan, tmp_path / "bag", tmp_path / "ready")
+    hw = settings["/dd2lm/dd2lm_hw"]["ros__parameters"]
+    assert hw["wait_for_subscribers"] == 3 and hw["wait_for_applied_subscribers"] == 3
+    lockstep = launcher_settings(make_plan(plan.config, 1.0, lockstep=True), tmp_path / "b2",
+                                 tmp_path / "r2")
+    assert lockstep["/dd2lm/dd2lm_hw"]["ros__parameters"]["wait_for_subscribers"] == 4
+    assert settings["/dd2lm/dd2lm_recorder"]["ros__parameters"]["bag"] == str(tmp_path / "bag")
+    measured = make_plan(ROOT / "config" / "stack" / "independent_joint.yaml", 1.0)
+    assert interface.OBSERVER_NODE not in measured.nodes
+
+
+def test_an_inbox_keeps_its_own_name_and_the_topic_remaps(tmp_path):
+    """ros2 launch renames a node with a global ``__node:=``; its inbox must not take that
+    name too, while global topic remaps still reach the inbox's readers."""
+    import rclpy
+    from std_msgs.msg import String
+
+    from dd2lm.ros.inbox import Inbox
+
+    context = rclpy.Context()
+    rclpy.init(args=["x", "--ros-args", "-r", "__node:=renamed", "-r", "chatter:=talk"],
+               context=context)
+    try:
+        node = rclpy.create_node("original", namespace="/dd2lm", context=context)
+        inbox = Inbox(node)
+        box = inbox.subscribe(String, "chatter", 10)
+        assert node.get_fully_qualified_name() == "/dd2lm/renamed"
+        assert inbox.fully_qualified_name == "/dd2lm/renamed_inbox"
+        assert box.topic_name == "/dd2lm/talk"
+        assert box.take() == []
+        inbox.close()
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
