@@ -1,4 +1,4 @@
-# The DD2lm experimental arm (Vink 1993): every node reads this file.
+# The DD2lm experimental arm (Roberts 1993): every node reads this file.
 # SI units throughout: m, kg, N·m, A, V, Ω, H, rad, s.
 # Joint 2's angle is relative to link 1. Sources: chapter 3, appendix A,
 # otwolm_mpa.m (appendix E) and table 4.4.

@@ -1,4 +1,4 @@
-# Bond graph of the experimental two-link manipulator (Vink 1993, figure 2.26).
+# Bond graph of the experimental two-link manipulator (Roberts 1993, figure 2.26).
 #
 # Two links as rotating bodies: I:h1, I:h2 hold the angular momenta about the
 # centres of mass (uniform rods, J = m l^2/12) on the absolute angular-velocity
