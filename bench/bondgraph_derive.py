@@ -2,8 +2,9 @@
 
 Targets (issue 3): all three DD2lm forms (forward, observer, inverse)
 derived in under 5 s; the 6-link forward model in under 60 s. Also prints
-the per-call cost of the backend's generated inverse model against
-``pinocchio.rnea`` (aim ≤ 2).
+the time to generate each form's module source (the code the stack
+evaluates) and the per-call cost of the backend's generated inverse model
+against ``pinocchio.rnea`` (aim ≤ 2).
 Run: ``python -m bench.bondgraph_derive``.
 """
 from __future__ import annotations
@@ -25,6 +26,8 @@ def _timed(fn, *args):
 
 def main() -> None:
     from dd2lm_sim.bondgraph import load_model, model_from_dict
+    from dd2lm_sim.bondgraph.codegen_forms import expression_set
+    from dd2lm_sim.bondgraph.codegen_python import generate_module
     from dd2lm_sim.bondgraph.forms import forward_form, inverse_form, observer_form
     from dd2lm_sim.bondgraph.nlink import G_STANDARD, planar_arm
 
@@ -33,8 +36,8 @@ def main() -> None:
     for fn in (forward_form, observer_form, inverse_form):
         form, dt = _timed(fn, model)
         total += dt
-        _, dl = _timed(form.lambdify)
-        print(f"dd2lm {form.name:9s} derive {dt:6.3f} s   lambdify {dl:6.3f} s")
+        _, dg = _timed(lambda: generate_module(expression_set(form, model.parameters, model.name)))
+        print(f"dd2lm {form.name:9s} derive {dt:6.3f} s   generate code {dg:6.3f} s")
     print(f"dd2lm three forms: {total:.3f} s (target {DD2LM_TARGET_S:g} s, "
           f"ratio {total / DD2LM_TARGET_S:.3f})")
 

@@ -9,7 +9,7 @@ Run: ``python -m bench.codegen_inverse``. Prints
   against ``pinocchio.rnea`` per call from Python, and the ratio (target <= 2);
 - the generated forward ``xdot(x, u)`` against solving E(x)·ẋ = rhs with
   ``numpy.linalg.solve`` on the generated E and rhs, and the generated
-  observer ``xdot`` against the lambdified ``ObserverForm.xdot``.
+  observer ``xdot`` (plain floats) against ``ObserverForm.xdot`` (numpy in and out).
 """
 from __future__ import annotations
 
@@ -32,16 +32,16 @@ def per_call(fn, number=20000, repeat=7) -> float:
 
 def generation_times(directory: Path) -> tuple[float, float]:
     """(cold derive + generate + cache of FORMS [s], warm load of FORMS in a fresh process [s])."""
-    from dd2lm_sim.bondgraph.generated import generated_module
+    from dd2lm_sim.bondgraph.numeric import generated_form_module
 
     start = time.perf_counter()
     for form in FORMS:
-        generated_module(form, directory=directory)
+        generated_form_module(form, directory=directory)
     cold = time.perf_counter() - start
     script = (f"import time; t = time.perf_counter()\n"
-              f"from dd2lm_sim.bondgraph.generated import generated_module\n"
+              f"from dd2lm_sim.bondgraph.numeric import generated_form_module\n"
               f"from pathlib import Path\n"
-              f"for f in {FORMS!r}: generated_module(f, directory=Path({str(directory)!r}))\n"
+              f"for f in {FORMS!r}: generated_form_module(f, directory=Path({str(directory)!r}))\n"
               f"import sys; assert 'sympy' not in sys.modules\n"
               f"print(time.perf_counter() - t)")
     warm = float(subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
@@ -52,16 +52,16 @@ def generation_times(directory: Path) -> tuple[float, float]:
 def main() -> None:
     import pinocchio as pin
 
-    from dd2lm_sim.bondgraph.generated import bind_generated
+    from dd2lm_sim.bondgraph.numeric import load_form
     from dd2lm_sim.params import load_params
     from dd2lm_sim.rigid_body import PinocchioArm
 
     with tempfile.TemporaryDirectory() as tmp:
         cold, warm = generation_times(Path(tmp))
         params = load_params()
-        inverse = bind_generated("inverse", params, directory=Path(tmp)).y
-        forward = bind_generated("forward", params, directory=Path(tmp))
-        observer = bind_generated("observer", params, directory=Path(tmp))
+        inverse = load_form("inverse", params, directory=Path(tmp)).fns.y
+        forward = load_form("forward", params, directory=Path(tmp)).fns
+        observer = load_form("observer", params, directory=Path(tmp)).fns
     print(f"derive + generate + cache forward/observer/inverse: {cold:.2f} s (target < 5 s)")
     print(f"load the three cached modules in a fresh process:   {warm * 1e3:.1f} ms (no sympy imported)")
 
@@ -86,15 +86,15 @@ def main() -> None:
     print(f"generated forward xdot(x, u) per call:      {t_xdot * 1e6:.3f} us  "
           f"(E, rhs + numpy.linalg.solve: {t_solve * 1e6:.3f} us, ratio {t_xdot / t_solve:.2f})")
 
-    from dd2lm_control.observer.form import observer_model
-    lambdified = observer_model(params)
+    from dd2lm_control.observer import observer_form
+    wrapped = observer_form(params, "bondgraph")
     u_obs, l_obs = np.array(u), np.array([0.1, -0.2, 0.3, -0.4])
     ul = tuple(u) + tuple(l_obs.tolist())
-    np.testing.assert_allclose(observer.xdot(x, ul), lambdified.xdot(np.array(x), u_obs, l_obs), rtol=1e-9)
+    np.testing.assert_allclose(observer.xdot(x, ul), wrapped.xdot(np.array(x), u_obs, l_obs), rtol=1e-9)
     t_gen = per_call(lambda: observer.xdot(x, ul))
-    t_lam = per_call(lambda: lambdified.xdot(np.array(x), u_obs, l_obs), number=2000)
+    t_np = per_call(lambda: wrapped.xdot(np.array(x), u_obs, l_obs), number=2000)
     print(f"generated observer xdot per call:           {t_gen * 1e6:.3f} us  "
-          f"(lambdified ObserverForm.xdot: {t_lam * 1e6:.1f} us, ratio {t_gen / t_lam:.3f})")
+          f"(ObserverForm.xdot, numpy in/out: {t_np * 1e6:.1f} us, ratio {t_gen / t_np:.3f})")
 
 
 if __name__ == "__main__":

@@ -31,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from dd2lm_sim.bondgraph import bind_parameters, load_model
-    from dd2lm_sim.bondgraph.generated import derive_expression_set, model_bytes
+    from dd2lm_sim.bondgraph.codegen_forms import derive_expression_set
+    from dd2lm_sim.bondgraph.numeric import model_bytes
 
     path, _ = model_bytes(args.model)
     values = bind_parameters(load_model(path), params_from_args(args))

@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from dd2lm_sim.bondgraph import load_model
     from dd2lm_sim.bondgraph.draw import draw_model
-    from dd2lm_sim.bondgraph.generated import model_bytes
+    from dd2lm_sim.bondgraph.numeric import model_bytes
 
     path, _ = model_bytes(args.model)
     out = draw_model(load_model(path), args.out)

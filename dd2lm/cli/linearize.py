@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from dd2lm_sim.bondgraph.forms import model_form
     from dd2lm_sim.bondgraph.linearise import eigenvalues, linearise
     from dd2lm_sim.bondgraph.model import bind_parameters, load_model
-    from dd2lm_sim.bondgraph.numeric import JointMap
+    from dd2lm_sim.bondgraph.numeric import JointMap, load_form
     from dd2lm_sim.params import load_params, parse_overrides
 
     model = load_model(args.model)
@@ -69,9 +69,10 @@ def run(args: argparse.Namespace) -> int:
     names = [s.name for s in form.inputs]
     given = _point(args.inputs, names, "--inputs")
     u0 = np.array([given.get(n, 0.0) for n in names])
-    compiled = form.lambdify()
-    p = compiled.params(bind_parameters(model, params, local))
-    x0 = JointMap(compiled.bind(p)).state([point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
+    values = bind_parameters(model, params, local)
+    p = [values[s.name] for s in form.parameters]
+    x0 = JointMap(load_form("forward", params, args.model, local)).state(
+        [point[k] for k in keys[:nj]], [point[k] for k in keys[nj:]])
     lin = linearise(form, x0, u0, p, exact=args.exact)
     ev = eigenvalues(lin)
     out = {k: lin[k].tolist() for k in "ABCDE"}

@@ -1,7 +1,7 @@
 """Bond-graph engine: model files → causality → equations → forms.
 
 Names are imported on first use (PEP 562), so loading cached generated code
-(:mod:`dd2lm_sim.bondgraph.generated`) does not import sympy.
+(:func:`dd2lm_sim.bondgraph.numeric.load_form`) does not import sympy.
 """
 import importlib
 

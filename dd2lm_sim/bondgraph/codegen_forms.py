@@ -87,3 +87,15 @@ def explicit_xdot(E: sp.Matrix, rhs: sp.Matrix) -> sp.Matrix | None:
         for i, value in zip(rest, block.LUsolve(known)):
             xdot[i] = value
     return xdot
+
+
+def derive_expression_set(form: str, path=None, simplify: bool = True, xdot: bool = True) -> ExpressionSet:
+    """The :class:`ExpressionSet` of ``form`` of a model file (default: the DD2lm), as
+    ``dd2lm derive`` emits it; see :func:`expression_set`."""
+    from dd2lm_sim.bondgraph.forms import model_form
+    from dd2lm_sim.bondgraph.model import DEFAULT_MODEL_FILE, load_model
+
+    path = path if path is not None else DEFAULT_MODEL_FILE
+    derived = model_form(form, path)
+    model = load_model(path)
+    return expression_set(derived, model.parameters, model.name, simplify=simplify, xdot=xdot)

@@ -1,20 +1,50 @@
-"""Forms evaluated by their generated, cached modules (no sympy once cached).
+"""The one way forms are evaluated: their generated, cached modules (no sympy once cached).
 
 :func:`load_form` returns a :class:`NumericForm` of one form of a model file
 with the parameters bound: numpy-friendly ``E``, ``rhs``, ``y``, ``xdot``,
-joint velocities and accelerations. The module is the code generator's
-(:mod:`codegen_python`) for the form plus the Jacobian ∂v/∂x of the joint
-velocities, cached like every generated module (:mod:`cache`).
+joint velocities and accelerations, and the generated plain-float functions
+themselves (``fns``, the hot loops' path). The module is the code
+generator's (:mod:`codegen_python`) for the form plus the Jacobian ∂v/∂x of
+the joint velocities, x(q, v), the rigid inverse model's ``mass_bias`` and
+the forward model's linearisation, cached like every generated module
+(:mod:`cache`). The first call for a model file derives the form (sympy);
+later calls, in any process, only load the stored module.
 """
 from __future__ import annotations
 
 import dataclasses
+import types
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
 
 from dd2lm_sim.bondgraph import cache
-from dd2lm_sim.bondgraph.generated import model_bytes, parameter_values
+from dd2lm_sim.params import bind_values
+
+#: same file as model.DEFAULT_MODEL_FILE (not imported from there: model.py needs sympy)
+DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
+
+
+def model_bytes(model: str | Path | None) -> tuple[Path, bytes]:
+    """The model file's path and content; a missing file is a clear ValueError."""
+    path = Path(model) if model is not None else DEFAULT_MODEL_FILE
+    try:
+        return path, path.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"cannot read bond-graph model file {path}: {exc.strerror}") from None
+
+
+def parameter_values(module: types.ModuleType, params=None,
+                     overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Values of the module's PARAMETERS from a :class:`dd2lm_sim.params.Params` and overrides.
+
+    A parameter bound to ``group.key`` reads that field of ``params``
+    (default: ``load_params()``); a number in the model file is used as is;
+    ``overrides`` (model parameter name -> value) apply last.
+    """
+    return bind_values({name: module.PARAMETER_SOURCES.get(name) for name in module.PARAMETERS},
+                       params, overrides)
 
 VARIANT = "numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias, forward jacobians"
 
@@ -169,7 +199,8 @@ class NumericForm:
 class JointMap:
     """Between joint angles/velocities (q, v) and the states x of a form.
 
-    ``form`` is a :class:`NumericForm` or a :class:`~dd2lm_sim.bondgraph.forms.BoundForm`.
+    ``form`` is a :class:`NumericForm` (or anything with its ``state_names``,
+    ``angle_index``, ``joint_velocity`` and ``joint_velocity_jacobian``).
     """
 
     def __init__(self, form):
@@ -199,6 +230,8 @@ class JointMap:
 
 def load_form(form_name: str, params=None, model_path=None, overrides=None,
               directory: Path | None = None) -> NumericForm:
-    """``form_name`` of a model file (default: the DD2lm) with ``params`` bound."""
+    """``form_name`` (forward, torque, observer, inverse, rigid_inverse) of a model file
+    (default: the DD2lm) with ``params`` bound (default: ``load_params()``), then
+    ``overrides`` by model parameter name; ``directory``: the cache (default: cache_dir())."""
     module = generated_form_module(form_name, model_path, directory)
     return NumericForm(module, parameter_values(module, params, overrides))

@@ -1,4 +1,4 @@
-"""Generated-module cache and the generated DD2lm forms against independent models."""
+"""Generated-module cache and the generated DD2lm forms (numeric.load_form) against independent models."""
 import subprocess
 import sys
 import textwrap
@@ -8,10 +8,11 @@ import pytest
 import sympy as sp
 from arm_closed_form import thesis_inverse
 from codegen_models import oscillator_forward
+from lambdified import lambdify
 
 from dd2lm_sim.bondgraph import cache
 from dd2lm_sim.bondgraph.codegen_python import generate_module
-from dd2lm_sim.bondgraph.generated import bind_generated, generated_module
+from dd2lm_sim.bondgraph.numeric import generated_form_module, load_form
 
 
 class CountingBuilder:
@@ -78,17 +79,17 @@ def test_unwritable_cache_still_loads_with_a_warning(tmp_path):
 def dd2lm_cache(tmp_path_factory):
     directory = tmp_path_factory.mktemp("dd2lm_cache")
     for form in ("forward", "observer", "inverse"):
-        generated_module(form, directory=directory)
+        generated_form_module(form, directory=directory)
     return directory
 
 
 def test_generated_inverse_equals_thesis_eq_6_34(dd2lm_cache, params, rng):
-    inverse = bind_generated("inverse", params, directory=dd2lm_cache)
+    inverse = load_form("inverse", params, directory=dd2lm_cache)
     for _ in range(100):
         q, v, a = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5, 5, 2), rng.uniform(-20, 20, 2)
         x = np.concatenate([q, v])
         np.testing.assert_allclose(inverse.y(x, a), thesis_inverse(params, q, v, a), rtol=1e-9, atol=1e-9)
-        assert inverse.joint_angles(x) == tuple(q) and inverse.joint_velocities(x) == tuple(v)
+        assert inverse.fns.joint_angles(x) == tuple(q) and inverse.fns.joint_velocities(x) == tuple(v)
 
 
 def test_generated_forms_equal_the_core_forms(dd2lm_cache, params, rng):
@@ -99,15 +100,15 @@ def test_generated_forms_equal_the_core_forms(dd2lm_cache, params, rng):
     for name, form in dd2lm_forms().items():
         if name not in ("forward", "observer", "inverse"):
             continue
-        compiled = form.lambdify()
+        compiled = lambdify(form)
         p = compiled.params(values)
         z = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
-        bound = bind_generated(name, params, directory=dd2lm_cache)
+        bound = load_form(name, params, directory=dd2lm_cache)
         for _ in range(20):
             x = rng.uniform(-2, 2, len(form.states))
             u = rng.uniform(-10, 10, len(form.inputs))
             for got, want in ((bound.E(x), compiled.E(x, p)), (bound.rhs(x, u), compiled.rhs(x, u, p)),
-                              (bound.y(x, u), compiled.y(x, u, p)), (bound.z(x), z(x, p).reshape(-1))):
+                              (bound.y(x, u), compiled.y(x, u, p)), (bound.fns.z(x), z(x, p).reshape(-1))):
                 want = np.asarray(want)
                 np.testing.assert_allclose(np.asarray(got).reshape(want.shape), want, rtol=1e-12,
                                            atol=1e-12 * max(1.0, np.abs(want).max()), err_msg=name)
@@ -115,18 +116,18 @@ def test_generated_forms_equal_the_core_forms(dd2lm_cache, params, rng):
 
 def test_overrides_apply_by_model_parameter_name(dd2lm_cache, params):
     x, a = (0.3, 0.5, 1.5, -2.0), (0.0, 0.0)
-    base = bind_generated("inverse", params, directory=dd2lm_cache).y(x, a)
-    free = bind_generated("inverse", params, overrides={"b1": 0.0}, directory=dd2lm_cache).y(x, a)
+    base = load_form("inverse", params, directory=dd2lm_cache).y(x, a)
+    free = load_form("inverse", params, overrides={"b1": 0.0}, directory=dd2lm_cache).y(x, a)
     assert base[0] - free[0] == pytest.approx(params.friction.b1 * 1.5, rel=1e-12)
     with pytest.raises(ValueError, match="unknown model parameter 'b9'"):
-        bind_generated("inverse", params, overrides={"b9": 0.0}, directory=dd2lm_cache)
+        load_form("inverse", params, overrides={"b9": 0.0}, directory=dd2lm_cache)
 
 
 def test_unknown_form_and_missing_model_are_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="unknown form 'sideways'; choose one of forward"):
-        generated_module("sideways", directory=tmp_path)
+        generated_form_module("sideways", directory=tmp_path)
     with pytest.raises(ValueError, match="cannot read bond-graph model file .*nope.yaml"):
-        generated_module("inverse", model=tmp_path / "nope.yaml", directory=tmp_path)
+        generated_form_module("inverse", model_path=tmp_path / "nope.yaml", directory=tmp_path)
 
 
 def test_cached_load_imports_no_sympy(dd2lm_cache):
@@ -134,9 +135,9 @@ def test_cached_load_imports_no_sympy(dd2lm_cache):
         import sys
         sys.modules["sympy"] = None   # any import of sympy now fails
         from pathlib import Path
-        from dd2lm_sim.bondgraph.generated import bind_generated
-        inverse = bind_generated("inverse", directory=Path({str(dd2lm_cache)!r}))
-        print(repr(inverse.y((0.3, 0.5, 1.0, -2.0), (3.0, 4.0))))
+        from dd2lm_sim.bondgraph.numeric import load_form
+        inverse = load_form("inverse", directory=Path({str(dd2lm_cache)!r}))
+        print(repr(inverse.fns.y((0.3, 0.5, 1.0, -2.0), (3.0, 4.0))))
         """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -148,7 +149,7 @@ def test_cached_load_imports_no_sympy(dd2lm_cache):
 
 def test_generated_xdot_solves_the_constrained_state_form(dd2lm_cache, params, rng):
     for name in ("forward", "observer", "inverse"):
-        bound = bind_generated(name, params, directory=dd2lm_cache)
+        bound = load_form(name, params, directory=dd2lm_cache).fns
         n = len(bound.rhs((0.0,) * 4, (0.0,) * (6 if name == "observer" else 2)))
         for _ in range(20):
             x = rng.uniform(-3, 3, n)

@@ -4,6 +4,7 @@ import sys
 
 import numpy as np
 import pytest
+from lambdified import lambdify
 
 from dd2lm_sim.bondgraph import load_model
 from dd2lm_sim.bondgraph.forms import inverse_form
@@ -28,7 +29,7 @@ def test_nlink_file_round_trip(tmp_path):
                 "--tip-masses", "0.3,0.2", "--gravity", "9.81", "--out", str(path))
     assert out.returncode == 0, out.stderr
     model = load_model(path)
-    inv = inverse_form(model).lambdify()
+    inv = lambdify(inverse_form(model))
     p = inv.params({k: float(v) for k, v in model.parameters.items()})
     tau = inv.y(np.zeros(6), np.zeros(3), p)     # stretched along x: static gravity moments
     g = 9.81

@@ -9,6 +9,7 @@ import pytest
 import sympy as sp
 from arm_closed_form import thesis_inverse
 from codegen_models import arm_values, oscillator_forward, two_link_inverse
+from lambdified import lambdify
 
 from dd2lm_sim.bondgraph.codegen_python import generate_module
 from dd2lm_sim.bondgraph.exprset import ExpressionSet, ExpressionSetError, Function
@@ -153,7 +154,7 @@ def test_generated_three_link_inverse_equals_the_core_form(rng):
     model = model_from_dict(planar_arm([0.3, 0.25, 0.2], [0.5, 0.4, 0.3], gravity=G_STANDARD), "3-link")
     form = inverse_form(model)
     values = {s.name: rng.uniform(0.2, 2.0) for s in form.parameters}
-    compiled, bound = form.lambdify(), load(generate_module(expression_set(form))).bind(values)
+    compiled, bound = lambdify(form), load(generate_module(expression_set(form))).bind(values)
     p = compiled.params(values)
     for _ in range(20):
         x, u = rng.uniform(-3, 3, len(form.states)), rng.uniform(-10, 10, len(form.inputs))

@@ -7,6 +7,7 @@ from math import cos, sin
 import numpy as np
 import pytest
 from arm_closed_form import thesis_inverse
+from lambdified import lambdify
 
 from dd2lm_control.observer.form import observer_model
 from dd2lm_sim.arm_model import ArmModel
@@ -27,7 +28,7 @@ def thesis():
 
 @pytest.fixture(scope="module")
 def compiled():
-    return {k: f.lambdify() for k, f in dd2lm_forms().items()}
+    return {k: lambdify(f) for k, f in dd2lm_forms().items()}
 
 
 def pvec(form_c, params):
@@ -158,7 +159,7 @@ def test_dynamics_cli_with_bondgraph_backend(tmp_path):
 def test_linearised_at_rest_matches_otwolm_and_section_5_3_2(thesis):
     P = thesis.replace(b1=0, b2=0)
     form = dd2lm_forms()["forward"]
-    p = form.lambdify().params(bind_parameters(load_model(), P))
+    p = lambdify(form).params(bind_parameters(load_model(), P))
     lin = linearise(form, np.zeros(4), np.zeros(2), p)
     E, A, B, C = otwolm(P)
     np.testing.assert_allclose(lin["E"], E, rtol=1e-12)
@@ -246,7 +247,7 @@ def test_dae_form_is_eq_2_32_to_2_45(thesis, rng):
             list(form.parameters))
     dae = sp.lambdify(args, form.dae, "numpy")
     zf = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
-    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    p = lambdify(form).params(bind_parameters(load_model(), thesis))
     # thesis z = (m1 x1', m1 y1', m2 x2', m2 y2', mm xt1', mm yt1') with x velocities negated;
     # ours (mx1, my1, mmx, mmy, mx2, my2) are the momenta along +x, +y
     order, sign = [0, 1, 4, 5, 2, 3], np.array([-1, 1, -1, 1, -1, 1])
@@ -268,7 +269,7 @@ def test_inverse_constrained_states_are_eq_6_18_to_6_33(thesis, rng):
     args = (list(form.states), list(form.inputs), list(form.parameters))
     zf = sp.lambdify(args, form.z, "numpy")
     zdf = sp.lambdify(args, form.G * form.rhs, "numpy")
-    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    p = lambdify(form).params(bind_parameters(load_model(), thesis))
     a = thesis.arm
     l1, l2, m1, m2, mm = a.l1, a.l2, a.m1, a.m2, a.mm
     # ours[k] = sign[k] * thesis[order[k]]: x-momenta are negated in the thesis
@@ -314,7 +315,7 @@ def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
 
 def test_exact_linearisation_about_a_moving_point_matches_finite_differences(thesis):
     form = dd2lm_forms()["forward"]
-    c = form.lambdify()
+    c = lambdify(form)
     p = c.params(bind_parameters(load_model(), thesis))
     x0, u0 = np.array([0.02, -0.01, 0.4, 1.2]), np.array([5.0, -2.0])
     lin = linearise(form, x0, u0, p, exact=True)

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 import sympy as sp
+from lambdified import lambdify
 
 from dd2lm_sim.bondgraph import ModelError, assign_causality, derive, load_model, model_from_dict
 
@@ -182,7 +183,7 @@ def test_linearising_a_coulomb_law_keeps_the_smooth_slope():
     data["parameters"]["ks"] = 0.1
     data["elements"]["R"] = {"type": "R", "law": "e = r*f + ks*sign(f)"}
     form = forward_form(model_from_dict(data))
-    lin = linearise(form, [0.3, 0.0], [0.0], form.lambdify().params(
+    lin = linearise(form, [0.3, 0.0], [0.0], lambdify(form).params(
         {"L": 0.5, "c": 0.01, "r": 2.0, "ks": 0.1}))
     np.testing.assert_allclose(lin["A"], [[-2.0 / 0.5, -1 / 0.01], [1 / 0.5, 0]])
 
@@ -249,7 +250,7 @@ def test_numeric_form_of_a_model_without_joints(tmp_path):
     path = tmp_path / "rlc.yaml"
     path.write_text(yaml.safe_dump(rlc(), sort_keys=False))
     num = load_form("forward", None, path, directory=tmp_path / "cache")
-    ref = forward_form(load_model(path)).lambdify()
+    ref = lambdify(forward_form(load_model(path)))
     p = ref.params({"L": 0.5, "c": 0.01, "r": 2.0})
     x, u = np.array([0.2, -0.01]), np.array([3.0])
     np.testing.assert_allclose(num.xdot(x, u), ref.xdot(x, u, p), rtol=1e-12)

@@ -2,6 +2,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+from lambdified import lambdify
 
 from dd2lm_sim.bondgraph import model_from_dict
 from dd2lm_sim.bondgraph.forms import forward_form, inverse_form
@@ -40,7 +41,7 @@ def arm_case(n, rng, gravity):
 def test_nlink_forward_is_aba_and_inverse_is_rnea(n, gravity, rng):
     lengths, masses, tips, g = arm_case(n, rng, gravity)
     model = model_from_dict(planar_arm(lengths, masses, tip_masses=tips, gravity=g), f"{n}-link")
-    fwd, inv = forward_form(model).lambdify(), inverse_form(model).lambdify()
+    fwd, inv = lambdify(forward_form(model)), lambdify(inverse_form(model))
     values = {k: float(v) for k, v in model.parameters.items()}
     pf, pi = fwd.params(values), inv.params(values)
     joints = JointMap(fwd.bind(pf))
@@ -59,7 +60,7 @@ def test_nlink_forward_is_aba_and_inverse_is_rnea(n, gravity, rng):
 def test_gravity_torque_holds_the_arm_still(rng):
     lengths, masses, tips, g = arm_case(3, rng, True)
     model = model_from_dict(planar_arm(lengths, masses, tip_masses=tips, gravity=g))
-    inv = inverse_form(model).lambdify()
+    inv = lambdify(inverse_form(model))
     p = inv.params({k: float(v) for k, v in model.parameters.items()})
     # arm stretched horizontally: joint 1 carries the moment of every mass about the base
     tau = inv.y(np.zeros(6), np.zeros(3), p)
@@ -76,7 +77,7 @@ def test_generated_two_link_with_motors_is_the_shipped_dd2lm(params, rng):
     data = planar_arm([a.l1, a.l2], [a.m1, a.m2], tip_masses=[a.mm],
                       motors={"k2": m.k2, "ra": m.ra, "b": f.b})
     model = model_from_dict(data)
-    fwd = forward_form(model).lambdify()
+    fwd = lambdify(forward_form(model))
     p = fwd.params({k: float(v) for k, v in model.parameters.items()})
     joints, shipped = JointMap(fwd.bind(p)), BondGraphArm(params)
     for _ in range(10):
