@@ -27,12 +27,14 @@ def drive(n: int, dt: float) -> list[tuple[float, float]]:
 def real_time_factor(params, backend: str, integrator: str, seconds: float, repeats: int,
                      friction="stiction") -> tuple[float, float]:
     """(simulated/CPU seconds, simulated/wall seconds), best of ``repeats``."""
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.plant import Plant
     dt = 1e-3
     demands = drive(int(round(seconds / dt)), dt)
+    model = build_arm_model(params, backend)
     cpu = wall = math.inf
     for _ in range(repeats):
-        plant = Plant(params, friction=friction, backend=backend, integrator=integrator)
+        plant = Plant(model, friction=friction, integrator=integrator)
         step = plant.step
         c0, w0 = time.process_time(), time.perf_counter()
         for u in demands:

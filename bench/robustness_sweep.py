@@ -21,15 +21,17 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     from dd2lm_control.experiments import ScenarioOptions
     from dd2lm_control.robustness import FACTORS, VARIATIONS, _evaluate, sweep
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.params import load_params
 
     params = load_params()
     options = ScenarioOptions(rate=args.rate, form="appendix-b")
     t0 = time.perf_counter()
-    sweep(args.scenario, params, options, jobs=args.jobs)
+    sweep(args.scenario, build_arm_model(params), options, jobs=args.jobs)
     parallel = time.perf_counter() - t0
-    tasks = [(args.scenario, options, params, None, None, None)]
-    tasks += [(args.scenario, options, params, label, f, None) for label in VARIATIONS for f in FACTORS]
+    source = (params, "bondgraph", None)
+    tasks = [(args.scenario, options, source, None, None, None)]
+    tasks += [(args.scenario, options, source, label, f, None) for label in VARIATIONS for f in FACTORS]
     t0 = time.perf_counter()
     for task in tasks:
         _evaluate(task)

@@ -27,7 +27,7 @@ BACKEND_CHOICES = ("bondgraph", "pinocchio")
 FORM_CHOICES = ("bondgraph", "appendix-b")
 
 
-def _spec(params, form, integrator: str, backend: str):
+def _spec(model, form, integrator: str):
     from dd2lm_control import gains as G
     from dd2lm_control.controllers import make_controller
     from dd2lm_control.experiments import RunSpec
@@ -35,8 +35,8 @@ def _spec(params, form, integrator: str, backend: str):
     from dd2lm_control.trajectories import make_profile
 
     return RunSpec("bench", make_profile("demanding"),
-                   make_controller("computed_torque", params, backend, **G.TABLE_6_1_COMPUTED_TORQUE),
-                   feedback="observed", arm=ArmSpec(backend=backend, noise=MeasurementNoise()),
+                   make_controller("computed_torque", model, **G.TABLE_6_1_COMPUTED_TORQUE),
+                   feedback="observed", arm=ArmSpec(noise=MeasurementNoise()),
                    observer={"poles": (-10.0,) * 4, "integrator": integrator, "form": form},
                    rate=RATE_HZ, duration=DURATION_S)
 
@@ -63,23 +63,25 @@ def main(argv=None) -> None:
     from dd2lm_control.experiments import run
     from dd2lm_control.experiments.arms import ModelArm
     from dd2lm_control.observer import observer_form
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.params import load_params
     from dd2lm_sim.signals import JointState
 
     params = load_params()
+    model = build_arm_model(params, args.backend)                   # setup, untimed
     names = args.form or FORM_CHOICES
-    forms = {name: observer_form(params, name) for name in names}  # setup, untimed
+    forms = {name: observer_form(params, name) for name in names}
     print(f"plant and computed torque: backend {args.backend}")
     for form in names:
         for integrator in args.integrator or ("euler", "rk4"):
-            _time_run(run, params, form, forms[form], integrator, args.backend)
+            _time_run(run, model, form, forms[form], integrator)
 
-    spec = _spec(params, forms[names[0]], "euler", args.backend)
+    spec = _spec(model, forms[names[0]], "euler")
     from dd2lm_control.observer import Observer
 
-    arm = ModelArm(params, backend=args.backend)
+    arm = ModelArm(model)
     arm.reset((0.0, 0.0), (0.0, 0.0))
-    obs = Observer(params, **spec.observer)
+    obs = Observer(forms[names[0]], poles=spec.observer["poles"], integrator="euler")
     obs.reset((0.0, 0.0), (0.0, 0.0))
     state = JointState(np.array([0.1, 0.2]), np.array([0.3, 0.4]))
     ref = spec.profile.sample(1.0)
@@ -100,11 +102,11 @@ def main(argv=None) -> None:
           f"(the 20x target allows {1e6 / RATE_HZ / TARGET_RTF:.0f} µs)")
 
 
-def _time_run(run, params, name, form, integrator, backend) -> None:
-    spec = _spec(params, form, integrator, backend)
-    run(_spec(params, form, integrator, backend), params)   # warm-up (first-call caches)
+def _time_run(run, model, name, form, integrator) -> None:
+    spec = _spec(model, form, integrator)
+    run(_spec(model, form, integrator), model)   # warm-up (first-call caches)
     t0, c0 = time.perf_counter(), time.process_time()
-    result = run(spec, params)
+    result = run(spec, model)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     rtf = DURATION_S / cpu
     rms = np.sqrt(np.mean((result.q_ref - result.q) ** 2, axis=0))

@@ -15,10 +15,13 @@ runs in the offline simulation loop and inside the ROS node.
 - ``computed_torque``: θ̈* = θ̈d + kv(θ̇d − θ̇) + kp(θd − θ) (eq 6.4), τ =
   R̂⁻¹(θ, θ̇, θ̈*) (eq 6.3), V = ra/k2·τ + k2·θ̇ (eq 6.36); kp [1/s²], kv [1/s].
 
-The inverse model is :class:`dd2lm_sim.arm_model.ArmModel` with a switchable
-rigid-body backend: ``bondgraph`` (the default: the generated eq 6.34-6.36 of
-the bond-graph file, motors and viscous friction included) or ``pinocchio``
-(RNEA, the cross-check).
+Every controller is made on an :class:`dd2lm_sim.arm_model.ArmModel` built
+once (:func:`dd2lm_sim.arm_model.build_arm_model`) and shared: its
+parameters give the default ±v_max, and the model-based laws run its
+inverse model with the friction law they are given. The model's backend is
+``bondgraph`` (the default: the generated eq 6.34-6.36 of the bond-graph
+file, motors and viscous friction included) or ``pinocchio`` (RNEA, the
+cross-check).
 """
 from __future__ import annotations
 
@@ -45,15 +48,16 @@ def clamp(u: np.ndarray, v_max: float) -> np.ndarray:
 
 
 class Controller:
-    """Base: gains kp, kv as (joint1, joint2), the ±v_max clamp, ``last`` output."""
+    """Base: the arm model, gains kp, kv as (joint1, joint2), the ±v_max clamp, ``last`` output."""
 
     name = "controller"
     defaults: Mapping[str, tuple[float, float]] = {}
 
-    def __init__(self, params, backend: str = "bondgraph", kp=None, kv=None,
-                 v_max: float | None = None):
+    def __init__(self, model, kp=None, kv=None, v_max: float | None = None):
+        params = model.params
+        self.model = model
         self.params = params
-        self.backend = backend
+        self.backend = model.backend
         self.kp = G.pair("kp", self.defaults["kp"] if kp is None else kp)
         self.kv = G.pair("kv", self.defaults["kv"] if kv is None else kv)
         self.v_max = float(params.amplifier.v_max if v_max is None else v_max)
@@ -106,14 +110,13 @@ class PDVelocityFeedForward(Controller):
 class _ModelBased(Controller):
     """A controller that runs the inverse model (eq 6.34-6.36)."""
 
-    def __init__(self, params, backend: str = "bondgraph", kp=None, kv=None,
-                 v_max: float | None = None, friction: str = "viscous"):
-        from dd2lm_sim.arm_model import ArmModel
+    def __init__(self, model, kp=None, kv=None, v_max: float | None = None,
+                 friction: str = "viscous"):
+        from dd2lm_sim.friction import check_model
 
-        super().__init__(params, backend, kp, kv, v_max)
-        self.model = ArmModel(params, backend, friction)
-        self.friction = friction
-        self.inverse_voltage = _inverse_voltage(self.model)
+        super().__init__(model, kp, kv, v_max)
+        self.friction = check_model(friction)
+        self.inverse_voltage = _inverse_voltage(model, self.friction)
 
     def describe(self) -> dict:
         return {**super().describe(), "friction": self.friction}
@@ -152,16 +155,16 @@ class ComputedTorque(_ModelBased):
         return self.inverse_voltage(q, v, a)
 
 
-def _inverse_voltage(model):
-    """``model.inverse_voltage`` (eq 6.34-6.36), in scalar arithmetic for viscous friction.
+def _inverse_voltage(model, friction: str):
+    """``model.inverse_voltage`` (eq 6.34-6.36) with ``friction``, in scalar arithmetic for viscous.
 
     For a rigid-body backend with viscous friction v = ra/k2·(τ + b·θ̇) + k2·θ̇
     is computed per joint without the generic array path, which costs more
     than the rigid-body model itself at 1 kHz.
     """
-    if model.friction != "viscous":
-        return model.inverse_voltage
-    if getattr(model.rigid, "friction", None) == model.friction:
+    if friction != "viscous":
+        return lambda q, v, a: model.inverse_voltage(q, v, a, friction)
+    if model.whole(friction):
         return model.rigid.inverse_voltage   # the whole model (bond graph: motors and R:b)
     inverse = model.rigid.inverse
     (b1, b2), (k1, k2) = model.params.friction.b, model.params.motor.k2
@@ -182,17 +185,19 @@ CONTROLLERS: dict[str, tuple[str, Callable[..., Controller]]] = {
 }
 
 
-def make_controller(name: str, params, backend: str = "bondgraph", **gains) -> Controller:
-    """Build the controller called ``name`` (see :data:`CONTROLLERS`).
+def make_controller(name: str, model, **gains) -> Controller:
+    """Build the controller called ``name`` (see :data:`CONTROLLERS`) on the arm ``model``.
 
-    ``gains`` are ``kp``, ``kv`` (one number or a joint pair), ``v_max`` [V]
-    and, for the model-based ones, ``friction`` (none, viscous, stiction).
+    ``model`` is an :class:`~dd2lm_sim.arm_model.ArmModel`, shared by every
+    controller made on it. ``gains`` are ``kp``, ``kv`` (one number or a joint
+    pair), ``v_max`` [V] and, for the model-based ones, ``friction`` (none,
+    viscous, stiction) of the inverse model.
     """
     try:
         cls = CONTROLLERS[name][1]
     except KeyError:
         raise ValueError(f"unknown controller '{name}'; choose one of {', '.join(CONTROLLERS)}") from None
-    return cls(params, backend, **gains)
+    return cls(model, **gains)
 
 
 class BumplessSwitch:

@@ -4,7 +4,9 @@ Each of mm, m2, k2_1, k2_2 and the stiction levels (f1, f2) of each joint is
 halved and doubled in the simulated arm while the controller keeps the
 nominal parameters, as a real controller would keep its own; every variant
 runs the scenario's first run in its own process (concurrent.futures) with
-the same noise seed, and is compared with the nominal run.
+the same noise seed, and is compared with the nominal run. A worker builds
+its two arm models (nominal for the controller, the variant's for the arm
+and the observer) from the nominal model's parameters, backend and file.
 """
 from __future__ import annotations
 
@@ -49,29 +51,34 @@ def scaled(params, label: str, factor: float):
 def _evaluate(task) -> Variant:
     """Worker: run the scenario's first run on the arm of one variant."""
     from dd2lm_control.experiments import build_runs, run
+    from dd2lm_sim.arm_model import build_arm_model
 
-    scenario, options, params, label, factor, friction = task
-    spec = build_runs(scenario, params, options)[0]          # controller with nominal parameters
+    scenario, options, (params, backend, model_file), label, factor, friction = task
+    nominal = build_arm_model(params, backend, model_file)
+    spec = build_runs(scenario, nominal, options)[0]          # controller with nominal parameters
     if friction is not None:
         spec = replace(spec, arm=replace(spec.arm, friction=friction))
-    arm_params = params if factor is None else scaled(params, label, factor)
-    result = run(spec, arm_params)
+    arm = nominal if factor is None else build_arm_model(scaled(params, label, factor), backend,
+                                                         model_file)
+    result = run(spec, arm)
     return Variant(label, factor, result.t, result.q, result.q_ref)
 
 
-def sweep(scenario: str, params, options, friction: str | None = None, jobs: int | None = None,
+def sweep(scenario: str, model, options, friction: str | None = None, jobs: int | None = None,
           labels=tuple(VARIATIONS), factors=FACTORS) -> tuple[Variant, list[Variant]]:
-    """The nominal run and every (label, factor) variant, evaluated in ``jobs`` processes."""
+    """The nominal run and every (label, factor) variant of the nominal arm ``model``
+    (an ArmModel), evaluated in ``jobs`` processes."""
     for label in labels:
         if label not in VARIATIONS:
             raise ValueError(f"unknown parameter '{label}'; choose from {', '.join(VARIATIONS)}")
     for factor in factors:
         if not factor > 0:
             raise ValueError(f"factor {factor!r} must be > 0")
-    tasks = [(scenario, options, params, None, None, friction)]
-    tasks += [(scenario, options, params, label, f, friction) for label in labels for f in factors]
+    source = (model.params, model.backend, model.model_file)   # a bond-graph model does not pickle
+    tasks = [(scenario, options, source, None, None, friction)]
+    tasks += [(scenario, options, source, label, f, friction) for label in labels for f in factors]
     from dd2lm_control.experiments import build_runs
-    build_runs(scenario, params, options)                  # a bad scenario fails here, not in a worker
+    build_runs(scenario, model, options)                  # a bad scenario fails here, not in a worker
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         results = list(pool.map(_evaluate, tasks))
     return results[0], results[1:]

@@ -218,22 +218,20 @@ class FeasibilityReport:
         return bool(np.all(self.peak_voltage <= self.v_max))
 
 
-def check_feasible(profile: JointProfile, params, backend: str = "bondgraph",
-                   friction: str = "viscous", dt: float = 1e-3, warn: bool = True) -> FeasibilityReport:
-    """Voltages the inverse model (eq 6.34-6.36) needs to follow ``profile``.
+def check_feasible(profile: JointProfile, model, friction: str = "viscous", dt: float = 1e-3,
+                   warn: bool = True) -> FeasibilityReport:
+    """Voltages the inverse model (eq 6.34-6.36) of the arm ``model`` (an ArmModel) with
+    ``friction`` needs to follow ``profile``, sampled every dt [s].
 
     Warns (``UserWarning``) when a joint needs more than the amplifier's
     ``v_max``. Steps are not ramps: their infinite acceleration is not
     checked, only the smooth parts.
     """
-    from dd2lm_sim.arm_model import ArmModel
-
-    model = ArmModel(params, backend, friction)
     t = np.arange(0.0, profile.duration + dt / 2, dt)
     q, v, a = profile.sample_many(t)
-    volts = np.abs(np.array([model.inverse_voltage(q[i], v[i], a[i]) for i in range(len(t))]))
+    volts = np.abs(np.array([model.inverse_voltage(q[i], v[i], a[i], friction) for i in range(len(t))]))
     idx = volts.argmax(axis=0)
-    report = FeasibilityReport(volts.max(axis=0), t[idx], params.amplifier.v_max)
+    report = FeasibilityReport(volts.max(axis=0), t[idx], model.params.amplifier.v_max)
     if warn and not report.feasible:
         warnings.warn(f"profile '{profile.name}' needs {report.peak_voltage.round(1).tolist()} V "
                       f"(at t = {report.peak_time.round(3).tolist()} s) but the amplifier gives "

@@ -27,13 +27,12 @@ class BackendError(RuntimeError):
 
 @dataclass(frozen=True)
 class SimOptions:
-    """The simulated arm: initial state [rad, rad/s], noise seed, models, integrator."""
+    """The simulated arm: initial state [rad, rad/s], noise seed, friction law, integrator."""
     q0: Sequence[float] = (0.0, 0.0)
     v0: Sequence[float] = (0.0, 0.0)
     seed: int = 0
     noise: bool = True
     friction: str = "stiction"
-    backend: str = "bondgraph"
     integrator: str = "rk4"
     substeps: int = 1
 
@@ -46,15 +45,16 @@ class ComediOptions:
     aref: str = "ground"
 
 
-def open_sim(params, options: SimOptions) -> Daq:
-    """The simulated arm (``dd2lm_sim``) behind its simulated DAQ."""
+def open_sim(model, options: SimOptions) -> Daq:
+    """The simulated arm (``dd2lm_sim``) on ``model`` (an :class:`~dd2lm_sim.arm_model.ArmModel`)
+    behind its simulated DAQ."""
     from dd2lm_sim.daq import SimulatedDaq
     from dd2lm_sim.plant import Plant
 
-    plant = Plant(params, friction=options.friction, backend=options.backend,
-                  integrator=options.integrator, substeps=options.substeps)
+    plant = Plant(model, friction=options.friction, integrator=options.integrator,
+                  substeps=options.substeps)
     plant.reset(list(options.q0), list(options.v0))
-    return SimulatedDaq(plant, params, seed=options.seed, noise=options.noise)
+    return SimulatedDaq(plant, model.params, seed=options.seed, noise=options.noise)
 
 
 def open_comedi(options: ComediOptions) -> Daq:

@@ -22,6 +22,8 @@ i_lim; with armature inductance the same band makes di/dt ≤ 0 at the limit.
 """
 from __future__ import annotations
 
+import math
+
 from dd2lm_sim.params import Params
 
 
@@ -77,4 +79,21 @@ class CurrentReserve:
         if not self.ready and self.capacity > 0.0 and charge >= self.capacity:
             self.ready = True
             return True
+        return False
+
+
+class NoCurrentLimit:
+    """A channel without a current limit, in the place of a :class:`CurrentReserve`
+    (the plant driven by armature voltages directly)."""
+
+    limit = math.inf
+    ready = True
+    capacity = 0.0
+    charge = 0.0
+
+    def reset(self) -> None:
+        """Nothing to restore."""
+
+    def settle(self, charge: float) -> bool:
+        """Ignore the integrated charge: the limit never changes."""
         return False

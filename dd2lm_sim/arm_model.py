@@ -1,15 +1,20 @@
 """Joint-space model of the whole arm: rigid body + d.c. motors + friction.
 
-The rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
+:func:`build_arm_model` builds it once from the parameters, a rigid-body
+backend and (for the bond graph) a model file; every user — controllers,
+plant, validation, the command line — is handed the same object. The
+rigid-body part comes from a backend with ``inverse(q, v, a) -> tau`` and
 ``forward(q, v, tau) -> a`` (friction-free, motor-free, N·m and rad/s²).
 :data:`BACKENDS` maps backend names to factories: ``bondgraph`` (the
 default everywhere) is the generated code of config/models/dd2lm.yaml;
-``pinocchio`` (RNEA/ABA) is the independent cross-check. A backend whose ``friction`` attribute names
-the law in use and that offers ``inverse_torque_viscous``/``forward_voltage``
-(the bond graph holds the motors and R:b) is used whole for that friction law.
+``pinocchio`` (RNEA/ABA) is the independent cross-check. A backend whose
+``friction`` attribute names the law in use and that offers
+``inverse_torque_viscous``/``forward_voltage`` (the bond graph holds the
+motors and R:b) is used whole for that friction law.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -19,28 +24,37 @@ from dd2lm_sim.motor import torque_from_voltage, voltage_from_torque
 from dd2lm_sim.params import Params
 
 
-def _pinocchio(params: Params):
+def _pinocchio(params: Params, model_file):
+    if model_file is not None:
+        raise ValueError(f"model_file = {str(model_file)!r}: the pinocchio backend builds its URDF "
+                         "from the parameters; a bond-graph file needs backend 'bondgraph'")
     from dd2lm_sim.rigid_body import PinocchioArm
     return PinocchioArm(params)
 
 
-def _bondgraph(params: Params):
+def _bondgraph(params: Params, model_file):
     from dd2lm_sim.bondgraph.backend import BondGraphArm
-    return BondGraphArm(params)
+    return BondGraphArm(params, model_file)
 
 
-BACKENDS: dict[str, Callable[[Params], object]] = {"bondgraph": _bondgraph,
-                                                   "pinocchio": _pinocchio}
+#: backend name -> factory(params, model_file) of the rigid body
+BACKENDS: dict[str, Callable[[Params, str | Path | None], object]] = {"bondgraph": _bondgraph,
+                                                                       "pinocchio": _pinocchio}
 
 
-def rigid_backend(name: str, params: Params):
-    """Instantiate the rigid-body backend called ``name``."""
+def build_arm_model(params: Params, backend: str = "bondgraph",
+                    model_file: str | Path | None = None) -> "ArmModel":
+    """The arm model of ``params`` on the rigid-body ``backend`` (a :data:`BACKENDS` name).
+
+    ``model_file``: the bond-graph file of the ``bondgraph`` backend
+    (default: config/models/dd2lm.yaml). Build it once and pass it on.
+    """
     try:
-        factory = BACKENDS[name]
+        factory = BACKENDS[backend]
     except KeyError:
-        raise ValueError(f"unknown dynamics backend '{name}'; choose one of "
+        raise ValueError(f"unknown dynamics backend '{backend}'; choose one of "
                          f"{', '.join(sorted(BACKENDS))}") from None
-    return factory(params)
+    return ArmModel(params, factory(params, model_file), backend, model_file)
 
 
 def scalar_mass_bias(backend):
@@ -102,36 +116,43 @@ def _pinocchio_mass_bias(arm):
 
 
 class ArmModel:
-    """Inverse and forward dynamics of the arm with motors (eq 6.34–6.36)."""
+    """Inverse and forward dynamics of the arm with motors (eq 6.34–6.36).
 
-    def __init__(self, params: Params, backend: str = "bondgraph", friction: str = "viscous"):
+    ``params`` are the parameters it was built with, ``rigid`` the rigid-body
+    backend object, ``backend`` its name, ``model_file`` the bond-graph file
+    (None: the default). ``friction`` of each method is the joint friction
+    law (``none``, ``viscous``, ``stiction``). Made by :func:`build_arm_model`.
+    """
+
+    def __init__(self, params: Params, rigid, backend: str, model_file: str | Path | None = None):
         self.params = params
-        self.friction = check_model(friction)
-        self.rigid = rigid_backend(backend, params)
+        self.rigid = rigid
+        self.backend = backend
+        self.model_file = model_file
         self.k2 = np.asarray(params.motor.k2)
         self.ra = np.asarray(params.motor.ra)
 
-    @property
-    def _whole(self) -> bool:
-        return getattr(self.rigid, "friction", None) == self.friction
+    def whole(self, friction: str) -> bool:
+        """Whether the backend models the motors and ``friction`` itself (the bond graph's R:b)."""
+        return getattr(self.rigid, "friction", None) == check_model(friction)
 
-    def inverse_torque(self, q, v, a) -> np.ndarray:
+    def inverse_torque(self, q, v, a, friction: str = "viscous") -> np.ndarray:
         """Motor torques [N·m] that give accelerations a, friction included."""
-        if self._whole:
+        if self.whole(friction):
             return self.rigid.inverse_torque_viscous(q, v, a)
-        return self.rigid.inverse(q, v, a) + friction_torque(self.friction, v, self.params)
+        return self.rigid.inverse(q, v, a) + friction_torque(friction, v, self.params)
 
-    def inverse_voltage(self, q, v, a) -> np.ndarray:
+    def inverse_voltage(self, q, v, a, friction: str = "viscous") -> np.ndarray:
         """Motor voltages [V] that give accelerations a (eq 6.36)."""
-        return voltage_from_torque(self.inverse_torque(q, v, a), v, self.k2, self.ra)
+        return voltage_from_torque(self.inverse_torque(q, v, a, friction), v, self.k2, self.ra)
 
-    def forward_from_torque(self, q, v, tau) -> np.ndarray:
+    def forward_from_torque(self, q, v, tau, friction: str = "viscous") -> np.ndarray:
         """Accelerations [rad/s²] for motor torques tau [N·m], friction included."""
         return self.rigid.forward(q, v, np.asarray(tau, float)
-                                  - friction_torque(self.friction, v, self.params))
+                                  - friction_torque(friction, v, self.params))
 
-    def forward_from_voltage(self, q, v, u) -> np.ndarray:
+    def forward_from_voltage(self, q, v, u, friction: str = "viscous") -> np.ndarray:
         """Accelerations [rad/s²] for motor voltages u [V]."""
-        if self._whole:
+        if self.whole(friction):
             return self.rigid.forward_voltage(q, v, u)
-        return self.forward_from_torque(q, v, torque_from_voltage(u, v, self.k2, self.ra))
+        return self.forward_from_torque(q, v, torque_from_voltage(u, v, self.k2, self.ra), friction)

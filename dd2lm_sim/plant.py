@@ -10,7 +10,9 @@ its break-away levels [−f2, f1], and is released, sliding towards the side
 it is pushed, when that torque leaves the band. Stick/slip transitions are
 located inside the step (fixed-step integrators: regula falsi on the step
 size; ``solve_ivp``: terminal events), so the velocity never chatters about
-zero and friction never feeds energy in.
+zero and friction never feeds energy in. The rigid body is that of an
+:class:`~dd2lm_sim.arm_model.ArmModel` built once and passed in; the motors,
+amplifier and friction are the model's parameters.
 """
 from __future__ import annotations
 
@@ -18,11 +20,10 @@ import math
 
 import numpy as np
 
-from dd2lm_sim.amplifier import CurrentReserve
-from dd2lm_sim.arm_model import rigid_backend, state_mass_bias
+from dd2lm_sim.amplifier import CurrentReserve, NoCurrentLimit
+from dd2lm_sim.arm_model import ArmModel, state_mass_bias
 from dd2lm_sim.friction import joint_frictions
 from dd2lm_sim.integrators import check_integrator, fixed_step, ivp_segment
-from dd2lm_sim.params import Params
 from dd2lm_sim.plant_equations import Layout, make_equations
 
 _MAX_EVENTS_PER_STEP = 50
@@ -32,32 +33,37 @@ _VELOCITY_TOL = 1e-10  # rad/s: a located velocity zero is this close
 class Plant:
     """State (q, q̇) of the two links driven by the amplifiers' demanded voltages.
 
-    ``friction``: one model name or a pair per joint; ``backend``: any name
-    in :data:`dd2lm_sim.arm_model.BACKENDS` (``bondgraph``, the generated
-    model, is the default and the fast path; ``pinocchio`` the cross-check);
-    ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``;
-    ``substeps``: fixed steps per ``step`` call (raised automatically to
-    keep h ≤ la/(4·ra) when inductance is modelled; solve_ivp picks its
-    own); ``track_energy``: integrate the energy terms (see
-    :attr:`energy`); ``ivp_options``: keyword arguments for scipy's
-    ``solve_ivp``.
+    ``model``: the :class:`~dd2lm_sim.arm_model.ArmModel` (its rigid body and
+    parameters; the bond-graph backend is the fast path, pinocchio the
+    cross-check); ``friction``: one model name or a pair per joint;
+    ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``; ``substeps``: fixed
+    steps per ``step`` call (raised automatically to keep h ≤ ``max_step``
+    [s], and h ≤ la/(4·ra) when inductance is modelled; solve_ivp picks its
+    own); ``track_energy``: integrate the energy terms (see :attr:`energy`);
+    ``ivp_options``: keyword arguments for scipy's ``solve_ivp``;
+    ``amplifier``: False drives the armature with the demand itself, no
+    voltage or current limit (a recorded armature voltage, as validation does).
     """
 
-    def __init__(self, params: Params, friction="viscous", backend: str = "bondgraph",
-                 integrator: str = "rk4", substeps: int = 1, track_energy: bool = False,
-                 ivp_options: dict | None = None):
+    def __init__(self, model: ArmModel, friction="viscous", integrator: str = "rk4",
+                 substeps: int = 1, track_energy: bool = False, ivp_options: dict | None = None,
+                 max_step: float | None = None, amplifier: bool = True):
         if not isinstance(substeps, int) or substeps < 1:
             raise ValueError(f"substeps = {substeps!r} must be an integer >= 1")
+        if max_step is not None and not 0.0 < max_step < math.inf:
+            raise ValueError(f"max_step = {max_step!r} must be a finite time > 0 s")
+        params = model.params
+        self.model = model
         self.params = params
         self.frictions = joint_frictions(friction, params)
-        self.backend_name = backend
-        self.rigid = rigid_backend(backend, params)
         self.integrator = check_integrator(integrator)
         self.substeps = substeps
+        self.amplifier = bool(amplifier)
         self.layout = Layout(params.motor.inductance, track_energy)
-        self._mass_bias = state_mass_bias(self.rigid)
+        self._mass_bias = state_mass_bias(model.rigid)
         self._rhs, self._electrical, self._holding = make_equations(
-            params, self.frictions, self._mass_bias, self.layout)
+            params, self.frictions, self._mass_bias, self.layout,
+            v_max=params.amplifier.v_max if self.amplifier else math.inf)
         self._last_dt, self._n = None, 1
         self._step = (fixed_step(integrator, self.layout.size)
                       if integrator != "solve_ivp" else None)
@@ -66,8 +72,11 @@ class Plant:
         # the electrical time constants la/ra (0.26 ms for motor 2) are stiff for
         # explicit steps: keep h ≤ τe/4 (RK4 error per step ~ (h/τe)⁵/120)
         self._h_max = 0.25 * min(m.la_1 / m.ra_1, m.la_2 / m.ra_2) if m.inductance else math.inf
+        if max_step is not None:
+            self._h_max = min(self._h_max, float(max_step))
         self.ivp_options = {"method": "RK45", "rtol": 1e-9, "atol": 1e-12, **(ivp_options or {})}
-        self.reserves = (CurrentReserve(params), CurrentReserve(params))
+        self.reserves = ((CurrentReserve(params), CurrentReserve(params)) if self.amplifier
+                         else (NoCurrentLimit(), NoCurrentLimit()))
         self.reset()
 
     # ----------------------------------------------------------------- state

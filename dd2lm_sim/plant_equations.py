@@ -44,7 +44,7 @@ class Layout:
         return self.reserve + 2 + (3 if self.track_energy else 0)
 
 
-def make_equations(params, frictions, mass_bias, layout: Layout):
+def make_equations(params, frictions, mass_bias, layout: Layout, v_max: float | None = None):
     """Build ``rhs(x, m)``, ``electrical(x, m)`` and ``holding(x, m)`` closures.
 
     ``mass_bias((q1, q2, v1, v2)) -> (M11, M12, M22, c1, c2)`` [kg·m², N·m]
@@ -53,11 +53,12 @@ def make_equations(params, frictions, mass_bias, layout: Layout):
     ``electrical`` returns (ua1, ua2, i1, i2): applied armature voltages [V]
     and currents [A]. ``holding`` returns the friction torques [N·m] that
     keep the stuck joints at rest (0.0 for a joint that is not stuck).
+    ``v_max`` [V] overrides the amplifier's voltage limit (math.inf: none).
     """
     k21, k22 = params.motor.k2
     ra1, ra2 = params.motor.ra
     la1, la2 = params.motor.la
-    v_max = params.amplifier.v_max
+    v_max = params.amplifier.v_max if v_max is None else v_max
     i_cont = params.amplifier.i_cont
     cap = max(params.amplifier.i_peak - i_cont, 0.0) * params.amplifier.t_peak
     b1, b2 = frictions[0].slope, frictions[1].slope

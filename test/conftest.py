@@ -1,4 +1,4 @@
-"""Shared fixtures (the thesis parameters, a seeded random generator) and the test groups.
+"""Shared fixtures (the thesis parameters, their arm model, a seeded random generator) and the test groups.
 
 Tests under ``test/unit/`` run in one process in milliseconds to seconds; those under
 ``test/integration/`` start ROS 2 nodes as processes and carry the ``integration`` marker
@@ -25,6 +25,14 @@ os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 def params():
     from dd2lm_sim.params import load_params
     return load_params()
+
+
+@pytest.fixture
+def model(params):
+    """The arm model of the thesis parameters on the default (bond-graph) backend, built once
+    per test and passed to what needs it."""
+    from dd2lm_sim.arm_model import build_arm_model
+    return build_arm_model(params)
 
 
 @pytest.fixture

@@ -39,20 +39,20 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from dd2lm_control.csv_table import read_table, write_columns
-    from dd2lm_sim.arm_model import ArmModel
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.motor import voltage_from_torque
 
     params = params_from_args(args)
-    model = ArmModel(params, backend=args.backend, friction=args.friction)
+    model = build_arm_model(params, backend=args.backend)
     columns = INVERSE_IN if args.mode == "inverse" else FORWARD_IN
     table = read_table(args.csv, columns)
     out = []
     for q1, q2, v1, v2, x1, x2 in table:
         q, v, x = np.array([q1, q2]), np.array([v1, v2]), np.array([x1, x2])
         if args.mode == "inverse":
-            tau = model.inverse_torque(q, v, x)
+            tau = model.inverse_torque(q, v, x, args.friction)
             out.append(np.concatenate([tau, voltage_from_torque(tau, v, model.k2, model.ra)]))
         else:
-            out.append(model.forward_from_voltage(q, v, x))
+            out.append(model.forward_from_voltage(q, v, x, args.friction))
     write_columns(sys.stdout, INVERSE_OUT if args.mode == "inverse" else FORWARD_OUT, np.array(out))
     return 0

@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
 
     from dd2lm.cli.common import params_from_args
     from dd2lm_control.csv_table import read_table, write_columns
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.plant import Plant
 
     params = params_from_args(args)
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         source = "stdin" if args.csv == "-" else args.csv
         raise ValueError(f"{source}: row {bad[0] + 3}, column 't': time must increase "
                          f"({float(t[bad[0] + 1])!r} after {float(t[bad[0]])!r})")
-    plant = Plant(params, friction=args.friction, backend=args.backend,
+    plant = Plant(build_arm_model(params, backend=args.backend), friction=args.friction,
                   integrator=args.integrator, substeps=args.substeps)
     plant.reset(args.q0, args.v0, t=float(t[0]))
     daq = cal = None

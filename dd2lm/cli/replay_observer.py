@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from dd2lm_control.observer import Observer
+    from dd2lm_control.observer import Observer, observer_form
     from dd2lm_control.replay import plot_replays, replay_metrics, replay_observer, write_replay_bag
     from dd2lm_control.validation import arm_record_from_bag
 
@@ -46,9 +46,9 @@ def run(args: argparse.Namespace) -> int:
     replays, report = {}, {"bag": str(args.bag), "rate_hz": args.rate, "integrator": args.integrator,
                            "friction": args.friction, "form": args.form, "replays": []}
     out = Path(args.out) if args.out else None
+    form = observer_form(params, args.form, args.friction)
     for poles in args.poles or ["-10,-10,-10,-10"]:
-        observer = Observer(params, poles=poles, outputs=args.outputs, integrator=args.integrator,
-                            form=args.form, friction=args.friction)
+        observer = Observer(form, poles=poles, outputs=args.outputs, integrator=args.integrator)
         label = f"poles {poles}"
         replays[label] = r = replay_observer(rec, observer, args.rate)
         entry = {"poles": poles, "achieved_poles": [complex(p).real for p in observer.gain.achieved],

@@ -39,13 +39,14 @@ def run(args: argparse.Namespace) -> int:
 
     from dd2lm_control import robustness as R
     from dd2lm_control.experiments import ScenarioOptions
+    from dd2lm_sim.arm_model import build_arm_model
 
     params = params_from_args(args)
     if args.jobs is not None and args.jobs < 1:
         raise ValueError(f"--jobs {args.jobs} must be >= 1")
     options = ScenarioOptions(rate=args.rate, duration=args.duration, form=args.form)
-    nominal, variants = R.sweep(args.scenario, params, options, args.friction, args.jobs,
-                                args.parameters, args.factors)
+    nominal, variants = R.sweep(args.scenario, build_arm_model(params), options, args.friction,
+                                args.jobs, args.parameters, args.factors)
     rows = R.table(nominal, variants)
     report = {"scenario": args.scenario, "rate_hz": args.rate, "friction": args.friction, "table": rows}
     if args.out:

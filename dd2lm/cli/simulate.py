@@ -44,6 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dd2lm_control.experiments import SCENARIOS, ScenarioOptions, run_scenario
+    from dd2lm_sim.arm_model import build_arm_model
 
     if args.list:
         width = max(map(len, SCENARIOS))
@@ -56,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     options = ScenarioOptions(arm=args.arm, form=args.form, backend=args.backend, rate=args.rate,
                               seed=args.seed, duration=args.duration,
                               differentiate=(1 in args.differentiate, 2 in args.differentiate))
-    report, _ = run_scenario(args.scenario, params, options, args.out, write_bag=not args.no_bag)
+    report, _ = run_scenario(args.scenario, build_arm_model(params), options, args.out,
+                             write_bag=not args.no_bag)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

@@ -38,8 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def controller_for(args, rec, params):
-    """The closed-loop controller: --controller/--kp/--kv over the bag's config topic."""
+def controller_for(args, rec, model):
+    """The closed-loop controller on the arm ``model``: --controller/--kp/--kv over the bag's
+    config topic."""
     from dd2lm_control.controllers import make_controller
 
     cfg = (rec.config or {}).get("controller") or {}
@@ -54,25 +55,28 @@ def controller_for(args, rec, params):
             if len(value) not in (1, 2):
                 raise ValueError(f"--{key} takes one value or one per joint, got {len(value)}")
             gains[key] = value[0] if len(value) == 1 else tuple(value)
-    return make_controller(name, params, args.backend, **gains)
+    return make_controller(name, model, **gains)
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from dd2lm_control.validation import ArmSimulator, arm_record_from_bag, validate
+    from dd2lm_control.validation import arm_record_from_bag, validate, validation_plant
     from dd2lm_control.validation.plots import plot_validation
-    from dd2lm_sim.arm_model import ArmModel
+    from dd2lm_sim.arm_model import build_arm_model
 
     params = params_from_args(args)
+    if not args.max_step > 0:
+        raise ValueError(f"--max-step {args.max_step!r} must be > 0 s")
     rec = arm_record_from_bag(args.bag)
     if args.mode == "closed-loop":
         rec.reference_at(rec.t[:1])          # names the missing reference topic before anything runs
+    model = build_arm_model(params, backend=args.backend)
     sims, report = {}, {"bag": str(args.bag), "mode": args.mode, "friction": {}}
     for friction in dict.fromkeys(args.friction):
-        sim = ArmSimulator(ArmModel(params, args.backend, friction), args.max_step)
-        controller = controller_for(args, rec, params) if args.mode == "closed-loop" else None
-        sims[friction], report["friction"][friction] = validate(rec, sim, args.mode, controller)
+        plant = validation_plant(model, friction, args.max_step)
+        controller = controller_for(args, rec, model) if args.mode == "closed-loop" else None
+        sims[friction], report["friction"][friction] = validate(rec, plant, args.mode, controller)
     if args.out:
         out = Path(args.out)
         report["plots"] = [str(p) for p in plot_validation(out, rec, sims, args.mode)]

@@ -87,14 +87,16 @@ def specs() -> list[Spec]:
 
 
 def build_switch(p: dict, params):
-    """All four laws behind a BumplessSwitch, the active one named by ``controller``."""
+    """All four laws on one arm model behind a BumplessSwitch, the active one named by ``controller``."""
     from dd2lm_control.controllers import CONTROLLERS, BumplessSwitch, make_controller
+    from dd2lm_sim.arm_model import build_arm_model
 
+    model = build_arm_model(params, backend=p["model_backend"])
     laws = {}
     for name in CONTROLLERS:
         extra = {"friction": p["model_friction"]} if name in ("feedforward", "computed_torque") else {}
-        laws[name] = make_controller(name, params, p["model_backend"], kp=p[f"{name}.kp"],
-                                     kv=p[f"{name}.kv"], v_max=p["v_max"], **extra)
+        laws[name] = make_controller(name, model, kp=p[f"{name}.kp"], kv=p[f"{name}.kv"],
+                                     v_max=p["v_max"], **extra)
     return BumplessSwitch(laws, p["controller"], blend=p["blend"])
 
 

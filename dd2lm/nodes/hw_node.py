@@ -200,9 +200,10 @@ class HwNode(stack_node_base()):
             if p["backend"] == "comedi":
                 return open_comedi(ComediOptions(p["comedi_device"], p["comedi_ai_subdevice"],
                                                  p["comedi_ao_subdevice"], p["comedi_aref"]))
-            return open_sim(self.params, SimOptions(
+            from dd2lm_sim.arm_model import build_arm_model
+            return open_sim(build_arm_model(self.params, backend=p["sim_backend"]), SimOptions(
                 p["initial_position"], p["initial_velocity"], p["sim_seed"], p["sim_noise"],
-                p["sim_friction"], p["sim_backend"], p["sim_integrator"], p["sim_substeps"]))
+                p["sim_friction"], p["sim_integrator"], p["sim_substeps"]))
         except BackendError as exc:
             raise NodeExit(f"backend {p['backend']}: {exc}") from exc
 

@@ -58,16 +58,16 @@ class ObserverNode(stack_node_base()):
 
         from dd2lm.ros import qos
         from dd2lm.ros.inbox import retry_timer
-        from dd2lm_control.observer import Observer
+        from dd2lm_control.observer import Observer, observer_form
 
         own = specs()
         self.p = p = declare(self, own + arm_specs() + scheduling.specs(), argv)
         on_set_validator(self, own)
         params = arm_params(p, self.get_fully_qualified_name())
         try:
-            self.observer = Observer(params, poles=p["poles"], outputs=p["outputs"],
-                                     integrator=p["integrator"], form=p["form"],
-                                     friction=p["model_friction"])
+            self.observer = Observer(observer_form(params, p["form"], p["model_friction"]),
+                                     poles=p["poles"], outputs=p["outputs"],
+                                     integrator=p["integrator"])
         except ValueError as exc:
             raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
         self.publish_config(p)

@@ -1,7 +1,8 @@
 """Offline experiments: controller + observer + simulated arm in one process.
 
-``run_scenario(name, params, options, out_dir)`` runs every run of a
-scenario (see :mod:`.scenarios`), and, given an output directory, writes
+``run_scenario(name, model, options, out_dir)`` runs every run of a
+scenario (see :mod:`.scenarios`) on the nominal arm model (an
+:class:`~dd2lm_sim.arm_model.ArmModel` built once), and, given an output directory, writes
 per run a bag with the stack's topics and PNG plots, plus ``metrics.json``
 and comparison plots for the scenario.
 """
@@ -23,15 +24,15 @@ def _slug(label: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", label.lower()).strip("-")
 
 
-def run_scenario(name: str, params, options: ScenarioOptions | None = None,
+def run_scenario(name: str, model, options: ScenarioOptions | None = None,
                  out_dir: str | Path | None = None, write_bag: bool = True,
                  plots: bool = True) -> tuple[dict, list[RunResult]]:
-    """Run scenario ``name``; returns its report (config and metrics per run) and results."""
+    """Run scenario ``name`` on ``model``; returns its report (config and metrics per run) and results."""
     from dd2lm_control.experiments import run_output
 
     options = options or ScenarioOptions()
-    specs = build_runs(name, params, options)
-    results = [run(spec, params) for spec in specs]
+    specs = build_runs(name, model, options)
+    results = [run(spec, model) for spec in specs]
     report = {"scenario": name, "description": SCENARIOS[name][0], "runs": []}
     root = Path(out_dir) / name if out_dir is not None else None
     if root is not None:

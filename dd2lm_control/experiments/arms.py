@@ -1,8 +1,9 @@
 """The arm an offline experiment closes its loop around.
 
 ``ModelArm`` is the thesis's SIMULAB configuration (figures 5.4 and 6.3):
-the simulated plant (``dd2lm_sim.plant.Plant``: links, motors, amplifier
-limits, friction; RK4 with the voltage held over each sample) read without
+the simulated plant (``dd2lm_sim.plant.Plant`` on an arm model built once:
+links, motors, amplifier limits, friction; RK4 with the voltage held over
+each sample) read without
 instruments, with white noise optionally added to the measurements from a
 given time. ``DaqArm`` is the same plant behind its instruments
 (``dd2lm_sim.daq.SimulatedDaq``, read through
@@ -50,12 +51,11 @@ QUIET = MeasurementNoise(q=(0.0, 0.0), v=(0.0, 0.0))
 class ModelArm:
     """The simulated plant measured ideally, plus optional white noise; see module doc."""
 
-    def __init__(self, params, backend: str = "bondgraph", friction: str = "viscous",
-                 noise: MeasurementNoise = QUIET, seed: int = 0, substeps: int = 1):
+    def __init__(self, model, friction: str = "viscous", noise: MeasurementNoise = QUIET,
+                 seed: int = 0, substeps: int = 1):
         from dd2lm_sim.plant import Plant
 
-        self.plant = Plant(params, friction=friction, backend=backend, integrator="rk4",
-                           substeps=int(substeps))
+        self.plant = Plant(model, friction=friction, integrator="rk4", substeps=int(substeps))
         self.noise = noise
         self.rng = np.random.default_rng(seed)
         self._nq, self._nv = np.asarray(noise.q, float), np.asarray(noise.v, float)
@@ -90,15 +90,15 @@ class ModelArm:
 class DaqArm:
     """The simulated hardware behind its DAQ (contract in docs/architecture.md)."""
 
-    def __init__(self, params, backend: str = "bondgraph", friction: str = "stiction",
-                 noise: bool = True, seed: int = 0, substeps: int = 1):
+    def __init__(self, model, friction: str = "stiction", noise: bool = True, seed: int = 0,
+                 substeps: int = 1):
         from dd2lm_hw.calibration import Calibration
         from dd2lm_sim.daq import SimulatedDaq
         from dd2lm_sim.plant import Plant
 
-        self.plant = Plant(params, friction=friction, backend=backend, integrator="rk4", substeps=substeps)
-        self.daq = SimulatedDaq(self.plant, params, seed=seed, noise=noise)
-        self.calibration = Calibration(params)
+        self.plant = Plant(model, friction=friction, integrator="rk4", substeps=substeps)
+        self.daq = SimulatedDaq(self.plant, model.params, seed=seed, noise=noise)
+        self.calibration = Calibration(model.params)
 
     def reset(self, q, v) -> None:
         self.plant.reset(np.asarray(q, float), np.asarray(v, float))
@@ -124,18 +124,18 @@ class DaqArm:
 
 @dataclass(frozen=True)
 class ArmSpec:
-    """Which arm a run uses and how: kind 'model' or 'daq', friction, noise, plant backend."""
+    """Which arm a run uses and how: kind 'model' or 'daq', friction, noise, plant substeps."""
     kind: str = "model"
     friction: str = "viscous"
-    backend: str = "bondgraph"
     noise: MeasurementNoise = field(default_factory=lambda: QUIET)
     substeps: int = 1
 
 
-def build_arm(spec: ArmSpec, params, seed: int = 0):
+def build_arm(spec: ArmSpec, model, seed: int = 0):
+    """The arm of ``spec`` on the arm ``model`` (an :class:`~dd2lm_sim.arm_model.ArmModel`)."""
     if spec.kind == "model":
-        return ModelArm(params, spec.backend, spec.friction, spec.noise, seed, spec.substeps)
+        return ModelArm(model, spec.friction, spec.noise, seed, spec.substeps)
     if spec.kind == "daq":
         noisy = any(x > 0 for x in (*spec.noise.q, *spec.noise.v))
-        return DaqArm(params, spec.backend, spec.friction, noisy, seed, spec.substeps)
+        return DaqArm(model, spec.friction, noisy, seed, spec.substeps)
     raise ValueError(f"arm '{spec.kind}' is not one of {', '.join(ARMS)}")

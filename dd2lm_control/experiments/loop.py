@@ -32,7 +32,7 @@ class RunSpec:
     controller: object
     feedback: str = "measured"
     arm: ArmSpec = field(default_factory=ArmSpec)
-    observer: dict | None = None  # Observer keyword arguments
+    observer: dict | None = None  # Observer keyword arguments; "form": a name (FORMS) or a form object
     q0: tuple[float, float] = (0.0, 0.0)
     v0: tuple[float, float] = (0.0, 0.0)
     observer_q0: tuple[float, float] | None = None
@@ -42,7 +42,7 @@ class RunSpec:
     seed: int = 0
     velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
     differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt (§5.4.2 test 2)
-    overrides: dict | None = None  # arm-parameter overrides for this run (controller and observer keep theirs)
+    overrides: dict | None = None  # arm-parameter overrides: this run's arm only (see run)
 
     def __post_init__(self):
         if self.feedback not in FEEDBACK:
@@ -75,15 +75,20 @@ class RunResult:
     observer_gain: object = None
 
 
-def run(spec: RunSpec, params) -> RunResult:
-    """Simulate ``spec`` and return its time series."""
-    from dd2lm_control.observer import Observer
+def run(spec: RunSpec, model) -> RunResult:
+    """Simulate ``spec`` on the arm ``model`` (an :class:`~dd2lm_sim.arm_model.ArmModel`) and
+    return its time series.
 
+    The arm runs on ``model``, or, with ``spec.overrides``, on a model built from
+    its parameters with the overrides (the controller, made on its own model,
+    and the observer keep the nominal ones). An observer form given by name
+    is built from ``model``'s parameters and model file.
+    """
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
     n = int(round(duration / dt)) + 1
-    arm = build_arm(spec.arm, params.replace(**spec.overrides) if spec.overrides else params, spec.seed)
-    observer = Observer(params, **spec.observer) if spec.observer is not None else None
+    arm = build_arm(spec.arm, _arm_model(model, spec.overrides), spec.seed)
+    observer = _observer(model, spec.observer) if spec.observer is not None else None
     controller = spec.controller
     controller.reset()
     arm.reset(spec.q0, spec.v0)
@@ -136,3 +141,23 @@ def run(spec: RunSpec, params) -> RunResult:
                      rec["qo"] if has_obs else None, rec["vo"] if has_obs else None,
                      rec["qr"], rec["vr"], rec["ar"], rec["uc"], rec["ua"],
                      float(controller.v_max), observer.gain if has_obs else None)
+
+
+def _arm_model(model, overrides: dict | None):
+    """``model``, or one on its backend and model file with the parameters overridden."""
+    if not overrides:
+        return model
+    from dd2lm_sim.arm_model import build_arm_model
+    return build_arm_model(model.params.replace(**overrides), model.backend, model.model_file)
+
+
+def _observer(model, options: dict):
+    """The run's Observer from its keyword arguments; a form name is built on ``model``."""
+    from dd2lm_control.observer import Observer, observer_form
+
+    options = dict(options)
+    form = options.pop("form", "bondgraph")
+    friction = options.pop("friction", "viscous")
+    if isinstance(form, str):
+        form = observer_form(model.params, form, friction, model.model_file)
+    return Observer(form, **options)

@@ -1,9 +1,10 @@
 """The thesis's experiments as named scenarios.
 
 :data:`SCENARIOS` maps a name to ``(one-line description, builder)``; a
-builder is ``builder(params, options: ScenarioOptions) -> list[RunSpec]``
-(one run per curve to compare). Other parts add their own entries to this
-dict.
+builder is ``builder(model, options: ScenarioOptions) -> list[RunSpec]``
+(one run per curve to compare), its controllers made on ``model``, the
+controllers' :class:`~dd2lm_sim.arm_model.ArmModel`. Other parts add their
+own entries to this dict.
 """
 from __future__ import annotations
 
@@ -48,14 +49,14 @@ def _run(opts: ScenarioOptions, **kw) -> RunSpec:
     return RunSpec(**kw)
 
 
-def observer_convergence(params, opts: ScenarioOptions) -> list[RunSpec]:
+def observer_convergence(model, opts: ScenarioOptions) -> list[RunSpec]:
     """Figures 5.5-5.7: observer started at [0, 0, 1, −1], noise from 2.5 s."""
     runs = []
     for poles in ((-5.0,) * 4, (-10.0,) * 4, (-10.0, -40.0, -40.0, -40.0)):
         runs.append(_run(
             opts, label=f"poles {','.join(f'{p:g}' for p in poles)}",
             profile=make_profile("smooth"), feedback="true",
-            controller=make_controller("independent_joint", params, opts.backend),
+            controller=make_controller("independent_joint", model),
             arm=_arm(opts, noise=replace(NOISY, start=2.5)),
             observer={"poles": poles, "integrator": "rk4", "form": opts.form},
             observer_q0=(1.0, -1.0), observer_v0=(0.0, 0.0),
@@ -63,10 +64,10 @@ def observer_convergence(params, opts: ScenarioOptions) -> list[RunSpec]:
     return runs
 
 
-def observer_poles_34hz(params, opts: ScenarioOptions) -> list[RunSpec]:
+def observer_poles_34hz(model, opts: ScenarioOptions) -> list[RunSpec]:
     """Figure 5.11: the Euler observer at the arm's 34 Hz, poles −10/−20/−40, stiction in the arm."""
     return [_run(opts, label=f"poles {p:g}", profile=make_profile("smooth"), feedback="true",
-                 controller=make_controller("independent_joint", params, opts.backend),
+                 controller=make_controller("independent_joint", model),
                  arm=_arm(opts, friction="stiction", noise=NOISY),
                  observer={"poles": (p,) * 4, "integrator": "euler", "form": opts.form},
                  rate=34.0 if opts.rate is None else opts.rate)
@@ -74,11 +75,11 @@ def observer_poles_34hz(params, opts: ScenarioOptions) -> list[RunSpec]:
 
 
 def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
-    def build(params, opts: ScenarioOptions) -> list[RunSpec]:
+    def build(model, opts: ScenarioOptions) -> list[RunSpec]:
         label = f"{feedback} velocities" + (f" filtered at {filter_hz:g} Hz" if filter_hz else "")
         return [_run(opts, label=label, profile=make_profile(profile),
                      feedback=feedback, velocity_filter_hz=filter_hz,
-                     controller=make_controller("independent_joint", params, opts.backend, **G.TABLE_5_1),
+                     controller=make_controller("independent_joint", model, **G.TABLE_5_1),
                      arm=_arm(opts, friction="stiction", noise=NOISY),
                      observer={"poles": ARM_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
     return build
@@ -86,27 +87,27 @@ def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
 
 
 def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
-    def build(params, opts: ScenarioOptions) -> list[RunSpec]:
+    def build(model, opts: ScenarioOptions) -> list[RunSpec]:
         return [_run(opts, label=f"kp={kp:g} kv={kv:g}", profile=make_profile("smooth"),
                      feedback=feedback, q0=(-1.0, 1.0),
-                     controller=make_controller("computed_torque", params, opts.backend, kp=kp, kv=kv),
+                     controller=make_controller("computed_torque", model, kp=kp, kv=kv),
                      arm=_arm(opts, noise=noise))]
     return build
 
 
 def _comparison(profile: str):
-    def build(params, opts: ScenarioOptions) -> list[RunSpec]:
+    def build(model, opts: ScenarioOptions) -> list[RunSpec]:
         laws = [("independent joint", "independent_joint", G.TABLE_6_1_INDEPENDENT),
                 ("PD + velocity feed-forward", "pd_velocity_ff", G.TABLE_6_1_INDEPENDENT),
                 ("computed torque", "computed_torque", G.TABLE_6_1_COMPUTED_TORQUE)]
         return [_run(opts, label=label, profile=make_profile(profile), feedback="measured",
-                     controller=make_controller(name, params, opts.backend, **gains),
+                     controller=make_controller(name, model, **gains),
                      arm=_arm(opts, friction="stiction", noise=NOISY))
                 for label, name, gains in laws]
     return build
 
 
-#: name -> (one-line description, builder(params, ScenarioOptions) -> [RunSpec])
+#: name -> (one-line description, builder(model, ScenarioOptions) -> [RunSpec])
 SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec]]]] = {
     "observer-convergence": ("observer from [0,0,1,-1], poles -5/-10/-40, noise from 2.5 s (figs 5.5-5.7)",
                              observer_convergence),
@@ -141,10 +142,25 @@ from dd2lm_control.identification.scenarios import SCENARIOS as _IDENTIFICATION 
 SCENARIOS.update(_IDENTIFICATION)
 
 
-def build_runs(name: str, params, options: ScenarioOptions | None = None) -> list[RunSpec]:
+def build_runs(name: str, model, options: ScenarioOptions | None = None) -> list[RunSpec]:
+    """The runs of scenario ``name`` for the nominal arm ``model`` (an ArmModel).
+
+    The controllers are made on ``model``, or on one model of the parameters
+    on ``options.backend`` when that is another backend (built here, once).
+    """
     try:
         builder = SCENARIOS[name][1]
     except KeyError:
         raise ValueError(f"unknown scenario '{name}'; `dd2lm simulate --list` names them: "
                          f"{', '.join(SCENARIOS)}") from None
-    return builder(params, options or ScenarioOptions())
+    options = options or ScenarioOptions()
+    return builder(_controller_model(model, options.backend), options)
+
+
+def _controller_model(model, backend: str):
+    """The controllers' inverse model: ``model`` itself, or its parameters on ``backend``
+    (with the default bond-graph file)."""
+    if backend == model.backend:
+        return model
+    from dd2lm_sim.arm_model import build_arm_model
+    return build_arm_model(model.params, backend)

@@ -59,7 +59,7 @@ class IdentificationSetPoint:
 
 
 def _builder(name: str):
-    def build(params, opts):
+    def build(model, opts):
         from dd2lm_control.controllers import make_controller
         from dd2lm_control.experiments.arms import ArmSpec, MeasurementNoise
         from dd2lm_control.experiments.loop import RunSpec
@@ -71,7 +71,7 @@ def _builder(name: str):
         q0[joint - 1] = IdentificationSetPoint.start
         arm = ArmSpec(kind=opts.arm or "daq", friction="stiction", noise=MeasurementNoise())
         return [RunSpec(label=name.replace("identification-", ""), profile=IdentificationSetPoint(joint),
-                        controller=make_controller("independent_joint", params, opts.backend, **gains),
+                        controller=make_controller("independent_joint", model, **gains),
                         feedback="measured", arm=arm, q0=tuple(q0), rate=opts.rate,
                         duration=opts.duration, seed=opts.seed, overrides=dict(overrides))]
     return build

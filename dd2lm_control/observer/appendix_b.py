@@ -10,7 +10,7 @@ The constrained-state form is E(x)·ẋ = χ̇(x, u) + l: χ̇ is linear in x an
 (B.18-B.21, motors by eq 6.36 and linear viscous friction) and E(x) carries
 the inertia coupling and the velocity-product terms (B.28). This is an
 independent formulation of the same API as the generated bond-graph form
-(``dd2lm_control.observer.form.observer_model``): the tests' cross-check of that
+(:class:`dd2lm_control.observer.form.ObserverForm`): the tests' cross-check of that
 form (E, rhs, outputs, the gain T and whole observer runs agree), selectable
 as ``form="appendix-b"`` / ``--form appendix-b``, and never a default: the
 observer, the experiments, the CLI and the nodes run the generated form.

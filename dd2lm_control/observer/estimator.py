@@ -12,8 +12,9 @@ E⁻¹A − L·C with :func:`scipy.signal.place_poles`, then T = E·L, as
 ``getgains.m`` does (appendix E). By default the fed-back outputs are θ1,
 θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use.
 
-The model is an "observer form" object (contract in docs/architecture.md):
-the generated bond-graph form (``dd2lm_control.observer.form.observer_model``,
+The model is an "observer form" object (contract in docs/architecture.md),
+built once by :func:`observer_form` and handed to :class:`Observer`: the
+generated bond-graph form (:class:`dd2lm_control.observer.form.ObserverForm`,
 the default; its ``plain_functions`` let ``update`` run in plain floats) or
 the hand transcription of appendix B (:mod:`dd2lm_control.observer.appendix_b`,
 the tests' cross-check).
@@ -46,14 +47,22 @@ _MEASURED = {
 ALIASES = {"dth1": "w1", "dth2": "w2"}
 
 
-def observer_form(params, form: str = "bondgraph", friction: str = "viscous"):
-    """The observer form called ``form`` (``bondgraph`` or ``appendix-b``)."""
+def observer_form(params, form: str = "bondgraph", friction: str = "viscous", model_file=None):
+    """The observer form called ``form`` (one of :data:`FORMS`) for the arm parameters ``params``.
+
+    ``bondgraph``: generated from ``model_file`` (default: the DD2lm file), whose
+    R:b elements are its friction; ``appendix-b``: appendix B by hand with
+    ``friction`` ``none`` or ``viscous`` (the DD2lm only: no model file).
+    """
     if form == "appendix-b":
+        if model_file is not None:
+            raise ValueError(f"model_file = {str(model_file)!r}: the appendix-b form is the DD2lm "
+                             "by hand; a bond-graph file needs form 'bondgraph'")
         from dd2lm_control.observer.appendix_b import AppendixBObserverForm
         return AppendixBObserverForm(params, friction)
     if form == "bondgraph":
-        from dd2lm_control.observer.form import observer_model
-        return observer_model(params)
+        from dd2lm_control.observer.form import ObserverForm
+        return ObserverForm(params, model_file)
     raise ValueError(f"unknown observer form '{form}'; choose one of {', '.join(FORMS)}")
 
 
@@ -131,20 +140,24 @@ def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=
 
 
 class Observer:
-    """The nonlinear observer of eq 5.23-5.25 on an observer form (see module doc).
+    """The nonlinear observer of eq 5.23-5.25 on an observer ``form`` (see module doc).
 
-    ``reset(q, v)`` sets the estimate; ``update(dt, measured, applied_volts)``
-    advances it by one sample of dt [s] with the measured joint state and the
-    armature voltages [V] applied over that sample, and returns the estimate.
+    ``form`` is built once by :func:`observer_form`; ``poles`` [1/s] and the
+    fed-back ``outputs`` set the gain, designed at the state ``x_lin`` (default:
+    at rest). ``reset(q, v)`` sets the estimate; ``update(dt, measured,
+    applied_volts)`` advances it by one sample of dt [s] with the measured
+    joint state and the armature voltages [V] applied over that sample, and
+    returns the estimate.
     """
 
-    def __init__(self, params, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS,
-                 integrator: str = "euler", form="bondgraph", friction: str = "viscous",
-                 x_lin=None):
+    def __init__(self, form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS,
+                 integrator: str = "euler", x_lin=None):
+        if isinstance(form, str):
+            raise TypeError(f"form = {form!r}: pass an observer form object, e.g. "
+                            f"observer_form(params, {form!r})")
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator '{integrator}' is not one of {', '.join(INTEGRATORS)}")
-        self.form = observer_form(params, form, friction) if isinstance(form, str) else form
-        self.form_name = form if isinstance(form, str) else type(form).__name__
+        self.form = form
         self.gain = design_gain(self.form, poles, outputs, x_lin)
         self.integrator = integrator
         self._T = self.gain.T

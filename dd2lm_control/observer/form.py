@@ -2,8 +2,9 @@
 
 Karnopp's bond-graph observer: the model with one observer input l_i per
 state, so that E(x)·ẋ = f(x, u) + l. The gain T of eq 5.23 enters as
-l = T·(y − ŷ) for the selected outputs. Evaluation uses the generated,
-cached modules; only :meth:`ObserverForm.linearize` runs sympy (once).
+l = T·(y − ŷ) for the selected outputs. Everything is evaluated by the
+generated, cached modules (:func:`dd2lm_sim.bondgraph.numeric.load_form`):
+no sympy at run time. Built by :func:`dd2lm_control.observer.observer_form`.
 """
 from __future__ import annotations
 
@@ -13,12 +14,15 @@ from dd2lm_sim.bondgraph.numeric import JointMap, load_form
 
 
 class ObserverForm:
-    """Numeric observer equations; x states, u motor volts [V], l observer inputs."""
+    """Numeric observer equations; x states, u motor volts [V], l observer inputs.
 
-    def __init__(self, params, model_path=None, outputs=None):
-        self._obs = load_form("observer", params, model_path)
-        self._fwd = load_form("forward", params, model_path)
-        self._model_path = model_path
+    ``model_file``: the bond-graph file (default: the DD2lm); ``outputs``: a
+    subset of the form's outputs (default: all, appendix B's order).
+    """
+
+    def __init__(self, params, model_file=None, outputs=None):
+        self._obs = load_form("observer", params, model_file)
+        self._fwd = load_form("forward", params, model_file)
         self.state_names = self._obs.state_names
         self.input_names = self._fwd.input_names
         self._n_l = len(self._obs.input_names) - len(self.input_names)
@@ -31,7 +35,6 @@ class ObserverForm:
         self.output_names = chosen
         self._rows = [every.index(o) for o in chosen]
         self._map = JointMap(self._fwd)
-        self._lin = None
         fns = self._obs.fns
         self._xdot = getattr(fns, "xdot", None)
         self._y = fns.y
@@ -99,11 +102,6 @@ class ObserverForm:
         """Joint angles [rad] and velocities [rad/s] of the states x."""
         x = _plain(x)
         return np.array([x[i] for i in self._angles]), np.array(self._velocities(x))
-
-
-def observer_model(params, model=None, outputs=None) -> ObserverForm:
-    """Observer form of ``model`` (default: the DD2lm file) for ``params``."""
-    return ObserverForm(params, model, outputs)
 
 
 def _plain(v):

@@ -1,4 +1,9 @@
-"""Open- and closed-loop simulations of a recorded run (§4.3.1) and their agreement with it."""
+"""Open- and closed-loop simulations of a recorded run (§4.3.1) and their agreement with it.
+
+The model is the simulated plant (:class:`dd2lm_sim.plant.Plant`, RK4 with
+stick-slip located inside the step) on an arm model built once, driven by
+the armature voltages themselves: :func:`validation_plant` builds it.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -6,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dd2lm_control.validation.arm_record import ArmRecord
-from dd2lm_control.validation.arm_sim import ArmSimulator
+from dd2lm_sim.plant import Plant
 from dd2lm_sim.signals import JointState, Reference
 
 
@@ -20,6 +25,13 @@ class Simulation:
     u: np.ndarray
 
 
+def validation_plant(model, friction: str = "stiction", max_step: float = 1e-3) -> Plant:
+    """The plant validation simulates: ``model`` (an ArmModel) with ``friction``, RK4 steps of
+    at most ``max_step`` [s], the voltages applied to the armatures as given (a recorded
+    armature voltage has already passed the amplifier: no limits again)."""
+    return Plant(model, friction=friction, integrator="rk4", max_step=max_step, amplifier=False)
+
+
 def _check_gaps(t: np.ndarray, source: str, factor: float = 5.0) -> None:
     dt = np.diff(t)
     med = float(np.median(dt))
@@ -30,8 +42,8 @@ def _check_gaps(t: np.ndarray, source: str, factor: float = 5.0) -> None:
                          f"(median sample interval {med:.4g} s); validation needs a gap-free run")
 
 
-def open_loop(rec: ArmRecord, sim: ArmSimulator) -> Simulation:
-    """Drive the model with the recorded voltages from the first measured state.
+def open_loop(rec: ArmRecord, plant: Plant) -> Simulation:
+    """Drive ``plant`` with the recorded voltages from the first measured state.
 
     Integration runs through every voltage sample (held until the next) and
     the state is taken at the joint_states times.
@@ -41,31 +53,31 @@ def open_loop(rec: ArmRecord, sim: ArmSimulator) -> Simulation:
     breaks = np.union1d(rec.t, rec.t_u[(rec.t_u > rec.t[0]) & (rec.t_u < t_end)])
     held = np.clip(np.searchsorted(rec.t_u, breaks, side="right") - 1, 0, len(rec.t_u) - 1)
     want = np.searchsorted(breaks, rec.t)
-    q, v = rec.q[0].copy(), rec.v[0].copy()
+    plant.reset(rec.q[0], rec.v[0], t=float(breaks[0]))
     qs, vs = np.empty((len(breaks), 2)), np.empty((len(breaks), 2))
-    qs[0], vs[0] = q, v
+    qs[0], vs[0] = plant.q, plant.v
     for k in range(len(breaks) - 1):
-        q, v = sim.step(q, v, rec.u[held[k]], breaks[k + 1] - breaks[k])
-        qs[k + 1], vs[k + 1] = q, v
+        plant.step(breaks[k + 1] - breaks[k], rec.u[held[k]])
+        qs[k + 1], vs[k + 1] = plant.q, plant.v
     return Simulation(rec.t, qs[want], vs[want], rec.u[held[want]])
 
 
-def closed_loop(rec: ArmRecord, sim: ArmSimulator, controller) -> Simulation:
+def closed_loop(rec: ArmRecord, plant: Plant, controller) -> Simulation:
     """Feed the recorded reference through ``controller`` (``reset()``,
-    ``update(t, JointState, Reference) -> volts``) and the model, one controller
+    ``update(t, JointState, Reference) -> volts``) and ``plant``, one controller
     update per joint_states sample, voltages held in between (figure 4.14)."""
     _check_gaps(rec.t, rec.source)
     qd, vd, ad = rec.reference_at(rec.t)
     controller.reset()
-    q, v = rec.q[0].copy(), rec.v[0].copy()
+    plant.reset(rec.q[0], rec.v[0], t=float(rec.t[0]))
     n = len(rec.t)
     qs, vs, us = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
     for k in range(n):
-        qs[k], vs[k] = q, v
-        us[k] = controller.update(float(rec.t[k]), JointState(q.copy(), v.copy()),
+        qs[k], vs[k] = plant.q, plant.v
+        us[k] = controller.update(float(rec.t[k]), JointState(plant.q, plant.v),
                                   Reference(qd[k], vd[k], ad[k]))
         if k + 1 < n:
-            q, v = sim.step(q, v, us[k], rec.t[k + 1] - rec.t[k])
+            plant.step(rec.t[k + 1] - rec.t[k], us[k])
     return Simulation(rec.t, qs, vs, us)
 
 

@@ -225,6 +225,7 @@ SWITCH_CONFIG = """\
 
 def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params):
     from dd2lm_control.controllers import make_controller
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.signals import JointState, Reference
 
     config = tmp_path / "switch.yaml"
@@ -255,8 +256,8 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
     refs = {ns(m.header.stamp.sec, m.header.stamp.nanosec): m.points[0] for _, m in msgs[interface.topic_name(interface.REFERENCE)]}
     cmds = sorted({stamp_field(parse_label(m.layout.dim[0].label)): np.array(m.data)
                    for _, m in msgs[interface.topic_name(interface.VOLTAGE_COMMAND)]}.items())
-    pd = make_controller("pd_velocity_ff", params)
-    ct = make_controller("computed_torque", params, "pinocchio")
+    pd = make_controller("pd_velocity_ff", build_arm_model(params))
+    ct = make_controller("computed_torque", build_arm_model(params, "pinocchio"))
     laws = []
     present = [(stamp, u) for stamp, u in cmds if stamp in refs and stamp in q]
     assert len(present) >= 0.99 * len(cmds)

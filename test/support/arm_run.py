@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 
 from dd2lm_control import interface
 from dd2lm_control.bag import BagWriter, array_msg, joint_state_msg, reference_msg, string_msg
-from dd2lm_sim.arm_model import ArmModel
+from dd2lm_sim.arm_model import build_arm_model
 
 
 class PD:
@@ -36,7 +36,7 @@ def reference(t):
 def simulate_arm(params, friction="viscous", duration=2.0, rate=100.0, controller=None):
     """Closed-loop run: t, q, v at the samples and the voltage u held after each."""
     from dd2lm_sim.signals import JointState, Reference
-    model = ArmModel(params, "pinocchio", friction)
+    model = build_arm_model(params, "pinocchio")
     controller = controller or PD()
     n = int(round(duration * rate)) + 1
     t = np.arange(n) / rate
@@ -46,8 +46,9 @@ def simulate_arm(params, friction="viscous", duration=2.0, rate=100.0, controlle
         q[k], v[k] = x[:2], x[2:]
         u[k] = controller.update(t[k], JointState(q[k], v[k]), Reference(*reference(t[k])))
         if k + 1 < n:
-            sol = solve_ivp(lambda _, y: np.concatenate([y[2:], model.forward_from_voltage(y[:2], y[2:], u[k])]),
-                            (t[k], t[k + 1]), x, method="DOP853", rtol=1e-11, atol=1e-12)
+            def xdot(_, y, uk=u[k]):
+                return np.concatenate([y[2:], model.forward_from_voltage(y[:2], y[2:], uk, friction)])
+            sol = solve_ivp(xdot, (t[k], t[k + 1]), x, method="DOP853", rtol=1e-11, atol=1e-12)
             x = sol.y[:, -1]
     return t, q, v, u
 

@@ -9,8 +9,8 @@ import pytest
 from arm_closed_form import thesis_inverse
 from lambdified import lambdify
 
-from dd2lm_control.observer.form import observer_model
-from dd2lm_sim.arm_model import ArmModel
+from dd2lm_control.observer.form import ObserverForm
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.bondgraph import bind_parameters, load_model
 from dd2lm_sim.bondgraph.backend import BondGraphArm
 from dd2lm_sim.bondgraph.forms import dd2lm_forms
@@ -123,7 +123,7 @@ def test_inverse_is_eq_6_34_6_35_and_rnea(thesis, rng):
 
 
 def test_forward_with_voltages_is_pinocchio_plus_motor(thesis, rng):
-    bg, ref = BondGraphArm(thesis), ArmModel(thesis, "pinocchio", "viscous")
+    bg, ref = BondGraphArm(thesis), build_arm_model(thesis, "pinocchio")
     pin_arm = PinocchioArm(thesis)
     for q, v, _, u in zip(*random_states(rng)):
         np.testing.assert_allclose(bg.forward_voltage(q, v, u), ref.forward_from_voltage(q, v, u),
@@ -134,11 +134,12 @@ def test_forward_with_voltages_is_pinocchio_plus_motor(thesis, rng):
 
 @pytest.mark.parametrize("friction", ["none", "viscous", "stiction"])
 def test_arm_model_bondgraph_backend_matches_pinocchio(thesis, rng, friction):
-    bg, ref = ArmModel(thesis, "bondgraph", friction), ArmModel(thesis, "pinocchio", friction)
+    bg, ref = build_arm_model(thesis, "bondgraph"), build_arm_model(thesis, "pinocchio")
     for q, v, a, u in zip(*random_states(rng, 10)):
-        np.testing.assert_allclose(bg.inverse_voltage(q, v, a), ref.inverse_voltage(q, v, a), atol=1e-9)
-        np.testing.assert_allclose(bg.forward_from_voltage(q, v, u), ref.forward_from_voltage(q, v, u),
-                                   atol=1e-9)
+        np.testing.assert_allclose(bg.inverse_voltage(q, v, a, friction),
+                                   ref.inverse_voltage(q, v, a, friction), atol=1e-9)
+        np.testing.assert_allclose(bg.forward_from_voltage(q, v, u, friction),
+                                   ref.forward_from_voltage(q, v, u, friction), atol=1e-9)
 
 
 def test_rotor_inertia_is_refused_by_the_bond_graph(thesis):
@@ -186,7 +187,7 @@ def test_linearize_cli_json():
 
 
 def test_thesis_observer_gain_places_the_error_poles_near_minus_10(thesis):
-    ob = observer_model(thesis.replace(b1=0, b2=0), outputs=("w1", "th1", "th2"))
+    ob = ObserverForm(thesis.replace(b1=0, b2=0), outputs=("w1", "th1", "th2"))
     assert ob.state_names == ("h1", "h2", "th1", "th2")
     lin = ob.linearize(np.zeros(4), np.zeros(2))
     poles = np.linalg.eigvals(np.linalg.solve(lin["E"], lin["A"] - T_OBFB @ lin["C"]))
@@ -194,9 +195,9 @@ def test_thesis_observer_gain_places_the_error_poles_near_minus_10(thesis):
 
 
 def test_observer_form_api(thesis, rng):
-    ob = observer_model(thesis)
+    ob = ObserverForm(thesis)
     assert ob.output_names == ("w1", "w2", "wa1", "wa2", "th1", "th2")
-    arm = ArmModel(thesis, "pinocchio", "viscous")
+    arm = build_arm_model(thesis, "pinocchio")
     for q, v, _, u in zip(*random_states(rng, 10)):
         x = ob.state_from_joint(q, v)
         q2, v2 = ob.joint_from_state(x)
@@ -305,7 +306,7 @@ def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
         np.testing.assert_allclose([c1, c2], pin_arm.bias(q, v), atol=1e-12)
     ends = []
     for backend in ("pinocchio", "bondgraph"):
-        plant = Plant(thesis, backend=backend)
+        plant = Plant(build_arm_model(thesis, backend))
         plant.reset(np.array([0.3, -0.5]), np.array([0.5, 1.0]))
         for k in range(500):
             plant.step(1e-3, np.array([3.0 * np.sin(5e-3 * k), -1.0]))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from dd2lm.cli.main import main
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.params import load_params
 from dd2lm_sim.plant import Plant
 
@@ -36,7 +37,7 @@ def test_matches_a_direct_plant_run(capsys, monkeypatch):
     assert code == 0, err
     header, data = table(out)
     assert header[:9] == ["t", "q1", "q2", "v1", "v2", "i1", "i2", "ua1", "ua2"]
-    plant = Plant(load_params(), friction=("stiction", "viscous"))
+    plant = Plant(build_arm_model(load_params()), friction=("stiction", "viscous"))
     plant.reset(q=(0.2, -0.1))
     for k in range(len(t) - 1):
         plant.step(t[k + 1] - t[k], (3 * np.sin(20 * t[k]), -1.0 if t[k] < 0.1 else 2.0))

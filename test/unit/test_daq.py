@@ -4,6 +4,7 @@ import pytest
 from scipy import signal
 
 from dd2lm_hw.calibration import Calibration
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.daq import INPUT_CHANNELS, SimulatedDaq
 from dd2lm_sim.plant import Plant
 from dd2lm_sim.sensors import AntiAliasFilter, Converter
@@ -11,7 +12,7 @@ from dd2lm_sim.sensors import AntiAliasFilter, Converter
 
 def test_resolutions_of_table_3_1(params):
     """A/D 0.0049/0.0012 V; angle 0.0128/0.0031 rad; tach 0.0366/0.0420 rad/s."""
-    daq = SimulatedDaq(Plant(params), params, noise=False)
+    daq = SimulatedDaq(Plant(build_arm_model(params)), params, noise=False)
     lsb = dict(zip(INPUT_CHANNELS, daq.adc.lsb))
     assert lsb["pot1"] == pytest.approx(0.0049, abs=5e-5)
     assert lsb["pot2"] == pytest.approx(0.0012, abs=5e-5)
@@ -39,7 +40,7 @@ def test_converter_steps_and_clipping():
 
 
 def test_channels_follow_the_state_and_calibrate_back(params):
-    plant = Plant(params, friction="none")
+    plant = Plant(build_arm_model(params), friction="none")
     plant.reset(q=(1.2, -0.7), v=(3.0, -8.0))
     daq = SimulatedDaq(plant, params, noise=False)
     cal = Calibration(params)
@@ -59,7 +60,7 @@ def test_channels_follow_the_state_and_calibrate_back(params):
 
 
 def test_dac_saturates_and_rejects_bad_values(params):
-    daq = SimulatedDaq(Plant(params), params)
+    daq = SimulatedDaq(Plant(build_arm_model(params)), params)
     daq.write_outputs([50.0, -50.0])
     np.testing.assert_allclose(daq.outputs, [10.0 - 20.0 / 4096, -10.0])
     with pytest.raises(ValueError, match="two finite volts"):
@@ -72,7 +73,7 @@ def test_dac_saturates_and_rejects_bad_values(params):
 
 
 def test_white_noise_statistics(params):
-    plant = Plant(params, friction="stiction")
+    plant = Plant(build_arm_model(params), friction="stiction")
     daq = SimulatedDaq(plant, params, seed=3, quantise=False, ripple=False)
     x = np.array([daq.read_inputs() for _ in range(20000)])
     s = params.sensors
@@ -91,7 +92,7 @@ def test_commutation_ripple_frequency_and_amplitude(params, joint, omega):
     params = params.replace(**{k: 50.0 for k in lock})  # the other link held by stiction
     friction = ["none", "none"]
     friction[1 - joint] = "stiction"
-    plant = Plant(params, friction=tuple(friction))
+    plant = Plant(build_arm_model(params), friction=tuple(friction))
     v = [0.0, 0.0]
     v[joint] = omega
     plant.reset(v=v)
@@ -114,7 +115,7 @@ def test_commutation_ripple_frequency_and_amplitude(params, joint, omega):
 
 def test_same_seed_same_output(params):
     def record(seed, aa):
-        plant = Plant(params, friction="stiction")
+        plant = Plant(build_arm_model(params), friction="stiction")
         daq = SimulatedDaq(plant, params, seed=seed, aa_filter=aa)
         out = []
         for k in range(200):
@@ -128,7 +129,7 @@ def test_same_seed_same_output(params):
 
 
 def test_noise_off_is_exact(params):
-    plant = Plant(params, friction="none")
+    plant = Plant(build_arm_model(params), friction="none")
     plant.reset(q=(0.5, 0.25), v=(1.0, 2.0))
     daq = SimulatedDaq(plant, params, noise=False, quantise=False)
     expected = Calibration(params).to_inputs(plant.q, plant.v, plant.applied_voltage)
@@ -162,7 +163,7 @@ def test_daq_filter_removes_ripple_and_needs_a_fixed_step(params):
     k2, dt, n = params.motor.k2_1, 1e-3, 2000
 
     def tach(aa):
-        plant = Plant(params, friction=("none", "stiction"))
+        plant = Plant(build_arm_model(params), friction=("none", "stiction"))
         plant.reset(v=(20.0, 0.0))
         daq = SimulatedDaq(plant, params, noise=False, ripple=True, quantise=False,
                            aa_filter=aa)
@@ -193,7 +194,7 @@ def test_daq_filter_removes_ripple_and_needs_a_fixed_step(params):
 def test_anti_aliasing_lag_destabilises_the_measured_velocity_loop(params):
     """Appendix C: with the 12 Hz filters the table-5.1 PD loop on measured signals oscillates."""
     def residual_motion(aa):
-        plant = Plant(params, friction="stiction")
+        plant = Plant(build_arm_model(params), friction="stiction")
         daq, cal = SimulatedDaq(plant, params, seed=0, aa_filter=aa), Calibration(params)
         v = []
         for k in range(4000):

@@ -21,10 +21,10 @@ def _reversals_per_second(result, joint):
 
 @pytest.mark.parametrize("observed,measured", [("test1-smooth-observed", "test2-smooth-measured"),
                                                ("test3-square-observed", "test4-square-measured")])
-def test_pd_at_table_5_1_gains_needs_observed_velocities(params, observed, measured):
+def test_pd_at_table_5_1_gains_needs_observed_velocities(model, observed, measured):
     """Chapter 5: with observed velocities the loop is smooth and mostly unsaturated;
     with measured ones the voltages swing between the amplifier limits."""
-    (_, [obs]), (_, [meas]) = run_scenario(observed, params, OPTS), run_scenario(measured, params, OPTS)
+    (_, [obs]), (_, [meas]) = run_scenario(observed, model, OPTS), run_scenario(measured, model, OPTS)
     m_obs, m_meas = metrics(obs), metrics(meas)
     # stable: the error stays within the set-point changes and the arm comes to rest near the
     # last set point (off by the stiction-biased velocity estimate the thesis explains, fig 5.27)
@@ -39,9 +39,9 @@ def test_pd_at_table_5_1_gains_needs_observed_velocities(params, observed, measu
     assert m_meas["rms_voltage_V"][1] > 1.5 * m_obs["rms_voltage_V"][1]
 
 
-def test_computed_torque_beats_independent_joint_on_the_demanding_profile(params):
+def test_computed_torque_beats_independent_joint_on_the_demanding_profile(model):
     """§6.4.3: with sensor noise, computed torque's RMS error is ≥ 3× smaller than PD's."""
-    report, results = run_scenario("compare-demanding", params, OPTS)
+    report, results = run_scenario("compare-demanding", model, OPTS)
     by = {r["config"]["controller"]["controller"]: r["metrics"] for r in report["runs"]}
     ct, ij, ff = by["computed_torque"], by["independent_joint"], by["pd_velocity_ff"]
     assert all(n > 0.4 for n in results[0].spec.arm.noise.v[1:])   # the second velocity is noisy
@@ -50,9 +50,9 @@ def test_computed_torque_beats_independent_joint_on_the_demanding_profile(params
         assert ct["rms_position_error_rad"][j] * 3 < ff["rms_position_error_rad"][j]
 
 
-def test_computed_torque_without_feedback_keeps_its_initial_error(params):
+def test_computed_torque_without_feedback_keeps_its_initial_error(model):
     """Figure 6.5: zero gains, so the (1, −1) rad error is carried around the trajectory."""
-    _, [r] = run_scenario("ct-no-feedback", params, OPTS)
+    _, [r] = run_scenario("ct-no-feedback", model, OPTS)
     e = r.q_ref - r.q
     np.testing.assert_allclose(e[-1], [1.0, -1.0], atol=0.02)
     assert np.abs(r.q - r.q[0]).max() > 0.9         # while the arm does move with the trajectory
@@ -107,11 +107,11 @@ def _have_sim():
 
 
 @pytest.mark.skipif(not _have_sim(), reason="the simulated arm (branch sim) has not landed")
-def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(params):
+def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(model):
     """Tests 1-2 as run on the arm: DAQ with quantised pots and tachometers, 34 Hz, Euler observer."""
     opts = ScenarioOptions(arm="daq", rate=34.0)
-    (_, [obs]), (_, [meas]) = (run_scenario("test1-smooth-observed", params, opts),
-                               run_scenario("test2-smooth-measured", params, opts))
+    (_, [obs]), (_, [meas]) = (run_scenario("test1-smooth-observed", model, opts),
+                               run_scenario("test2-smooth-measured", model, opts))
     m_obs, m_meas = metrics(obs), metrics(meas)
     assert obs.spec.arm.kind == "daq" and obs.spec.rate == 34.0
     assert max(m_obs["max_position_error_rad"]) < 0.5
@@ -120,9 +120,9 @@ def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(params):
     assert m_meas["rms_voltage_V"][1] > 3 * m_obs["rms_voltage_V"][1]
 
 
-def test_tachometer_filter_quiets_the_measured_loop(params):
+def test_tachometer_filter_quiets_the_measured_loop(model):
     """The 10 Hz Butterworth (§3.3) takes the chatter out of PD on measured velocities."""
-    report, [r] = run_scenario("test2-filtered", params, ScenarioOptions(duration=4.0))
+    report, [r] = run_scenario("test2-filtered", model, ScenarioOptions(duration=4.0))
     m = report["runs"][0]["metrics"]
     raw = r.spec.arm.noise.v[1]
     assert m["rms_measured_velocity_noise_rad_s"][1] < raw / 3   # what the controller saw
@@ -130,15 +130,36 @@ def test_tachometer_filter_quiets_the_measured_loop(params):
     assert _reversals_per_second(r, 1) < 2
 
 
-def test_differentiated_velocity_is_the_backward_difference_of_measured_position(params):
+def test_differentiated_velocity_is_the_backward_difference_of_measured_position(model):
     from dd2lm_control.controllers import make_controller
     from dd2lm_control.experiments import RunSpec, run
     from dd2lm_control.experiments.arms import ArmSpec, MeasurementNoise
     from dd2lm_control.trajectories import make_profile
 
-    spec = RunSpec("diff", make_profile("smooth"), make_controller("pd_velocity_ff", params),
+    spec = RunSpec("diff", make_profile("smooth"), make_controller("pd_velocity_ff", model),
                    arm=ArmSpec(noise=MeasurementNoise()), rate=100.0, duration=3.0,
                    differentiate=(False, True))
-    r = run(spec, params)
+    r = run(spec, model)
     np.testing.assert_allclose(r.v_meas[1:, 1], np.diff(r.q_meas[:, 1]) * 100.0, rtol=1e-12, atol=1e-9)
     assert np.abs(r.v_meas[:, 0] - r.v[:, 0]).std() < 0.1     # joint 1 still reads its tachometer
+
+
+def test_overrides_perturb_the_arm_only(model):
+    """RunSpec.overrides: the arm runs on a model of the perturbed parameters, while the
+    controller and the observer keep the nominal model. Computed torque on the exact model
+    tracks to ~1e-4 rad; with the second link twice as heavy in the arm it cannot."""
+    from dd2lm_control.controllers import make_controller
+    from dd2lm_control.experiments import RunSpec, run
+    from dd2lm_control.trajectories import make_profile
+
+    def spec(overrides):
+        return RunSpec("ct", make_profile("smooth"), make_controller("computed_torque", model),
+                       feedback="true", duration=2.0, overrides=overrides,
+                       observer={"poles": (-10.0,) * 4, "integrator": "rk4"})
+    exact, heavy = run(spec(None), model), run(spec({"m2": 2 * model.params.arm.m2}), model)
+    assert np.abs(exact.q_ref - exact.q).max() < 1e-3
+    assert np.abs(heavy.q_ref - heavy.q).max() > 10 * np.abs(exact.q_ref - exact.q).max()
+    assert heavy.spec.controller.model is model
+    # the observer's model is the nominal one: it estimates the exact run well, the heavy one not
+    est_err = [np.abs(r.v_obs - r.v).max() for r in (exact, heavy)]
+    assert est_err[1] > 3 * est_err[0]

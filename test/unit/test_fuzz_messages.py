@@ -143,9 +143,10 @@ def test_any_accepted_reference_gives_a_finite_clamped_command(laws, name, q, v,
 @pytest.fixture(scope="module")
 def laws():
     from dd2lm_control.controllers import CONTROLLERS, make_controller
+    from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.params import load_params
-    p = load_params()
-    return {n: make_controller(n, p) for n in CONTROLLERS}
+    model = build_arm_model(load_params())
+    return {n: make_controller(n, model) for n in CONTROLLERS}
 
 
 @FUZZ

@@ -15,10 +15,10 @@ CASES = [
 
 
 @pytest.mark.parametrize("scenario, joint, velocity, inertia, f_tol", CASES)
-def test_scenario_bag_identifies_its_joint(params, tmp_path, scenario, joint, velocity, inertia, f_tol):
-    report, _ = run_scenario(scenario, params, ScenarioOptions(rate=100.0), tmp_path, plots=False)
+def test_scenario_bag_identifies_its_joint(params, model, tmp_path, scenario, joint, velocity, inertia, f_tol):
+    report, _ = run_scenario(scenario, model, ScenarioOptions(rate=100.0), tmp_path, plots=False)
     bag = next(f for f in report["runs"][0]["files"] if f.endswith("bag"))
-    spec = build_runs(scenario, params, ScenarioOptions(rate=100.0))[0]
+    spec = build_runs(scenario, model, ScenarioOptions(rate=100.0))[0]
     arm_params = params.replace(**spec.overrides)
     assert report["runs"][0]["config"]["arm_overrides"] == spec.overrides
     j = joint - 1
@@ -31,11 +31,11 @@ def test_scenario_bag_identifies_its_joint(params, tmp_path, scenario, joint, ve
     assert linear.B > params.friction.B[j] + 0.01
 
 
-def test_other_joint_is_held_still(params):
+def test_other_joint_is_held_still(model):
     from dd2lm_control.experiments import run
     for scenario, joint, *_ in CASES:
-        spec = build_runs(scenario, params, ScenarioOptions(rate=100.0, duration=3.0))[0]
-        result = run(spec, params)
+        spec = build_runs(scenario, model, ScenarioOptions(rate=100.0, duration=3.0))[0]
+        result = run(spec, model)
         other = 2 - joint
         assert abs(result.q[:, other]).max() == 0.0
         assert abs(result.q[:, joint - 1]).max() > 0.5

@@ -7,14 +7,14 @@ import pytest
 from dd2lm_control.experiments import ScenarioOptions, run_scenario
 from dd2lm_control.observer import Observer, design_gain, observer_form
 from dd2lm_control.observer.appendix_b import AppendixBObserverForm
-from dd2lm_sim.arm_model import ArmModel
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.params import load_params
 from dd2lm_sim.signals import JointState
 
 
 def test_appendix_b_form_is_the_arm_pinocchio_computes(params, rng):
     form = AppendixBObserverForm(params)
-    model = ArmModel(params, "pinocchio", "viscous")
+    model = build_arm_model(params, "pinocchio")
     for _ in range(25):
         q, v, u = rng.uniform(-3, 3, 2), rng.uniform(-4, 4, 2), rng.uniform(-24, 24, 2)
         x = form.state_from_joint(q, v)
@@ -57,13 +57,18 @@ def test_unobservable_outputs_and_bad_poles_are_rejected(params):
     with pytest.raises(ValueError, match="negative real parts"):
         design_gain(form, (-10, -10, 1, -10))
     with pytest.raises(ValueError, match="integrator 'ab2'"):
-        Observer(params, integrator="ab2", form="appendix-b")
+        Observer(form, integrator="ab2")
+    with pytest.raises(TypeError, match="pass an observer form object"):
+        Observer("appendix-b")
+    with pytest.raises(ValueError, match="unknown observer form 'kalman'"):
+        observer_form(params, "kalman")
+    with pytest.raises(ValueError, match="appendix-b form is the DD2lm by hand"):
+        observer_form(params, "appendix-b", model_file="other.yaml")
 
 
 @pytest.fixture(scope="module")
 def convergence():
-    params = load_params()
-    _, results = run_scenario("observer-convergence", params, ScenarioOptions())
+    _, results = run_scenario("observer-convergence", build_arm_model(load_params()), ScenarioOptions())
     return results
 
 
@@ -103,9 +108,10 @@ def test_observed_second_velocity_is_far_less_noisy_than_the_tachometer(converge
 
 def test_euler_and_rk4_agree_at_1khz(params):
     est = {}
-    model = ArmModel(params, "pinocchio", "viscous")
+    model = build_arm_model(params, "pinocchio")
+    form = observer_form(params)
     for integrator in ("euler", "rk4"):
-        obs = Observer(params, integrator=integrator)
+        obs = Observer(form, integrator=integrator)
         obs.reset((0.5, -0.5), (0.0, 0.0))
         q, v, u, dt = np.zeros(2), np.zeros(2), np.array([3.0, -1.0]), 1e-3
         for _ in range(1500):
@@ -136,7 +142,8 @@ def test_bondgraph_form_matches_appendix_b(params, rng):
 
 
 def test_observer_on_the_bondgraph_form_converges(params):
-    _, results = run_scenario("observer-convergence", params, ScenarioOptions(form="bondgraph", duration=2.5))
+    _, results = run_scenario("observer-convergence", build_arm_model(params),
+                              ScenarioOptions(form="bondgraph", duration=2.5))
     for r in results:
         t_c = _implied_time(r.observer_gain.requested)
         assert np.abs(r.q_obs - r.q)[r.t >= t_c].max() < 0.02
@@ -159,7 +166,7 @@ def test_plain_float_path_equals_the_numpy_path_and_appendix_b(params, rng, inte
     """The default observer (generated form, plain floats) against the same equations
     through numpy and against appendix B's hand transcription, over a noisy run."""
     generated = observer_form(params, "bondgraph")
-    observers = [Observer(params, integrator=integrator, form=f)
+    observers = [Observer(f, integrator=integrator)
                  for f in (generated, _NumpyOnly(generated), AppendixBObserverForm(params))]
     assert observers[0]._plain is not None and observers[1]._plain is None
     for obs in observers:
@@ -184,7 +191,7 @@ def test_structured_solve_equals_the_generic_one(params, rng):
 def test_faster_poles_reject_unmodelled_stiction_at_34hz(params):
     """Figure 5.11: at the arm's 34 Hz with Euler, poles at −20 estimate the second
     velocity better than at −10, whose slow correction lets stiction bias it."""
-    report, results = run_scenario("observer-poles-34hz", params, ScenarioOptions())
+    report, results = run_scenario("observer-poles-34hz", build_arm_model(params), ScenarioOptions())
     assert all(r.spec.rate == 34.0 for r in results)
     err = {r.spec.label: report["runs"][i]["metrics"]["rms_velocity_estimate_error_rad_s"][1]
            for i, r in enumerate(results)}

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from dd2lm_sim.amplifier import CurrentReserve, amplifier_output
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.plant import Plant
 
 
@@ -33,13 +34,13 @@ def test_reserve_holds_peak_for_t_peak_then_latches(params):
 
 
 def test_plant_voltage_saturation(params):
-    plant = Plant(params, friction="none")
+    plant = Plant(build_arm_model(params), friction="none")
     plant.step(1e-3, (100.0, -100.0))
     np.testing.assert_allclose(plant.applied_voltage, [24.0, -24.0], atol=1e-9)
 
 
 def test_plugging_current_clamped_to_peak(params):
-    plant = Plant(params, friction="none")
+    plant = Plant(build_arm_model(params), friction="none")
     plant.reset(v=(60.0, 0.0))
     plant.step(1e-4, (-24.0, 0.0))  # back-emf 13.8 V + 24 V would drive 11 A
     k2, ra = params.motor.k2_1, params.motor.ra_1
@@ -48,7 +49,7 @@ def test_plugging_current_clamped_to_peak(params):
 
 
 def test_sustained_saturation_falls_back_to_continuous_current(params):
-    plant = Plant(params, friction="viscous")
+    plant = Plant(build_arm_model(params), friction="viscous")
     amp, dt = params.amplifier, 1e-3
     drawn, t_switch, log = 0.0, None, []
     for k in range(3000):
@@ -73,7 +74,7 @@ def test_sustained_saturation_falls_back_to_continuous_current(params):
 
 def test_inductance_state(params):
     p = params.replace(inductance=True)
-    plant = Plant(p, friction="none", substeps=1)
+    plant = Plant(build_arm_model(p), friction="none", substeps=1)
     plant.step(1e-3, (10.0, 0.0))
     tau_e = p.motor.la_1 / p.motor.ra_1
     # i(t) = u/ra (1 − e^{−t/τe}) while the link has barely moved
@@ -83,18 +84,20 @@ def test_inductance_state(params):
 
 def test_bad_input_names_the_field(params):
     with pytest.raises(ValueError, match="unknown dynamics backend 'nope'"):
-        Plant(params, backend="nope")
+        build_arm_model(params, backend="nope")
     with pytest.raises(ValueError, match="integrator 'rk5'"):
-        Plant(params, integrator="rk5")
+        Plant(build_arm_model(params), integrator="rk5")
     with pytest.raises(ValueError, match="friction model 'sticky'"):
-        Plant(params, friction=("viscous", "sticky"))
-    plant = Plant(params)
+        Plant(build_arm_model(params), friction=("viscous", "sticky"))
+    plant = Plant(build_arm_model(params))
     with pytest.raises(ValueError, match="dt = -1"):
         plant.step(-1, (0, 0))
     with pytest.raises(ValueError, match="dt = 'fast' must be a finite time"):
         plant.step("fast", (0, 0))
     with pytest.raises(ValueError, match="substeps = 0 must be an integer >= 1"):
-        Plant(params, substeps=0)
+        Plant(build_arm_model(params), substeps=0)
+    with pytest.raises(ValueError, match="max_step = 0.0 must be a finite time > 0 s"):
+        Plant(build_arm_model(params), max_step=0.0)
     with pytest.raises(ValueError, match="demand must be two numbers"):
         plant.step(1e-3, (1.0,))
     with pytest.raises(ValueError, match="must be finite"):
@@ -107,13 +110,13 @@ def test_hot_path_matches_the_reference_pieces(params, rng, inductance):
     amplifier_output, the hand-derived dynamics (test oracle) and a linear solve."""
     from arm_closed_form import coriolis, mass_matrix
 
-    from dd2lm_sim.arm_model import rigid_backend, state_mass_bias
+    from dd2lm_sim.arm_model import state_mass_bias
     from dd2lm_sim.friction import joint_frictions
     from dd2lm_sim.plant_equations import Layout, make_equations
     p = params.replace(inductance=inductance)
     layout = Layout(inductance, True)
     fr = joint_frictions(("stiction", "viscous"), p)
-    rhs, electrical, _ = make_equations(p, fr, state_mass_bias(rigid_backend("bondgraph", p)), layout)
+    rhs, electrical, _ = make_equations(p, fr, state_mass_bias(build_arm_model(p).rigid), layout)
     ra, k2, b2 = p.motor.ra, p.motor.k2, p.friction.b2
     for _ in range(200):
         x = [0.0] * layout.size
@@ -140,7 +143,7 @@ def test_hot_path_matches_the_reference_pieces(params, rng, inductance):
 def test_stall_holds_the_peak_reserve_then_two_amps(params):
     """Link 1 blocked at 24 V: 24/ra = 7.06 A until the 4 A·s reserve is spent, then 2 A."""
     p = params.replace(f1_1=50.0, f2_1=50.0)
-    plant = Plant(p, friction="stiction")
+    plant = Plant(build_arm_model(p), friction="stiction")
     amp, ra = p.amplifier, p.motor.ra_1
     i_stall = amp.v_max / ra
     t_empty = (amp.i_peak - amp.i_cont) * amp.t_peak / (i_stall - amp.i_cont)
@@ -152,3 +155,34 @@ def test_stall_holds_the_peak_reserve_then_two_amps(params):
     assert plant.current[0] == pytest.approx(amp.i_cont, rel=1e-12)
     assert plant.applied_voltage[0] == pytest.approx(ra * amp.i_cont, rel=1e-12)
     assert plant.stuck[0]
+
+
+def test_without_amplifier_the_demand_drives_the_armature(params):
+    """amplifier=False (validation on recorded armature volts): no ±v_max, no current limit.
+    Link 1 blocked at 40 V draws 40/ra = 11.8 A for a second, past v_max and the 10 A peak
+    and long past the reserve's 4 A·s; the amplifier would give 24 V."""
+    model = build_arm_model(params.replace(f1_1=50.0, f2_1=50.0))
+    plant = Plant(model, friction="stiction", amplifier=False)
+    for _ in range(1000):
+        plant.step(1e-3, (40.0, 0.0))
+    assert plant.applied_voltage[0] == 40.0 and plant.stuck[0]
+    assert plant.current[0] == pytest.approx(40.0 / params.motor.ra_1, rel=1e-12)
+    limited = Plant(model, friction="stiction")
+    limited.step(1e-3, (40.0, 0.0))
+    assert limited.applied_voltage[0] == pytest.approx(params.amplifier.v_max, rel=1e-12)
+
+
+def test_max_step_splits_a_long_step_into_equal_substeps(params):
+    """max_step = dt/10 takes the same ten RK4 steps as substeps=10 (bit for bit)."""
+    model = build_arm_model(params)
+    bounded, split = Plant(model, max_step=1e-3), Plant(model, substeps=10)
+    for plant in (bounded, split):
+        plant.reset(v=(1.0, -2.0))
+        for k in range(20):
+            plant.step(1e-2, (5.0 * np.sin(k), 2.0))
+    np.testing.assert_array_equal(bounded.state, split.state)
+    coarse = Plant(model)
+    coarse.reset(v=(1.0, -2.0))
+    for k in range(20):
+        coarse.step(1e-2, (5.0 * np.sin(k), 2.0))
+    assert np.abs(np.array(coarse.state) - bounded.state).max() > 1e-9   # it did take smaller steps

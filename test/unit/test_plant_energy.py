@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.plant import Plant
 from dd2lm_sim.rigid_body import PinocchioArm
 
@@ -19,7 +20,7 @@ def demand(t):
 def test_energy_balance(params, friction, inductance, integrator):
     p = params.replace(inductance=inductance)
     # with inductance, demand jumps excite the 0.26 ms electrical transient: finer steps
-    plant = Plant(p, friction=friction, track_energy=True, integrator=integrator,
+    plant = Plant(build_arm_model(p), friction=friction, track_energy=True, integrator=integrator,
                   substeps=32 if inductance else 1)
     plant.reset(q=(0.1, -0.3))
     ke0 = PinocchioArm(p).kinetic_energy(plant.q, plant.v)
@@ -50,7 +51,7 @@ def test_energy_balance(params, friction, inductance, integrator):
 
 
 def test_viscous_loss_matches_an_independent_quadrature(params):
-    plant = Plant(params, friction="viscous", track_energy=True, substeps=4)
+    plant = Plant(build_arm_model(params), friction="viscous", track_energy=True, substeps=4)
     b = np.array(params.friction.b)
     dt, loss, prev = 1e-4, 0.0, 0.0
     for k in range(10000):

@@ -5,6 +5,7 @@ from arm_closed_form import mass_matrix
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.plant import Plant
 from dd2lm_sim.rigid_body import PinocchioArm
 
@@ -23,7 +24,7 @@ def test_stiction_holds_below_and_releases_above(params, integrator):
     u_neg = -f.f2_1 / (p.motor.k2_1 / p.motor.ra_1)  # the larger level, ω < 0 side
     n = 100 if integrator == "solve_ivp" else 500
     for u, moves in [(0.97 * u_pos, 0), (1.03 * u_pos, 1), (0.97 * u_neg, 0), (1.03 * u_neg, -1)]:
-        plant = Plant(p, friction="stiction", integrator=integrator)
+        plant = Plant(build_arm_model(p), friction="stiction", integrator=integrator)
         plant.reset(q=(0.3, 0.2))
         vs = []
         for _ in range(n):
@@ -46,7 +47,7 @@ def test_sliding_link_stops_at_the_closed_form_time_and_stays(params):
     c = p.friction.B_1 + p.motor.k2_1 ** 2 / p.motor.ra_1
     w0, f1 = 1.5, p.friction.f1_1
     t_stop = inertia / c * np.log(1 + c * w0 / f1)
-    plant = Plant(p, friction="stiction")
+    plant = Plant(build_arm_model(p), friction="stiction")
     plant.reset(q=(0.0, 0.4), v=(w0, 0.0))
     dt, t_seen = 1e-3, None
     for k in range(int(3 * t_stop / dt)):
@@ -80,7 +81,7 @@ def test_exponential_decay_against_closed_form(params, model, joint):
     w0 = 3.0
     v0 = [0.0, 0.0]
     v0[joint] = w0
-    plant = Plant(p, friction=tuple(friction))
+    plant = Plant(build_arm_model(p), friction=tuple(friction))
     plant.reset(q=(0.0, 0.7), v=v0)
     for _ in range(1000):
         plant.step(1e-3, (0.0, 0.0))
@@ -95,7 +96,7 @@ def test_coupled_holding_torque_from_the_dynamics(params, rng):
     """Joint 1 stuck while joint 2 swings: hold = k2·i1 − [RNEA(q, q̇, (0, q̈2))]_1."""
     p = params.replace(f1_1=0.5, f2_1=0.5)
     pin_arm = PinocchioArm(p)
-    plant = Plant(p, friction=("stiction", "viscous"))
+    plant = Plant(build_arm_model(p), friction=("stiction", "viscous"))
     plant.reset(q=(0.2, -0.4))
     k2 = np.array(p.motor.k2)
     for k in range(300):
@@ -109,7 +110,7 @@ def test_coupled_holding_torque_from_the_dynamics(params, rng):
         hold = k2[0] * i[0] - (tau0[0] + col2[0] * a2)
         assert plant.holding_torque[0] == pytest.approx(hold, rel=1e-9, abs=1e-12)
     # a large swing of link 2 pushes link 1 past break-away; it slides the way it is pushed
-    plant = Plant(params.replace(f1_1=0.2, f2_1=0.2), friction=("stiction", "viscous"))
+    plant = Plant(build_arm_model(params.replace(f1_1=0.2, f2_1=0.2)), friction=("stiction", "viscous"))
     plant.reset(q=(0.2, -0.4))
     for k in range(400):
         before = plant.holding_torque[0]
@@ -124,7 +125,7 @@ def test_coupled_holding_torque_from_the_dynamics(params, rng):
 
 def test_stick_slip_never_gains_energy(params):
     """Oscillating small torques: many stick/slip transitions, energy only lost."""
-    plant = Plant(params, friction="stiction", track_energy=True)
+    plant = Plant(build_arm_model(params), friction="stiction", track_energy=True)
     transitions = 0
     was = plant.stuck
     for k in range(3000):
@@ -155,7 +156,7 @@ def test_any_drive_keeps_stuck_links_still_and_the_books_balanced(levels, v0, pi
     from dd2lm_sim.params import load_params
     p = load_params().replace(f1_1=levels[0], f2_1=levels[1], f1_2=levels[2] / 4,
                               f2_2=levels[3] / 4)
-    plant = Plant(p, friction="stiction", track_energy=True)
+    plant = Plant(build_arm_model(p), friction="stiction", track_energy=True)
     plant.reset(q=(0.3, 1.0), v=v0)
     for u1, u2, n in pieces:
         for _ in range(n):
@@ -168,7 +169,7 @@ def test_any_drive_keeps_stuck_links_still_and_the_books_balanced(levels, v0, pi
 
 def test_two_joints_stopping_in_one_step_are_taken_in_time_order(params):
     """Joint 2 stops ~0.1 ms into the step, joint 1 ~0.9 ms: neither may slide past zero."""
-    plant = Plant(params, friction="stiction", track_energy=True)
+    plant = Plant(build_arm_model(params), friction="stiction", track_energy=True)
     plant.reset(q=(0.0, 0.5), v=(0.0002, -0.0001))
     plant.step(1e-3, (0.0, 0.0))
     assert plant.stuck == (True, True) and plant.v.tolist() == [0.0, 0.0]
@@ -181,7 +182,7 @@ def test_zero_break_away_at_rest_without_torque_stays_put(params, integrator):
     """Holding torque exactly on a zero level: neither side pushes, nothing moves
     (solve_ivp used to fire the break-away event at every segment's start)."""
     p = params.replace(f1_1=0.0, f2_1=0.0, f1_2=0.0, f2_2=0.0)
-    plant = Plant(p, friction="stiction", integrator=integrator)
+    plant = Plant(build_arm_model(p), friction="stiction", integrator=integrator)
     plant.reset(q=(0.3, 1.0))
     for _ in range(5):
         plant.step(1e-3, (0.0, 0.0))

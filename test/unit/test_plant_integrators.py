@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from arm_closed_form import ClosedFormArm
 
-from dd2lm_sim.arm_model import BACKENDS
+from dd2lm_sim.arm_model import ArmModel, build_arm_model
 from dd2lm_sim.plant import Plant
 
 
@@ -17,9 +17,9 @@ def drive(t):
     return (30.0 * np.sin(2 * np.pi * 2 * t), 12.0 * np.sin(2 * np.pi * 2 * t + 1.0))
 
 
-def run(params, integrator, friction, n, dt=1e-3, substeps=1, backend="bondgraph"):
-    plant = Plant(params, friction=friction, integrator=integrator, substeps=substeps,
-                  backend=backend)
+def run(params, integrator, friction, n, dt=1e-3, substeps=1, model=None):
+    plant = Plant(model or build_arm_model(params), friction=friction, integrator=integrator,
+                  substeps=substeps)
     plant.reset(q=(0.1, -0.3), v=(0.5, -1.0))
     out = []
     for k in range(n):
@@ -44,12 +44,12 @@ def test_convergence_order(params, integrator, order):
     """On a smooth (viscous, unsaturated) run the error falls as h^order."""
     p = params.replace(v_max=1000.0, i_peak=1000.0, i_cont=1000.0)
     def smooth(n, substeps):
-        plant = Plant(p, friction="viscous", integrator=integrator, substeps=substeps)
+        plant = Plant(build_arm_model(p), friction="viscous", integrator=integrator, substeps=substeps)
         plant.reset(v=(1.0, -2.0))
         for k in range(n):
             plant.step(1e-2, (3.0 * np.sin(3 * k * 1e-2), 2.0))
         return np.r_[plant.q, plant.v]
-    ref_plant = Plant(p, friction="viscous", integrator="solve_ivp",
+    ref_plant = Plant(build_arm_model(p), friction="viscous", integrator="solve_ivp",
                       ivp_options={"method": "DOP853", "rtol": 1e-12, "atol": 1e-13})
     ref_plant.reset(v=(1.0, -2.0))
     for k in range(50):
@@ -61,13 +61,13 @@ def test_convergence_order(params, integrator, order):
 
 
 @pytest.mark.parametrize("backend", ["pinocchio", "bondgraph"])
-def test_backends_follow_the_hand_derivation(params, backend, monkeypatch):
+def test_backends_follow_the_hand_derivation(params, backend):
     """The plant on the bond-graph model (the default, generated M and c) and on
     Pinocchio follows a run on the hand derivation (test oracle) through stick/slip
     and saturation."""
-    monkeypatch.setitem(BACKENDS, "hand", ClosedFormArm)
-    ref, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend="hand")
-    got, _ = run(params, "rk4", ("stiction", "viscous"), 300, backend=backend)
+    hand = ArmModel(params, ClosedFormArm(params), "hand")
+    ref, _ = run(params, "rk4", ("stiction", "viscous"), 300, model=hand)
+    got, _ = run(params, "rk4", ("stiction", "viscous"), 300, model=build_arm_model(params, backend))
     np.testing.assert_allclose(got, ref, atol=1e-11)
 
 

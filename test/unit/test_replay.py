@@ -44,14 +44,14 @@ def test_observer_filters_the_second_tachometer(noisy_run, tmp_path, capsys):
 
 def test_fast_poles_fail_at_the_thesis_rate(noisy_run, params):
     """Figure 5.11: at 34 Hz with Euler, poles at -40 track the noise; -20 is the better choice."""
-    from dd2lm_control.observer import Observer
+    from dd2lm_control.observer import Observer, observer_form
     from dd2lm_control.replay import replay_observer
     from dd2lm_control.validation import arm_record_from_bag
     path, t, v_true = noisy_run
     rec = arm_record_from_bag(path)
     err = {}
     for pole in (-20.0, -40.0):
-        r = replay_observer(rec, Observer(params, poles=(pole,) * 4), rate=34.0)
+        r = replay_observer(rec, Observer(observer_form(params), poles=(pole,) * 4), rate=34.0)
         truth = np.interp(r.t, t, v_true[:, 1])
         err[pole] = np.sqrt(np.mean((r.v_obs[5:, 1] - truth[5:]) ** 2))
     assert err[-40.0] > 1.5 * err[-20.0]

@@ -4,7 +4,7 @@ import pinocchio as pin
 import pytest
 from arm_closed_form import coriolis, mass_matrix, thesis_inverse
 
-from dd2lm_sim.arm_model import ArmModel
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.rigid_body import PinocchioArm, urdf
 
 
@@ -33,18 +33,18 @@ def test_rotor_inertia_changes_the_model(params):
 
 
 def test_inverse_with_viscous_friction_is_eq_6_34_6_35(params, rng):
-    model = ArmModel(params, "pinocchio", "viscous")
+    model = build_arm_model(params, "pinocchio")
     for q, v, a in zip(*random_states(rng)):
-        np.testing.assert_allclose(model.inverse_torque(q, v, a),
+        np.testing.assert_allclose(model.inverse_torque(q, v, a, "viscous"),
                                    thesis_inverse(params, q, v, a), rtol=0, atol=1e-10)
 
 
 @pytest.mark.parametrize("friction", ["none", "viscous", "stiction"])
 def test_forward_inverts_inverse(params, rng, friction):
-    model = ArmModel(params, "pinocchio", friction)
+    model = build_arm_model(params, "pinocchio")
     for q, v, a in zip(*random_states(rng)):
-        u = model.inverse_voltage(q, v, a)
-        np.testing.assert_allclose(model.forward_from_voltage(q, v, u), a, rtol=1e-9, atol=1e-9)
+        u = model.inverse_voltage(q, v, a, friction)
+        np.testing.assert_allclose(model.forward_from_voltage(q, v, u, friction), a, rtol=1e-9, atol=1e-9)
 
 
 def test_kinetic_energy_is_half_vMv(params, rng):

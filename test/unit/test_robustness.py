@@ -30,7 +30,7 @@ def test_sweep_in_parallel_matches_a_serial_run(params, tmp_path, capsys):
     for r in rows[1:]:      # every change to the second link or motor moves the second link
         assert r["rms_from_nominal"][1] > 1e-3
     options = ScenarioOptions(rate=100.0, duration=3.0)
-    serial = _evaluate(("test2-smooth-measured", options, params, "k2_2", 0.5, None))
+    serial = _evaluate(("test2-smooth-measured", options, (params, "bondgraph", None), "k2_2", 0.5, None))
     assert serial.rms_error.tolist() == pytest.approx(rows[3]["rms_error"], rel=1e-12)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["robustness.json", "robustness_1.png"]
     assert main(["robustness", "--scenario", "no-such", "--form", "appendix-b"]) == 2

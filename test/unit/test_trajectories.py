@@ -63,15 +63,15 @@ def test_square_profile_steps_between_levels_without_rates():
     assert not v.any() and not a.any()
 
 
-def test_feasibility_check_warns_only_beyond_the_amplifier(params):
+def test_feasibility_check_warns_only_beyond_the_amplifier(params, model):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        report = check_feasible(smooth_profile(), params)
+        report = check_feasible(smooth_profile(), model)
     assert report.feasible and report.peak_voltage.max() < params.amplifier.v_max
     with pytest.warns(UserWarning, match="amplifier gives"):
-        report = check_feasible(smooth_profile(amplitude=2.0, ramp=0.4), params)
+        report = check_feasible(smooth_profile(amplitude=2.0, ramp=0.4), model)
     assert not report.feasible
-    assert check_feasible(make_profile("demanding"), params).feasible
+    assert check_feasible(make_profile("demanding"), model).feasible
 
 
 def test_bad_input_names_the_field():

@@ -1,4 +1,4 @@
-"""Model validation (§4.3): open- and closed-loop simulations of recorded runs."""
+"""Model validation (§4.3): open- and closed-loop simulations of recorded runs on the plant."""
 import json
 
 import numpy as np
@@ -9,8 +9,8 @@ from joint_sim import Joint, interval
 from dd2lm.cli.main import main
 from dd2lm_control import interface
 from dd2lm_control.bag import BagWriter, array_msg, joint_state_msg
-from dd2lm_control.validation import ArmSimulator, agreement, arm_record_from_bag, validate
-from dd2lm_sim.arm_model import ArmModel
+from dd2lm_control.validation import agreement, arm_record_from_bag, validate, validation_plant
+from dd2lm_sim.arm_model import build_arm_model, state_mass_bias
 
 
 @pytest.fixture(scope="module")
@@ -27,24 +27,24 @@ def arm_bag(tmp_path_factory):
 def test_open_loop_reproduces_a_run_of_the_same_model(arm_bag, params):
     rec = arm_record_from_bag(arm_bag)
     assert rec.config["controller"]["controller"] == "independent_joint"
-    _, m = validate(rec, ArmSimulator(ArmModel(params, "pinocchio", "viscous")), "open-loop")
+    _, m = validate(rec, validation_plant(build_arm_model(params, "pinocchio"), "viscous"), "open-loop")
     assert max(m["position"]["rms"]) < 1e-8 and max(m["velocity"]["rms"]) < 1e-7
     assert min(m["position"]["vaf"]) > 99.9999
     # a wrong parameter shows: doubled link-2 mass, halved motor-2 torque constant, no friction
     for wrong, friction in ((params.replace(m2=0.66), "viscous"), (params.replace(k2_2=0.022), "viscous"),
                             (params, "none")):
-        _, bad = validate(rec, ArmSimulator(ArmModel(wrong, "pinocchio", friction)), "open-loop")
+        _, bad = validate(rec, validation_plant(build_arm_model(wrong, "pinocchio"), friction), "open-loop")
         assert max(bad["position"]["rms"]) > 1e-2
         assert min(bad["position"]["vaf"]) < 99.0
 
 
 def test_closed_loop_reproduces_a_run_with_its_controller(arm_bag, params):
     rec = arm_record_from_bag(arm_bag)
-    sim = ArmSimulator(ArmModel(params, "pinocchio", "viscous"))
-    s, m = validate(rec, sim, "closed-loop", PD())
+    plant = validation_plant(build_arm_model(params, "pinocchio"), "viscous")
+    s, m = validate(rec, plant, "closed-loop", PD())
     assert max(m["position"]["rms"]) < 1e-8
     np.testing.assert_allclose(s.u[:-1], _recorded_u(arm_bag)[:-1], atol=1e-6)
-    _, bad = validate(rec, sim, "closed-loop", PD(kp=(20.0, 5.0)))
+    _, bad = validate(rec, plant, "closed-loop", PD(kp=(20.0, 5.0)))
     assert max(bad["position"]["rms"]) > 1e-2
 
 
@@ -56,23 +56,24 @@ def _recorded_u(path):
 def test_stiction_simulator_matches_the_single_joint_stick_slip_model(params):
     """Link 2 held by a huge stiction band: joint 1 is one inertia M11(q2) with eq 4.3 friction."""
     p = params.replace(f1_2=50.0, f2_2=50.0)
-    sim = ArmSimulator(ArmModel(p, "pinocchio", "stiction"), max_step=5e-4)
+    model = build_arm_model(p, "pinocchio")
+    plant = validation_plant(model, "stiction", max_step=5e-4)
     q2 = 0.7
-    M, _ = sim._mass_bias(np.array([0.0, q2]), np.zeros(2))
     a = p.arm
     m11 = (a.m1 * a.l1 ** 2 / 3 + a.mm * a.l1 ** 2
            + a.m2 * (a.l1 ** 2 + a.l2 ** 2 / 3 + a.l1 * a.l2 * np.cos(q2)))
-    assert M[0, 0] == pytest.approx(m11, rel=1e-10)
+    assert state_mass_bias(model.rigid)((0.0, q2, 0.0, 0.0))[0] == pytest.approx(m11, rel=1e-10)
     joint = Joint(I=m11, B=p.friction.B_1, f1=p.friction.f1_1, f2=p.friction.f2_1,
                   k2=p.motor.k2_1, ra=p.motor.ra_1)
     t = np.arange(201) * 0.01
     s = np.sin(2 * np.pi * t / 1.0)
     u = np.where(np.abs(s) > 0.5, 8.0 * s, 0.3)     # pulses, and rests below break-away
-    q, v = np.array([0.0, q2]), np.zeros(2)
+    plant.reset((0.0, q2), (0.0, 0.0))
     q1, w1 = 0.0, 0.0
     stuck_steps = 0
     for k in range(len(t) - 1):
-        q, v = sim.step(q, v, (u[k], 0.0), 0.01)
+        plant.step(0.01, (u[k], 0.0))
+        q, v = plant.q, plant.v
         q1, w1 = interval(joint, q1, w1, u[k], 0.01)
         stuck_steps += w1 == 0.0
         assert v[0] == pytest.approx(w1, abs=2e-3)
@@ -82,15 +83,18 @@ def test_stiction_simulator_matches_the_single_joint_stick_slip_model(params):
 
 
 def test_stiction_holds_below_break_away_and_never_chatters(params):
-    sim = ArmSimulator(ArmModel(params, "pinocchio", "stiction"), max_step=4e-3)
+    plant = validation_plant(build_arm_model(params, "pinocchio"), "stiction", max_step=4e-3)
     held = 0.9 * params.friction.f1_1 * params.motor.ra_1 / params.motor.k2_1
-    q, v = sim.step([0.2, -0.3], [0.0, 0.0], (held, 0.0), 0.5)
-    np.testing.assert_array_equal(q, [0.2, -0.3])
-    np.testing.assert_array_equal(v, [0.0, 0.0])
-    q, v = sim.step([0.0, 0.0], [1.0, -1.0], (0.0, 0.0), 4.0)       # coast to rest and stay
-    assert np.all(v == 0.0)
-    q2, v2 = sim.step(q, v, (0.0, 0.0), 1.0)
-    np.testing.assert_array_equal(q2, q)
+    plant.reset((0.2, -0.3), (0.0, 0.0))
+    plant.step(0.5, (held, 0.0))
+    np.testing.assert_array_equal(plant.q, [0.2, -0.3])
+    np.testing.assert_array_equal(plant.v, [0.0, 0.0])
+    plant.reset((0.0, 0.0), (1.0, -1.0))
+    plant.step(4.0, (0.0, 0.0))                                      # coast to rest and stay
+    assert np.all(plant.v == 0.0) and all(plant.stuck)
+    q = plant.q
+    plant.step(1.0, (0.0, 0.0))
+    np.testing.assert_array_equal(plant.q, q)
 
 
 def test_agreement_metrics():
@@ -147,7 +151,7 @@ def test_thesis_findings_on_a_scenario_bag(params, tmp_path):
     """§4.3.2 on a `dd2lm simulate` bag of the arm with stiction: closed loop, the friction
     model hardly matters (figures 4.16-4.23); open loop, only the right one follows (figure 4.24)."""
     from dd2lm_control.experiments import ScenarioOptions, run_scenario
-    report, _ = run_scenario("test2-smooth-measured", params,
+    report, _ = run_scenario("test2-smooth-measured", build_arm_model(params),
                              ScenarioOptions(rate=100.0, duration=6.0), tmp_path, plots=False)
     bag = next(f for f in report["runs"][0]["files"] if f.endswith("bag"))
     rec = arm_record_from_bag(bag)
@@ -155,13 +159,13 @@ def test_thesis_findings_on_a_scenario_bag(params, tmp_path):
 
     class Args:
         controller = kp = kv = None
-        backend = "pinocchio"
+    model = build_arm_model(params, "pinocchio")
     err = {}
     for mode in ("closed-loop", "open-loop"):
         for friction in ("none", "viscous", "stiction"):
-            sim = ArmSimulator(ArmModel(params, "pinocchio", friction))
-            ctrl = controller_for(Args, rec, params) if mode == "closed-loop" else None
-            err[mode, friction] = max(validate(rec, sim, mode, ctrl)[1]["position"]["rms"])
+            ctrl = controller_for(Args, rec, model) if mode == "closed-loop" else None
+            err[mode, friction] = max(validate(rec, validation_plant(model, friction), mode, ctrl)[1]
+                                      ["position"]["rms"])
     assert all(err["closed-loop", f] < 0.03 for f in ("none", "viscous", "stiction"))
     assert err["open-loop", "stiction"] < 0.05
     assert err["open-loop", "none"] > 10 * err["open-loop", "stiction"]
