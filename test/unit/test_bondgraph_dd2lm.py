@@ -7,9 +7,10 @@ from math import cos, sin
 import numpy as np
 import pytest
 from arm_closed_form import thesis_inverse
+from lambdified import lambdify
 
-from dd2lm_control.observer.form import observer_model
-from dd2lm_sim.arm_model import ArmModel
+from dd2lm_control.observer.form import ObserverForm
+from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.bondgraph import bind_parameters, load_model
 from dd2lm_sim.bondgraph.backend import BondGraphArm
 from dd2lm_sim.bondgraph.forms import dd2lm_forms
@@ -27,7 +28,7 @@ def thesis():
 
 @pytest.fixture(scope="module")
 def compiled():
-    return {k: f.lambdify() for k, f in dd2lm_forms().items()}
+    return {k: lambdify(f) for k, f in dd2lm_forms().items()}
 
 
 def pvec(form_c, params):
@@ -122,7 +123,7 @@ def test_inverse_is_eq_6_34_6_35_and_rnea(thesis, rng):
 
 
 def test_forward_with_voltages_is_pinocchio_plus_motor(thesis, rng):
-    bg, ref = BondGraphArm(thesis), ArmModel(thesis, "pinocchio", "viscous")
+    bg, ref = BondGraphArm(thesis), build_arm_model(thesis, "pinocchio")
     pin_arm = PinocchioArm(thesis)
     for q, v, _, u in zip(*random_states(rng)):
         np.testing.assert_allclose(bg.forward_voltage(q, v, u), ref.forward_from_voltage(q, v, u),
@@ -133,11 +134,12 @@ def test_forward_with_voltages_is_pinocchio_plus_motor(thesis, rng):
 
 @pytest.mark.parametrize("friction", ["none", "viscous", "stiction"])
 def test_arm_model_bondgraph_backend_matches_pinocchio(thesis, rng, friction):
-    bg, ref = ArmModel(thesis, "bondgraph", friction), ArmModel(thesis, "pinocchio", friction)
+    bg, ref = build_arm_model(thesis, "bondgraph"), build_arm_model(thesis, "pinocchio")
     for q, v, a, u in zip(*random_states(rng, 10)):
-        np.testing.assert_allclose(bg.inverse_voltage(q, v, a), ref.inverse_voltage(q, v, a), atol=1e-9)
-        np.testing.assert_allclose(bg.forward_from_voltage(q, v, u), ref.forward_from_voltage(q, v, u),
-                                   atol=1e-9)
+        np.testing.assert_allclose(bg.inverse_voltage(q, v, a, friction),
+                                   ref.inverse_voltage(q, v, a, friction), atol=1e-9)
+        np.testing.assert_allclose(bg.forward_from_voltage(q, v, u, friction),
+                                   ref.forward_from_voltage(q, v, u, friction), atol=1e-9)
 
 
 def test_rotor_inertia_is_refused_by_the_bond_graph(thesis):
@@ -158,7 +160,7 @@ def test_dynamics_cli_with_bondgraph_backend(tmp_path):
 def test_linearised_at_rest_matches_otwolm_and_section_5_3_2(thesis):
     P = thesis.replace(b1=0, b2=0)
     form = dd2lm_forms()["forward"]
-    p = form.lambdify().params(bind_parameters(load_model(), P))
+    p = lambdify(form).params(bind_parameters(load_model(), P))
     lin = linearise(form, np.zeros(4), np.zeros(2), p)
     E, A, B, C = otwolm(P)
     np.testing.assert_allclose(lin["E"], E, rtol=1e-12)
@@ -185,7 +187,7 @@ def test_linearize_cli_json():
 
 
 def test_thesis_observer_gain_places_the_error_poles_near_minus_10(thesis):
-    ob = observer_model(thesis.replace(b1=0, b2=0), outputs=("w1", "th1", "th2"))
+    ob = ObserverForm(thesis.replace(b1=0, b2=0), outputs=("w1", "th1", "th2"))
     assert ob.state_names == ("h1", "h2", "th1", "th2")
     lin = ob.linearize(np.zeros(4), np.zeros(2))
     poles = np.linalg.eigvals(np.linalg.solve(lin["E"], lin["A"] - T_OBFB @ lin["C"]))
@@ -193,9 +195,9 @@ def test_thesis_observer_gain_places_the_error_poles_near_minus_10(thesis):
 
 
 def test_observer_form_api(thesis, rng):
-    ob = observer_model(thesis)
+    ob = ObserverForm(thesis)
     assert ob.output_names == ("w1", "w2", "wa1", "wa2", "th1", "th2")
-    arm = ArmModel(thesis, "pinocchio", "viscous")
+    arm = build_arm_model(thesis, "pinocchio")
     for q, v, _, u in zip(*random_states(rng, 10)):
         x = ob.state_from_joint(q, v)
         q2, v2 = ob.joint_from_state(x)
@@ -246,7 +248,7 @@ def test_dae_form_is_eq_2_32_to_2_45(thesis, rng):
             list(form.parameters))
     dae = sp.lambdify(args, form.dae, "numpy")
     zf = sp.lambdify((list(form.states), list(form.parameters)), form.z, "numpy")
-    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    p = lambdify(form).params(bind_parameters(load_model(), thesis))
     # thesis z = (m1 x1', m1 y1', m2 x2', m2 y2', mm xt1', mm yt1') with x velocities negated;
     # ours (mx1, my1, mmx, mmy, mx2, my2) are the momenta along +x, +y
     order, sign = [0, 1, 4, 5, 2, 3], np.array([-1, 1, -1, 1, -1, 1])
@@ -268,7 +270,7 @@ def test_inverse_constrained_states_are_eq_6_18_to_6_33(thesis, rng):
     args = (list(form.states), list(form.inputs), list(form.parameters))
     zf = sp.lambdify(args, form.z, "numpy")
     zdf = sp.lambdify(args, form.G * form.rhs, "numpy")
-    p = form.lambdify().params(bind_parameters(load_model(), thesis))
+    p = lambdify(form).params(bind_parameters(load_model(), thesis))
     a = thesis.arm
     l1, l2, m1, m2, mm = a.l1, a.l2, a.m1, a.m2, a.mm
     # ours[k] = sign[k] * thesis[order[k]]: x-momenta are negated in the thesis
@@ -304,7 +306,7 @@ def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
         np.testing.assert_allclose([c1, c2], pin_arm.bias(q, v), atol=1e-12)
     ends = []
     for backend in ("pinocchio", "bondgraph"):
-        plant = Plant(thesis, backend=backend)
+        plant = Plant(build_arm_model(thesis, backend))
         plant.reset(np.array([0.3, -0.5]), np.array([0.5, 1.0]))
         for k in range(500):
             plant.step(1e-3, np.array([3.0 * np.sin(5e-3 * k), -1.0]))
@@ -314,7 +316,7 @@ def test_plant_runs_on_the_bondgraph_backend(thesis, rng):
 
 def test_exact_linearisation_about_a_moving_point_matches_finite_differences(thesis):
     form = dd2lm_forms()["forward"]
-    c = form.lambdify()
+    c = lambdify(form)
     p = c.params(bind_parameters(load_model(), thesis))
     x0, u0 = np.array([0.02, -0.01, 0.4, 1.2]), np.array([5.0, -2.0])
     lin = linearise(form, x0, u0, p, exact=True)
