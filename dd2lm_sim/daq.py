@@ -15,9 +15,12 @@ amplifier.gain × the DAC voltage.
 Noise: white noise on the pots and tachs (``sensors.*_noise``) and tach
 commutation ripple, from one ``numpy.random.default_rng(seed)``; ``noise``
 switches all of it, ``ripple`` just the ripple. With ``aa_filter`` the pot and
-tach signals pass through the appendix-C elliptic filter, advanced once per
-``advance`` (so call ``advance`` with a fixed dt); without it, each
-``read_inputs`` is a fresh conversion with fresh noise.
+tach signals pass through the appendix-C elliptic filter; the filter is
+analogue, so ``advance`` runs it (and the arm) in steps of at most
+:data:`AA_MAX_STEP` whatever the sample interval: discretised at a 34 Hz
+sample step instead, its delay at the arm's frequencies would be 31 ms
+instead of the analogue filter's 56 ms (call ``advance`` with a fixed dt).
+Without it, each ``read_inputs`` is a fresh conversion with fresh noise.
 """
 from __future__ import annotations
 
@@ -31,6 +34,8 @@ from dd2lm_sim.sensors import AntiAliasFilter, Converter, tach_ripple
 INPUT_CHANNELS = ("pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2")
 OUTPUT_CHANNELS = ("ao1", "ao2")
 _FILTERED = slice(0, 4)  # pot and tach channels (appendix C)
+#: Longest step [s] the analogue anti-aliasing filter is simulated with.
+AA_MAX_STEP = 1e-3
 
 
 class SimulatedDaq:
@@ -60,6 +65,7 @@ class SimulatedDaq:
         self._ao = np.zeros(2)
         self._filter = None
         self._filtered = None
+        self._advance_dt = None
         self._closed = False
 
     # --------------------------------------------------------------- driver API
@@ -88,17 +94,25 @@ class SimulatedDaq:
         """Let dt [s] pass: the arm moves under the last outputs (zero-order hold)."""
         self._check_open()
         a, b = self.params.amplifier.gain * self._ao
-        self.plant.step(dt, (float(a), float(b)))
-        if self.aa_filter:
+        demand = (float(a), float(b))
+        if not self.aa_filter:
+            self.plant.step(dt, demand)
+            return
+        if self._advance_dt is None:
+            self._advance_dt = dt
+        elif not math.isclose(dt, self._advance_dt, rel_tol=1e-6):
+            raise ValueError(f"advance(dt = {dt:g} s): the anti-aliasing filter was "
+                             f"discretised for dt = {self._advance_dt:g} s; use a fixed dt")
+        n = max(1, math.ceil(dt / AA_MAX_STEP - 1e-9))
+        h = dt / n
+        for _ in range(n):
+            self.plant.step(h, demand)
             sample = self._analogue()[_FILTERED]
             if self._filter is None:
                 # start in steady state on the signal's mean (no ripple, no noise)
                 start = self._filtered if self._filtered is not None else \
                     self._analogue(ideal=True)[_FILTERED]
-                self._filter = AntiAliasFilter(self.params, dt, start)
-            elif not math.isclose(dt, self._filter.dt, rel_tol=1e-6):
-                raise ValueError(f"advance(dt = {dt:g} s): the anti-aliasing filter was "
-                                 f"discretised for dt = {self._filter.dt:g} s; use a fixed dt")
+                self._filter = AntiAliasFilter(self.params, h, start)
             self._filtered = self._filter(sample)
 
     def close(self) -> None:

@@ -7,6 +7,10 @@ import re
 
 from dd2lm.cli.common import add_param_args, params_from_args
 
+#: friction laws an observer form holds, and the one getgains.m designed T on (appendix E)
+DESIGN_FRICTIONS = ("none", "viscous")
+THESIS_DESIGN_FRICTION = "none"
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("observer-gains", help="observer gain T by pole placement (eq 5.26, getgains.m)",
@@ -19,6 +23,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="state to linearise at: momenta [N·m·s], angles [rad] (default: at rest, 0)")
     p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
                    help="observer model (default: the generated bond-graph form)")
+    p.add_argument("--friction", choices=DESIGN_FRICTIONS, default=THESIS_DESIGN_FRICTION,
+                   help="friction in the model T is designed on: none (the thesis's design "
+                        "model: getgains.m linearises the frictionless otwolm.m, appendix E) or "
+                        f"viscous (the file's R:b) (default: {THESIS_DESIGN_FRICTION})")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_param_args(p)
     # let "--poles -10,-10,-10,-10" read as a value, not as an option
@@ -37,14 +45,14 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--at {args.at!r} must be four numbers h1,h2,th1,th2") from None
     if x0.shape != (4,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"--at {args.at!r} must be four finite numbers h1,h2,th1,th2")
-    form = observer_form(params_from_args(args), args.form)
+    form = observer_form(params_from_args(args), args.form, args.friction)
     gain = design_gain(form, args.poles, args.outputs, x0)
 
     def cplx(z):
         return [float(v.real) if abs(v.imag) < 1e-9 * max(1.0, abs(v)) else [float(v.real), float(v.imag)]
                 for v in z]
 
-    report = {"form": args.form, "states": list(form.state_names), "outputs": list(gain.outputs),
+    report = {"form": args.form, "friction": args.friction, "states": list(form.state_names), "outputs": list(gain.outputs),
               "linearised_at": x0.tolist(), "T": gain.T.tolist(), "requested_poles": cplx(gain.requested),
               "achieved_poles": cplx(gain.achieved), "open_loop_poles": cplx(gain.open_loop)}
     if args.json:

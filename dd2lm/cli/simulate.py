@@ -37,6 +37,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--differentiate", type=int, action="append", default=[], choices=(1, 2), metavar="J",
                    help="measure joint J's velocity as the difference of its position, as the thesis "
                         "did for link 2 (repeatable)")
+    p.add_argument("--preset", choices=("modern", "thesis"), default="modern",
+                   help="modern: the project's defaults (1 kHz, tachometers, no transport delay); "
+                        "thesis: what the thesis ran (100 Hz in chapter 4, the 34 Hz Euler observer "
+                        "with 15 Hz input filters and the frictionless gain design, 28 Hz computed "
+                        "torque, link 2's velocity differentiated, the CONIC link; docs/thesis.md) "
+                        "(default: modern)")
+    p.add_argument("--link", choices=("none", "conic"), default=None,
+                   help="the link between the controller's modules: none, or conic: the thesis's "
+                        "ethernet (1/400 s per value, 8 values a sample) with its rate limit and "
+                        "transport delay, for the modules on the Sun (default: the preset's)")
     p.add_argument("--no-bag", action="store_true", help="with --out: skip the bag")
     add_param_args(p)
     p.set_defaults(func=run)
@@ -55,8 +65,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--duration {args.duration} must be > 0 s")
     params = params_from_args(args)
     options = ScenarioOptions(arm=args.arm, form=args.form, backend=args.backend, rate=args.rate,
-                              seed=args.seed, duration=args.duration,
-                              differentiate=(1 in args.differentiate, 2 in args.differentiate))
+                              seed=args.seed, duration=args.duration, preset=args.preset,
+                              link=args.link,
+                              differentiate=((1 in args.differentiate, 2 in args.differentiate)
+                                             if args.differentiate else None))
     report, _ = run_scenario(args.scenario, build_arm_model(params), options, args.out,
                              write_bag=not args.no_bag)
     if args.json:

@@ -52,10 +52,11 @@ class ModelArm:
     """The simulated plant measured ideally, plus optional white noise; see module doc."""
 
     def __init__(self, model, friction: str = "viscous", noise: MeasurementNoise = QUIET,
-                 seed: int = 0, substeps: int = 1):
+                 seed: int = 0, substeps: int = 1, amplifier: bool = True):
         from dd2lm_sim.plant import Plant
 
-        self.plant = Plant(model, friction=friction, integrator="rk4", substeps=int(substeps))
+        self.plant = Plant(model, friction=friction, integrator="rk4", substeps=int(substeps),
+                           amplifier=amplifier)
         self.noise = noise
         self.rng = np.random.default_rng(seed)
         self._nq, self._nv = np.asarray(noise.q, float), np.asarray(noise.v, float)
@@ -124,17 +125,22 @@ class DaqArm:
 
 @dataclass(frozen=True)
 class ArmSpec:
-    """Which arm a run uses and how: kind 'model' or 'daq', friction, noise, plant substeps."""
+    """Which arm a run uses and how: kind 'model' or 'daq', friction, noise, plant substeps;
+    ``amplifier`` False (model arm only) drives the armatures with the command itself, no
+    voltage or current limit (the ideal model of the thesis's SIMULAB simulations)."""
     kind: str = "model"
     friction: str = "viscous"
     noise: MeasurementNoise = field(default_factory=lambda: QUIET)
     substeps: int = 1
+    amplifier: bool = True
 
 
 def build_arm(spec: ArmSpec, model, seed: int = 0):
     """The arm of ``spec`` on the arm ``model`` (an :class:`~dd2lm_sim.arm_model.ArmModel`)."""
     if spec.kind == "model":
-        return ModelArm(model, spec.friction, spec.noise, seed, spec.substeps)
+        return ModelArm(model, spec.friction, spec.noise, seed, spec.substeps, spec.amplifier)
+    if not spec.amplifier:
+        raise ValueError("arm amplifier = False: only the model arm runs without the amplifier")
     if spec.kind == "daq":
         noisy = any(x > 0 for x in (*spec.noise.q, *spec.noise.v))
         return DaqArm(model, spec.friction, noisy, seed, spec.substeps)

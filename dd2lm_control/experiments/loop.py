@@ -10,10 +10,22 @@ tachometer filter of §3.3, the anti-aliasing filters of appendix C) on
 their way to the controller and the observer; a joint flagged in
 ``differentiate`` measures its velocity as the backward difference of its
 measured position instead of by tachometer (the thesis's second link in
-test 2 and in §6.4.3).
+test 2 and in §6.4.3). ``observer_filter_hz`` low-passes the observer's
+inputs alone (positions and velocities, the 15 Hz filters of §5.4.1).
+
+A ``link`` (:class:`~dd2lm_control.experiments.link.ModuleLink`, the CONIC
+exchange of §5.4.1) limits the sample rate and delays each command by the
+link's transport delay: the previous command stays applied that long. The
+observer integrates with the voltage applied over the sample (its mean), after
+the controller; or, with ``observer_voltage='sampled'``, as the thesis's
+observer did (appendix D): with the motor voltage measured at the sample
+instant (``u1 := stats1.v``), before the controller, which then gets the
+estimate of the next sample instant (``CalcOutputs`` after ``Integrate``):
+the time the command reaches the amplifier over the CONIC link.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,6 +34,7 @@ from dd2lm_control.experiments.arms import ArmSpec, build_arm
 from dd2lm_sim.signals import JointState
 
 FEEDBACK = ("true", "measured", "observed")
+OBSERVER_VOLTAGES = ("applied", "sampled")
 
 
 @dataclass
@@ -43,6 +56,9 @@ class RunSpec:
     velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
     differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt (§5.4.2 test 2)
     overrides: dict | None = None  # arm-parameter overrides: this run's arm only (see run)
+    observer_filter_hz: float | None = None  # Butterworth on the observer's inputs only (§5.4.1)
+    observer_voltage: str = "applied"  # 'applied' (mean over the sample) or 'sampled' (at its start)
+    link: object = None  # ModuleLink: rate limit and command delay of the CONIC exchange (§5.4.1)
 
     def __post_init__(self):
         if self.feedback not in FEEDBACK:
@@ -53,6 +69,11 @@ class RunSpec:
             self.rate = 1000.0
         if not (np.isfinite(self.rate) and self.rate > 0):
             raise ValueError(f"rate = {self.rate} must be a sample rate > 0 Hz")
+        if self.observer_voltage not in OBSERVER_VOLTAGES:
+            raise ValueError(f"observer_voltage '{self.observer_voltage}' is not one of "
+                             f"{', '.join(OBSERVER_VOLTAGES)}")
+        if self.link is not None:
+            self.link.check_rate(self.rate)
 
 
 @dataclass
@@ -73,6 +94,7 @@ class RunResult:
     u_applied: np.ndarray
     v_max: float
     observer_gain: object = None
+    current_limit: np.ndarray | None = None  # (N, 2): each amplifier's current limit after the sample [A]
 
 
 def run(spec: RunSpec, model) -> RunResult:
@@ -95,16 +117,21 @@ def run(spec: RunSpec, model) -> RunResult:
     if observer is not None:
         observer.reset(spec.q0 if spec.observer_q0 is None else spec.observer_q0,
                        spec.v0 if spec.observer_v0 is None else spec.observer_v0)
-    rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua")}
+    rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua",
+                                         "il")}
     t_axis = np.arange(n) * dt
     est = observer.estimate() if observer is not None else None
-    lowpass = None
-    if spec.velocity_filter_hz:
-        from dd2lm_control.filters import ButterworthLowPass
-        lowpass = ButterworthLowPass(spec.velocity_filter_hz, spec.rate)
-        lowpass.reset(np.asarray(spec.v0, float))
+    lowpass = _lowpass(spec.velocity_filter_hz, spec.rate, spec.v0)
+    obs_lowpass = _lowpass(spec.observer_filter_hz, spec.rate, (*spec.q0, *spec.v0))
     diff_joints = [j for j in (0, 1) if spec.differentiate[j]]
     q_prev = np.asarray(spec.q0, float)
+    lag, rest = _delay_steps(spec.link.delay if spec.link is not None else 0.0, dt)
+    commands = deque([np.zeros(2)] * (lag + 1), maxlen=lag + 2)
+    sampled = spec.observer_voltage == "sampled"
+    # a command landing on a sample instant is written before that sample is taken (the
+    # targets' loop: write the DAC, then sample), so the sample reads it
+    known = lag >= 1 and rest == 0.0
+    at_sample = np.zeros(2)   # the applied voltage as a sample reads it [V]
     try:
         for k in range(n):
             t = float(t_axis[k])
@@ -118,8 +145,12 @@ def run(spec: RunSpec, model) -> RunResult:
             if lowpass is not None:
                 meas = JointState(meas.q, lowpass.step(meas.v))
             ref = spec.profile.sample(t)
+            if known:    # this sample's voltage was commanded lag samples ago
+                applied = at_sample = arm.step(dt, commands[-lag])
             if observer is not None:
                 rec["qo"][k], rec["vo"][k] = est.q, est.v
+                if sampled:   # appendix D's order: integrate first, the controller gets x̂(k+1)
+                    est = observer.update(dt, _seen(obs_lowpass, meas), at_sample)
             if spec.feedback == "true":
                 fb = true
             elif spec.feedback == "measured":
@@ -127,20 +158,53 @@ def run(spec: RunSpec, model) -> RunResult:
             else:
                 fb = JointState(meas.q, est.v)
             u = controller.update(t, fb, ref)
-            applied = arm.step(dt, u)
-            if observer is not None:
-                est = observer.update(dt, meas, applied)
+            commands.append(np.array(u, float))
+            if rest > 0.0:          # the command lands part-way through the sample
+                first = arm.step(rest, commands[-lag - 2])
+                applied = at_sample = arm.step(dt - rest, commands[-lag - 1])
+                applied = (rest * first + (dt - rest) * applied) / dt
+            elif not known:
+                applied = at_sample = arm.step(dt, commands[-lag - 1])
+            if observer is not None and not sampled:
+                est = observer.update(dt, _seen(obs_lowpass, meas), applied)
             rec["q"][k], rec["v"][k] = true.q, true.v
             rec["qm"][k], rec["vm"][k] = meas.q, meas.v
             rec["qr"][k], rec["vr"][k], rec["ar"][k] = ref.q, ref.v, ref.a
             rec["uc"][k], rec["ua"][k] = u, applied
+            rec["il"][k] = arm.plant.current_limit
     finally:
         arm.close()
     has_obs = observer is not None
     return RunResult(spec, t_axis, rec["q"], rec["v"], rec["qm"], rec["vm"],
                      rec["qo"] if has_obs else None, rec["vo"] if has_obs else None,
                      rec["qr"], rec["vr"], rec["ar"], rec["uc"], rec["ua"],
-                     float(controller.v_max), observer.gain if has_obs else None)
+                     float(controller.v_max), observer.gain if has_obs else None, rec["il"])
+
+
+def _lowpass(cutoff_hz: float | None, rate: float, start):
+    """A second-order Butterworth settled at ``start`` (one channel per value), or None."""
+    if not cutoff_hz:
+        return None
+    from dd2lm_control.filters import ButterworthLowPass
+    start = np.asarray(start, float)
+    lowpass = ButterworthLowPass(cutoff_hz, rate, channels=len(start))
+    lowpass.reset(start)
+    return lowpass
+
+
+def _seen(lowpass, meas: JointState) -> JointState:
+    """What the observer reads of the measurement: through its input filter, if any."""
+    if lowpass is None:
+        return meas
+    qv = lowpass.step(np.r_[meas.q, meas.v])
+    return JointState(qv[:2], qv[2:])
+
+
+def _delay_steps(delay: float, dt: float) -> tuple[int, float]:
+    """A delay [s] as whole samples of dt and the rest [s] (0 when it is a whole number)."""
+    lag = int(np.floor(delay / dt + 1e-9))
+    rest = delay - lag * dt
+    return lag, (rest if rest > 1e-9 * dt else 0.0)
 
 
 def _arm_model(model, overrides: dict | None):
@@ -158,6 +222,12 @@ def _observer(model, options: dict):
     options = dict(options)
     form = options.pop("form", "bondgraph")
     friction = options.pop("friction", "viscous")
-    if isinstance(form, str):
-        form = observer_form(model.params, form, friction, model.model_file)
+    design = options.pop("design_friction", None)   # the model T is designed on (None: the form's)
+    name = form if isinstance(form, str) else None
+    if name is not None:
+        form = observer_form(model.params, name, friction, model.model_file)
+    if design is not None and design != friction:
+        if name is None:
+            raise ValueError("observer design_friction needs the form by name, not a form object")
+        options["design_form"] = observer_form(model.params, name, design, model.model_file)
     return Observer(form, **options)

@@ -4,7 +4,9 @@
 builder is ``builder(model, options: ScenarioOptions) -> list[RunSpec]``
 (one run per curve to compare), its controllers made on ``model``, the
 controllers' :class:`~dd2lm_sim.arm_model.ArmModel`. Other parts add their
-own entries to this dict.
+own entries to this dict. ``ScenarioOptions.preset`` picks the project's
+defaults (``modern``) or what the thesis ran (``thesis``, see
+:mod:`.presets`); the options given explicitly win over both.
 """
 from __future__ import annotations
 
@@ -14,7 +16,9 @@ from typing import Callable
 from dd2lm_control import gains as G
 from dd2lm_control.controllers import make_controller
 from dd2lm_control.experiments.arms import QUIET, ArmSpec, MeasurementNoise
+from dd2lm_control.experiments.link import conic_link
 from dd2lm_control.experiments.loop import RunSpec
+from dd2lm_control.experiments.presets import Preset, preset
 from dd2lm_control.filters import TACHOMETER_CUTOFF_HZ
 from dd2lm_control.trajectories import make_profile
 
@@ -28,7 +32,19 @@ class ScenarioOptions:
     rate: float | None = None       # sample rate [Hz]; None: the scenario's (1 kHz unless it says)
     seed: int = 0
     duration: float | None = None   # [s]; None: the profile's duration
-    differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt
+    differentiate: tuple[bool, bool] | None = None  # joints whose velocity is Δθ/Δt; None: the scenario's
+    preset: str = "modern"          # 'modern' (the defaults) or 'thesis' (what the thesis ran)
+    link: str | None = None         # 'none' or 'conic' (the CONIC link, §5.4.1); None: the preset's
+
+    def __post_init__(self):
+        preset(self.preset)
+        if self.link not in (None, "none", "conic"):
+            raise ValueError(f"link = {self.link!r}: choose none or conic")
+
+    @property
+    def chosen(self) -> Preset:
+        """The preset these options name."""
+        return preset(self.preset)
 
 
 DEFAULT_RATE_HZ = 1000.0  # the ROS stack's loop rate
@@ -45,8 +61,34 @@ def _run(opts: ScenarioOptions, **kw) -> RunSpec:
     kw.setdefault("rate", DEFAULT_RATE_HZ if opts.rate is None else opts.rate)
     kw.setdefault("seed", opts.seed)
     kw.setdefault("duration", opts.duration)
-    kw.setdefault("differentiate", opts.differentiate)
+    if opts.differentiate is not None:
+        kw["differentiate"] = tuple(opts.differentiate)
     return RunSpec(**kw)
+
+
+def _rate(opts: ScenarioOptions, preset_rate: float | None, default: float = DEFAULT_RATE_HZ) -> float:
+    """The sample rate [Hz]: the user's, else the preset's, else the scenario's default."""
+    return opts.rate if opts.rate is not None else preset_rate or default
+
+
+def _link(opts: ScenarioOptions, modules):
+    """The CONIC link carrying ``modules`` when the options or the preset ask for it, else None."""
+    wanted = opts.link == "conic" if opts.link is not None else opts.chosen.link
+    return conic_link(modules) if wanted else None
+
+
+def _observer(opts: ScenarioOptions, poles, integrator: str) -> dict:
+    """Observer keyword arguments: poles, integrator, the form, and the preset's design model."""
+    options = {"poles": poles, "integrator": integrator, "form": opts.form}
+    if opts.chosen.design_friction is not None:
+        options["design_friction"] = opts.chosen.design_friction
+    return options
+
+
+def _observer_io(opts: ScenarioOptions) -> dict:
+    """RunSpec fields for how the observer reads its inputs under the preset (§5.4.1, appendix D)."""
+    p = opts.chosen
+    return {"observer_filter_hz": p.observer_filter_hz, "observer_voltage": p.observer_voltage}
 
 
 def observer_convergence(model, opts: ScenarioOptions) -> list[RunSpec]:
@@ -58,7 +100,7 @@ def observer_convergence(model, opts: ScenarioOptions) -> list[RunSpec]:
             profile=make_profile("smooth"), feedback="true",
             controller=make_controller("independent_joint", model),
             arm=_arm(opts, noise=replace(NOISY, start=2.5)),
-            observer={"poles": poles, "integrator": "rk4", "form": opts.form},
+            observer=_observer(opts, poles, "rk4"),
             observer_q0=(1.0, -1.0), observer_v0=(0.0, 0.0),
             duration=opts.duration or 5.0))
     return runs
@@ -69,21 +111,45 @@ def observer_poles_34hz(model, opts: ScenarioOptions) -> list[RunSpec]:
     return [_run(opts, label=f"poles {p:g}", profile=make_profile("smooth"), feedback="true",
                  controller=make_controller("independent_joint", model),
                  arm=_arm(opts, friction="stiction", noise=NOISY),
-                 observer={"poles": (p,) * 4, "integrator": "euler", "form": opts.form},
-                 rate=34.0 if opts.rate is None else opts.rate)
+                 observer=_observer(opts, (p,) * 4, "euler"), **_observer_io(opts),
+                 rate=_rate(opts, opts.chosen.observer_rate, 34.0))
             for p in (-10.0, -20.0, -40.0)]
 
 
-def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None):
+def _chapter5_test(profile: str, feedback: str, filter_hz: float | None = None,
+                   anti_alias: bool = False):
+    """Tests 1-4 of §5.4.2. Thesis preset: on the arm (DAQ) at 34 Hz, the observer on the
+    Sun over the CONIC link, link 2's velocity differentiated with measured feedback.
+    ``anti_alias``: appendix C's tests 1af-4af, the DAQ's 12 Hz elliptic filters on the
+    angles and velocities and link 2's (filtered) tachometer instead of the difference."""
     def build(model, opts: ScenarioOptions) -> list[RunSpec]:
+        p = opts.chosen
         label = f"{feedback} velocities" + (f" filtered at {filter_hz:g} Hz" if filter_hz else "")
-        return [_run(opts, label=label, profile=make_profile(profile),
+        return [_run(opts, label=label + (", anti-aliasing filters" if anti_alias else ""),
+                     profile=make_profile(profile),
                      feedback=feedback, velocity_filter_hz=filter_hz,
                      controller=make_controller("independent_joint", model, **G.TABLE_5_1),
-                     arm=_arm(opts, friction="stiction", noise=NOISY),
-                     observer={"poles": ARM_OBSERVER_POLES, "integrator": "euler", "form": opts.form})]
+                     arm=_arm(opts, kind="daq" if anti_alias else p.arm or "model", friction="stiction",
+                              noise=NOISY),
+                     observer=_observer(opts, ARM_OBSERVER_POLES, "euler"),
+                     rate=_rate(opts, p.observer_rate),
+                     differentiate=(False, p.differentiate_link2 and feedback == "measured"
+                                    and not anti_alias),
+                     overrides={"aa_filter": True} if anti_alias else None,
+                     link=_link(opts, ["observer"]), **_observer_io(opts))]
     return build
 
+
+def _high_rate_test(model, opts: ScenarioOptions) -> list[RunSpec]:
+    """Appendix C.3.1, test 5af: no observer, so 108 Hz (thesis preset) and anti-aliasing
+    filters at 50 Hz; PD at table 5.1 gains on the measured velocities, on the targets."""
+    p = opts.chosen
+    return [_run(opts, label="measured velocities, 50 Hz anti-aliasing filters",
+                 profile=make_profile("smooth"), feedback="measured",
+                 controller=make_controller("independent_joint", model, **G.TABLE_5_1),
+                 arm=_arm(opts, kind="daq", friction="stiction", noise=NOISY),
+                 rate=_rate(opts, p.no_observer_rate),
+                 overrides={"aa_filter": True, "aa_cutoff": 50.0})]
 
 
 def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
@@ -96,13 +162,19 @@ def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
 
 
 def _comparison(profile: str):
+    """§6.4.3. Thesis preset: on the arm at 28 Hz with link 2's velocity differentiated;
+    computed torque on the Sun over the CONIC link, the PD laws on the targets."""
     def build(model, opts: ScenarioOptions) -> list[RunSpec]:
+        p = opts.chosen
         laws = [("independent joint", "independent_joint", G.TABLE_6_1_INDEPENDENT),
                 ("PD + velocity feed-forward", "pd_velocity_ff", G.TABLE_6_1_INDEPENDENT),
                 ("computed torque", "computed_torque", G.TABLE_6_1_COMPUTED_TORQUE)]
         return [_run(opts, label=label, profile=make_profile(profile), feedback="measured",
                      controller=make_controller(name, model, **gains),
-                     arm=_arm(opts, friction="stiction", noise=NOISY))
+                     arm=_arm(opts, kind=p.arm or "model", friction="stiction", noise=NOISY),
+                     rate=_rate(opts, p.computed_torque_rate),
+                     differentiate=(False, p.differentiate_link2),
+                     link=_link(opts, ["computed_torque"]) if name == "computed_torque" else None)
                 for label, name, gains in laws]
     return build
 
@@ -123,6 +195,16 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
                               _chapter5_test("square", "measured")),
     "test2-filtered": ("test 2 with the velocities through the 10 Hz tachometer filter (§3.3, app. C)",
                        _chapter5_test("smooth", "measured", TACHOMETER_CUTOFF_HZ)),
+    "test1af": ("test 1 with the 12 Hz anti-aliasing filters of appendix C (figs C.1-C.3)",
+                _chapter5_test("smooth", "observed", anti_alias=True)),
+    "test2af": ("test 2 with the anti-aliasing filters, link 2's tachometer (figs C.4-C.6)",
+                _chapter5_test("smooth", "measured", anti_alias=True)),
+    "test3af": ("test 3 with the anti-aliasing filters (figs C.7-C.9)",
+                _chapter5_test("square", "observed", anti_alias=True)),
+    "test4af": ("test 4 with the anti-aliasing filters, link 2's tachometer (figs C.10-C.12)",
+                _chapter5_test("square", "measured", anti_alias=True)),
+    "test5af": ("no observer: measured velocities, 50 Hz anti-aliasing filters, 108 Hz (figs C.13-C.14)",
+                _high_rate_test),
     "ct-no-feedback": ("computed torque with zero gains from a (1, -1) rad error (fig 6.5)",
                        _computed_torque_sim(0.0, 0.0, QUIET, "true")),
     "ct-feedback": ("computed torque, kp=25 kv=10, from a (1, -1) rad error (figs 6.6-6.7)",
@@ -140,6 +222,10 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
 from dd2lm_control.identification.scenarios import SCENARIOS as _IDENTIFICATION  # noqa: E402
 
 SCENARIOS.update(_IDENTIFICATION)
+# The model-validation tests 7-10 of §4.3.1.
+from dd2lm_control.validation.scenarios import SCENARIOS as _VALIDATION  # noqa: E402
+
+SCENARIOS.update(_VALIDATION)
 
 
 def build_runs(name: str, model, options: ScenarioOptions | None = None) -> list[RunSpec]:

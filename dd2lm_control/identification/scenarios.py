@@ -72,7 +72,8 @@ def _builder(name: str):
         arm = ArmSpec(kind=opts.arm or "daq", friction="stiction", noise=MeasurementNoise())
         return [RunSpec(label=name.replace("identification-", ""), profile=IdentificationSetPoint(joint),
                         controller=make_controller("independent_joint", model, **gains),
-                        feedback="measured", arm=arm, q0=tuple(q0), rate=opts.rate,
+                        feedback="measured", arm=arm, q0=tuple(q0),
+                        rate=opts.rate or opts.chosen.identification_rate,
                         duration=opts.duration, seed=opts.seed, overrides=dict(overrides))]
     return build
 

@@ -35,7 +35,8 @@ class AppendixBObserverForm:
 
     def __init__(self, params, friction: str = "viscous"):
         if friction not in ("none", "viscous"):
-            raise ValueError(f"friction = '{friction}': appendix B models 'none' or 'viscous'")
+            raise ValueError(f"observer friction = {friction!r}: the appendix-b observer form holds "
+                             "none or viscous")
         if params.arm.rotor_inertia or params.motor.inductance:
             raise ValueError("arm.rotor_inertia and motor.inductance must be false: appendix B's "
                              "observer neglects rotor inertia and armature inductance")

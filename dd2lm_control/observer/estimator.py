@@ -50,9 +50,11 @@ ALIASES = {"dth1": "w1", "dth2": "w2"}
 def observer_form(params, form: str = "bondgraph", friction: str = "viscous", model_file=None):
     """The observer form called ``form`` (one of :data:`FORMS`) for the arm parameters ``params``.
 
-    ``bondgraph``: generated from ``model_file`` (default: the DD2lm file), whose
-    R:b elements are its friction; ``appendix-b``: appendix B by hand with
-    ``friction`` ``none`` or ``viscous`` (the DD2lm only: no model file).
+    ``friction``: ``viscous`` or ``none`` (the frictionless model of
+    getgains.m); any other law is refused with a ValueError. ``bondgraph``:
+    generated from ``model_file`` (default: the DD2lm file), ``viscous`` its
+    friction elements as written, ``none`` with them cut; ``appendix-b``:
+    appendix B by hand (the DD2lm only: no model file).
     """
     if form == "appendix-b":
         if model_file is not None:
@@ -62,7 +64,7 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous", mo
         return AppendixBObserverForm(params, friction)
     if form == "bondgraph":
         from dd2lm_control.observer.form import ObserverForm
-        return ObserverForm(params, model_file)
+        return ObserverForm(params, model_file, friction=friction)
     raise ValueError(f"unknown observer form '{form}'; choose one of {', '.join(FORMS)}")
 
 
@@ -144,21 +146,27 @@ class Observer:
 
     ``form`` is built once by :func:`observer_form`; ``poles`` [1/s] and the
     fed-back ``outputs`` set the gain, designed at the state ``x_lin`` (default:
-    at rest). ``reset(q, v)`` sets the estimate; ``update(dt, measured,
-    applied_volts)`` advances it by one sample of dt [s] with the measured
-    joint state and the armature voltages [V] applied over that sample, and
-    returns the estimate.
+    at rest) on ``design_form`` (default: ``form`` itself; the thesis designed T
+    on the frictionless model, getgains.m, and ran the viscous one, §5.3.2).
+    ``reset(q, v)`` sets the estimate; ``update(dt, measured, applied_volts)``
+    advances it by one sample of dt [s] with the measured joint state and the
+    armature voltages [V] applied over that sample, and returns the estimate.
     """
 
     def __init__(self, form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS,
-                 integrator: str = "euler", x_lin=None):
-        if isinstance(form, str):
-            raise TypeError(f"form = {form!r}: pass an observer form object, e.g. "
-                            f"observer_form(params, {form!r})")
+                 integrator: str = "euler", x_lin=None, design_form=None):
+        for name, value in (("form", form), ("design_form", design_form)):
+            if isinstance(value, str):
+                raise TypeError(f"{name} = {value!r}: pass an observer form object, e.g. "
+                                f"observer_form(params, {value!r})")
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator '{integrator}' is not one of {', '.join(INTEGRATORS)}")
         self.form = form
-        self.gain = design_gain(self.form, poles, outputs, x_lin)
+        if design_form is not None and tuple(design_form.state_names) != tuple(form.state_names):
+            raise ValueError(f"design_form states {design_form.state_names} are not the observer "
+                             f"form's {form.state_names}")
+        self.gain = design_gain(design_form if design_form is not None else form, poles, outputs,
+                                x_lin)
         self.integrator = integrator
         self._T = self.gain.T
         self._index = list(self.gain.output_index)

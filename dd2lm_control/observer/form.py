@@ -5,6 +5,16 @@ state, so that E(x)·ẋ = f(x, u) + l. The gain T of eq 5.23 enters as
 l = T·(y − ŷ) for the selected outputs. Everything is evaluated by the
 generated, cached modules (:func:`dd2lm_sim.bondgraph.numeric.load_form`):
 no sympy at run time. Built by :func:`dd2lm_control.observer.observer_form`.
+
+Friction: ``viscous`` is the file as written (the DD2lm's R:b on the joint
+velocities, eq 2.15); ``none`` the file with every joint's ``friction:``
+elements cut (forms ``observer_frictionless``, ``forward_frictionless``), the
+model getgains.m linearises (appendix E: A has no b terms; its open-loop
+poles at rest are 0, 0, −0.2067, −0.0239, §5.3.2). Stiction is refused: its
+Coulomb term is discontinuous at rest, so neither the Euler step nor the
+linearisation the gain is designed on holds it. The file's graph has no
+rotor inertia and no armature inductance (§2.4.2), so parameters that ask
+for them are refused too, as the appendix-B form does.
 """
 from __future__ import annotations
 
@@ -13,16 +23,41 @@ import numpy as np
 from dd2lm_sim.bondgraph.numeric import JointMap, load_form
 
 
+#: friction laws the bond-graph observer form holds -> suffix of its generated forms
+FRICTIONS = {"none": "_frictionless", "viscous": ""}
+
+
+def check_friction(friction: str) -> str:
+    """``friction`` if the bond-graph observer form can hold it, else a ValueError naming it."""
+    if friction not in FRICTIONS:
+        raise ValueError(f"observer friction = {friction!r}: the bond-graph observer form holds "
+                         f"{' or '.join(FRICTIONS)} (stiction is discontinuous at rest: no "
+                         "linearisation for the gain, no Euler step across it)")
+    return friction
+
+
+def check_params(params) -> None:
+    """Refuse parameters the file's graph does not model (rotor inertia, inductance; §2.4.2)."""
+    if params.arm.rotor_inertia or params.motor.inductance:
+        raise ValueError(f"arm.rotor_inertia = {params.arm.rotor_inertia} and motor.inductance = "
+                         f"{params.motor.inductance}: the bond-graph observer form neglects rotor "
+                         "inertia and armature inductance (§2.4.2); both must be false")
+
+
 class ObserverForm:
     """Numeric observer equations; x states, u motor volts [V], l observer inputs.
 
     ``model_file``: the bond-graph file (default: the DD2lm); ``outputs``: a
-    subset of the form's outputs (default: all, appendix B's order).
+    subset of the form's outputs (default: all, appendix B's order);
+    ``friction``: ``viscous`` (the file's friction elements) or ``none``.
     """
 
-    def __init__(self, params, model_file=None, outputs=None):
-        self._obs = load_form("observer", params, model_file)
-        self._fwd = load_form("forward", params, model_file)
+    def __init__(self, params, model_file=None, outputs=None, friction: str = "viscous"):
+        suffix = FRICTIONS[check_friction(friction)]
+        check_params(params)
+        self.friction = friction
+        self._obs = load_form("observer" + suffix, params, model_file)
+        self._fwd = load_form("forward" + suffix, params, model_file)
         self.state_names = self._obs.state_names
         self.input_names = self._fwd.input_names
         self._n_l = len(self._obs.input_names) - len(self.input_names)

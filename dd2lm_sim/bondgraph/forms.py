@@ -17,7 +17,7 @@ import sympy as sp
 
 from dd2lm_sim.bondgraph.equations import derive
 from dd2lm_sim.bondgraph.model import BondGraph, ModelError, load_model
-from dd2lm_sim.bondgraph.transform import add_observer_inputs, replace_actuators
+from dd2lm_sim.bondgraph.transform import add_observer_inputs, remove_friction, replace_actuators
 
 
 @dataclass(frozen=True)
@@ -124,10 +124,13 @@ def model_hash(model_path: str | Path | None) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-#: every form a model file gives (torque and rigid_inverse: actuators and friction cut)
+#: every form a model file gives (torque and rigid_inverse: actuators and friction cut;
+#: *_frictionless: the joints' friction elements cut, the model getgains.m linearises)
 FORM_BUILDERS = {
     "forward": forward_form,
     "observer": observer_form,
+    "forward_frictionless": lambda model: forward_form(remove_friction(model)),
+    "observer_frictionless": lambda model: observer_form(remove_friction(model)),
     "inverse": inverse_form,
     "torque": lambda model: torque_form(model, friction=False),
     "rigid_inverse": lambda model: inverse_form(model, friction=False),

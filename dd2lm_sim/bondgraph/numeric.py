@@ -72,7 +72,7 @@ def _source(form_name: str, path: Path, key: str) -> str:
                                   "states x for joint angles q [rad] and velocities v [rad/s]"))
         if form_name == "rigid_inverse":
             extra.append(_mass_bias(form))
-        if form_name == "forward":
+        if form.name == "forward":
             extra += _jacobians(form)
         exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
     return generate_module(exprs, key)
@@ -135,7 +135,7 @@ def _state_from_joint(form):
 
 
 def generated_form_module(form_name: str, model_path=None, directory: Path | None = None):
-    """The cached module of ``form_name`` (forward, torque, observer, inverse, rigid_inverse)."""
+    """The cached module of ``form_name`` (a key of :data:`~dd2lm_sim.bondgraph.forms.FORM_BUILDERS`)."""
     path, content = model_bytes(model_path)
     return cache.cached_module(content, form_name, lambda key: _source(form_name, path, key),
                                variant=VARIANT, directory=directory)
@@ -230,7 +230,8 @@ class JointMap:
 
 def load_form(form_name: str, params=None, model_path=None, overrides=None,
               directory: Path | None = None) -> NumericForm:
-    """``form_name`` (forward, torque, observer, inverse, rigid_inverse) of a model file
+    """``form_name`` (forward, torque, observer, inverse, rigid_inverse, forward_frictionless,
+    observer_frictionless) of a model file
     (default: the DD2lm) with ``params`` bound (default: ``load_params()``), then
     ``overrides`` by model parameter name; ``directory``: the cache (default: cache_dir())."""
     module = generated_form_module(form_name, model_path, directory)

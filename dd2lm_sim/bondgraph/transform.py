@@ -1,4 +1,4 @@
-"""Model transformations: cut actuators, add observer inputs (figure 5.2, 5.3, 6.2)."""
+"""Model transformations: cut actuators or friction, add observer inputs (figure 5.2, 5.3, 6.2)."""
 from __future__ import annotations
 
 from collections import deque
@@ -58,6 +58,17 @@ def replace_actuators(model: BondGraph, kind: str, names: list[str],
         bonds.append(len(pairs))
         pairs.append((element, j.velocity, False, None))
     return _rebuild(model, elements, pairs), bonds
+
+
+def remove_friction(model: BondGraph) -> BondGraph:
+    """The model without its joints' friction elements (the ``friction:`` R of each joint) and
+    their bonds: the frictionless model getgains.m linearises (appendix E)."""
+    drop = {r for j in model.joints for r in j.friction}
+    if not drop:
+        raise ModelError(f"{model.source}: no joint names friction elements to remove")
+    elements = {n: e for n, e in model.elements.items() if n not in drop}
+    pairs = [p for p in _pairs(model) if p[0] not in drop and p[1] not in drop]
+    return _rebuild(model, elements, pairs)
 
 
 def add_observer_inputs(model: BondGraph, prefix: str = "l_") -> tuple[BondGraph, list[str]]:
