@@ -27,6 +27,7 @@ SUBCOMMANDS = (
     "dd2lm.cli.replay_observer",
     "dd2lm.cli.robustness",
     "dd2lm.cli.plant",
+    "dd2lm.cli.thesis",
 )
 
 

@@ -161,7 +161,7 @@ def _table_rows(table: str, ctx):
     rows.append(row(f"table{table}-stiction", CH, src, f"Coulomb levels f1, f2 by svf, then svd (tests {tests})",
               [x.mean() for x in f_t], [x.mean() for x in f_o],
               Tolerance("range", 0.005, why="friction belongs to the joint: the range of the "
-                        "thesis's tests of this joint (joint 1: tables 4.1-4.2, tests 1-4) ±0.005 N·m"),
+                        f"thesis's tests of joint {joint} ({_joint_test_names(joint)}) ±0.005 N·m"),
               tests=[_joint_tests(table, m, k) for m in ("svf", "svd") for k in ("f1", "f2")],
               reason=f"our arm has table 4.4's levels ({_levels(joint)}), which svf and svd recover "
                      f"({', '.join(f'{x.mean():.4f}' for x in f_o)} N·m); {ADOPTED[table]}",
@@ -170,14 +170,20 @@ def _table_rows(table: str, ctx):
     b_o = [mine(m, "B") for m in ("svf", "svd")]
     rows.append(row(f"table{table}-viscous", CH, src, f"viscous slope B with stiction, svf and svd (tests {tests})",
               [x.mean() for x in b_t], [x.mean() for x in b_o],
-              Tolerance("range", 0.002, why="the range of the thesis's tests of this joint "
-                        "±0.002 N·m·s/rad"), tests=[_joint_tests(table, m, "B") for m in ("svf", "svd")],
+              Tolerance("range", 0.002, why=f"the range of the thesis's tests of joint {joint} "
+                        f"({_joint_test_names(joint)}) ±0.002 N·m·s/rad"), tests=[_joint_tests(table, m, "B") for m in ("svf", "svd")],
               reason=f"our arm has table 4.4's stiction-model B ({_slope(joint)}), which svf and svd "
-                     f"recover ({', '.join(f'{x.mean():.4f}' for x in b_o)}); {ADOPTED[table]}",
+                     f"recover ({', '.join(f'{x.mean():.4f}' for x in b_o)}); table 4.4 took it from "
+                     f"test {3 if joint == 1 else 5}'s svf; the thesis's svd put "
+                     f"{', '.join(f'{v:.4f}' for v in b_t[1])} N·m·s/rad into B on its arm",
               unit="N·m·s/rad"))
     records = runs_records(runs, joint)
     sweep = {pole: thesis_conditions(records[0], pole) for pole in SVF_POLES}
     return rows, (ours, thesis, mine, [thesis_conditions(r) for r in records], sweep)
+
+
+def _joint_test_names(joint: int) -> str:
+    return "tests 1-4" if joint == 1 else "tests 5-6"
 
 
 def _joint_tests(table: str, method: str, key: str) -> list[float]:
@@ -366,7 +372,7 @@ def validation(ctx):
 
 def _plot_validation(ctx, name, rec, sims, title):
     path = ctx.figure(name)
-    series = [("actual (measured)", rec.q, "k-"), ("set point", rec.q_ref, "--")]
+    series = [("actual (measured)", rec.q, "k-"), ("set point", rec.q_ref, "C7--")]
     series += [(f"{fr} friction", s.q, f"C{k}-") for k, (fr, s) in enumerate(sims.items())]
     return plot_joints(path, title + " (100 Hz, simulated DAQ)", rec.t, series, "angle [rad]")
 
@@ -388,8 +394,14 @@ def sensitivity(ctx):
     text = ", ".join(f"{n} {effect[n]:.3g} rad" for n in ranked)
     figure = None
     if ctx.figures is not None:
-        paths = robustness.plot(ctx.figure("fig-4.25-robustness-1.png").parent, nominal, variants)
-        figure = ", ".join(p.name for p in paths)
+        paths = robustness.plot(ctx.figures / "robustness", nominal, variants)
+        names = []
+        for k, path in enumerate(paths):
+            target = ctx.figure(f"fig-4.{25 + k}-robustness.png")
+            path.replace(target)
+            names.append(target.name)
+        (ctx.figures / "robustness").rmdir()
+        figure = ", ".join(names)
     yield row("s4.4-most-sensitive", CH, "§4.4", "ranks of k2_2 and m2 among the six parameters by "
               "their effect on test 7 ('most sensitive to ... the second motor torque constant and "
               "the inertia of the second link')", [1.0, 2.0], sorted([rank["k2_2"], rank["m2"]]),

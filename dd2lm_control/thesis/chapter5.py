@@ -156,13 +156,7 @@ def convergence(ctx):
     results = [run_spec(s) for s in specs("observer-convergence", preset="thesis")]
     slow, mid, fast = results
     t5, t10 = (_settle_time(r.t, r.q_obs - r.q, 0.02) for r in (slow, mid))
-    figure = None
-    if ctx.figures is not None:
-        from dd2lm_control.experiments.run_output import plot_observer
-        figure = plot_observer(results, ctx.figures, "figs 5.5-5.7, observer from [0, 0, 1, −1]").name
-        target = ctx.figure("fig-5.5-5.7-observer.png")
-        (ctx.figures / figure).replace(target)
-        figure = target.name
+    figure = _plot_convergence(ctx, results)
     yield row("fig5.5-5.6-convergence", CH, "figs 5.5-5.6", "time for the observed angles to settle "
               "within 0.02 rad: poles −5 / poles −10 ('as the poles get faster, the convergence ... "
               "gets faster'; placed poles scale time as 1/|p|)", 2.0, t5 / t10,
@@ -218,6 +212,34 @@ def poles_34hz(ctx):
               reason=f"−10 and −20 are within {100 * abs(err[-10.0] / err[-20.0] - 1):.0f} % ({text} "
                      "rad/s): on our reconstructed test 7 the slower poles' lag costs about what the "
                      "faster poles' noise does", thesis_figure="fig 5.11", unit="1/s")
+
+
+def _plot_convergence(ctx, results):
+    """Figures 5.5-5.7: per pole set, observed against actual angles and velocities."""
+    path = ctx.figure("fig-5.5-5.7-observer.png")
+    if path is None:
+        return None
+    from dd2lm_control.plotting import pyplot, save
+
+    fig, axes = pyplot().subplots(len(results), 2, sharex=True, figsize=(10, 2.8 * len(results)),
+                                  squeeze=False)
+    for row_axes, r in zip(axes, results):
+        for col, (actual, observed, what) in enumerate(((r.q, r.q_obs, "angle [rad]"),
+                                                        (r.v, r.v_obs, "velocity [rad/s]"))):
+            ax = row_axes[col]
+            if col == 1:
+                ax.plot(r.t, r.v_meas[:, 1], color="0.75", lw=0.5, label="link 2 measured")
+            for j in (0, 1):
+                ax.plot(r.t, actual[:, j], "k-", lw=0.9, label="actual" if j == 0 else None)
+                ax.plot(r.t, observed[:, j], f"C{j}-", lw=1.0, label=f"link {j + 1} observed")
+            ax.set_ylabel(f"{r.spec.label}\n{what}", fontsize=8)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper right", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle("figs 5.5-5.7: observer started at [0, 0, 1, −1], the arm at rest; noise from 2.5 s")
+    save(fig, path)
+    return path.name
 
 
 def _plot_511(ctx, replays):

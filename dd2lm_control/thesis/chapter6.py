@@ -35,8 +35,8 @@ def simulations(ctx):
     e = fb.q_ref - fb.q
     idx = [int(np.argmin(np.abs(fb.t - t))) for t in TIMES]
     analytic = [(E0 + OMEGA * E0 * t) * np.exp(-OMEGA * t) for t in fb.t[idx]]
-    fig = plot_joints(ctx.figure("fig-6.6-computed-torque.png"), "figs 6.5-6.9: computed torque "
-                      "from a (1, −1) rad error, kp 25, kv 10, model arm at 1 kHz, no amplifier limits", fb.t,
+    fig = plot_joints(ctx.figure("fig-6.6-computed-torque.png"), "figs 6.5-6.9: computed torque from "
+                      "(1, −1) rad, kp 25, kv 10, 1 kHz, no amplifier limits", fb.t,
                       [("no feedback", free.q_ref - free.q, "C7-"),
                        ("feedback", e, "C0-"), ("feedback, noisy second velocity", noisy.q_ref - noisy.q, "C1-"),
                        ("eq 6.10", (E0 + OMEGA * E0 * fb.t[:, None]) * np.exp(-OMEGA * fb.t[:, None]), "k--")],

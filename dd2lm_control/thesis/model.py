@@ -121,11 +121,11 @@ def instruments(ctx):
     needed = m.k2_2 * amp.v_max / 0.23
     yield row("s3.2.2-peak-torque", CH, "§3.2.2", "peak torque with the EM100B (±24 V, 10 A)",
               [1.62, 0.23], torque, Tolerance("rel", 0.02, why="the thesis's 3 figures"),
-              reason=f"k2·24 V/ra: motor 2's 0.23 N·m needs ra = {needed:.2f} Ω; the project uses "
-                     f"otwolm_mpa.m's {m.ra_2:g} Ω (appendix A's 3.5 Ω would give "
-                     f"{m.k2_2 * amp.v_max / 3.5:.3f} N·m); motor 1's 1.62 N·m is 24 V/{m.ra_1:g} Ω "
-                     "exactly, so the thesis computed both at its model's resistances but motor 2's "
-                     "at one between the two it quotes", unit="N·m")
+              reason=f"the peak is the stall torque k2·24 V/ra: motor 1's k2·24 V/{m.ra_1:g} Ω = "
+                     f"{torque[0]:.3f} N·m is the thesis's 1.62 at otwolm_mpa.m's resistance, but motor "
+                     f"2's 0.23 N·m needs ra = {needed:.2f} Ω, neither otwolm_mpa.m's {m.ra_2:g} Ω "
+                     f"({torque[1]:.3f} N·m) nor appendix A's 3.5 Ω "
+                     f"({m.k2_2 * amp.v_max / 3.5:.3f} N·m)", unit="N·m")
 
 
 #: otwolm_mpa.m (appendix E): the parameters the thesis's models and observer ran with

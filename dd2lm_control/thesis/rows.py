@@ -69,7 +69,9 @@ class Tolerance:
         return bool(np.array_equal(p, t))
 
     def describe(self) -> str:
-        text = {"rel": f"within {100 * self.value:g} %" + (f" (or {self.floor:g})" if self.floor else ""),
+        rel = (f"equal to round-off ({self.value:g} relative)" if self.value < 1e-6
+               else f"within {100 * self.value:g} %")
+        text = {"rel": rel + (f" (or {self.floor:g})" if self.floor else ""),
                 "abs": f"within ±{self.value:g}",
                 "factor": f"within a factor {self.value:g}",
                 "at_least": "at least the thesis's value",
