@@ -1,0 +1,265 @@
+"""The hardware node's sample clock: ticks, the DAQ, the start-up handshake, lockstep steps (no ROS).
+
+Each tick reads the DAQ's inputs, converts them to SI (:class:`Calibration`),
+lets the :class:`CommandGuard` choose the output, writes it and returns the
+:class:`Sample` the node publishes: ``joint_states`` stamped at sampling,
+then ``applied_voltage``. The command a tick applies was computed from an
+earlier state, at best the previous tick's (one period of delay, as a
+sampled-data loop with a zero-order hold). :class:`TickStats` counts ticks,
+skipped slots, deadline misses and lateness for /diagnostics.
+
+- Real time (:meth:`SampleClock.tick`, :meth:`~SampleClock.move_on`): the
+  simulated arm moves one period under a tick's output after the tick has
+  been published (the controller works on the sample meanwhile), and first
+  by the lateness of a late tick. Under the launcher the first samples are a
+  handshake (0 V out, mode ``handshake``, not counted, the arm held) until a
+  command answers one of them (:data:`ANSWERED`): the run proper starts once
+  the whole loop is closed.
+- Lockstep (simulated arm only; :meth:`~SampleClock.first`,
+  :meth:`~SampleClock.step`, :meth:`~SampleClock.watch`): sim time moves one
+  period when a command answers the last published state (:data:`STEP`).
+  As the arm does not move while the clock waits, the next sample is read
+  right after the arm's step (:meth:`~SampleClock.read_ahead`) and goes out
+  first when the command comes. Until a first command is accepted the
+  last sample is published again every START_REPUBLISH s of wall time
+  (:data:`REPUBLISH`: it may have gone out before every reader matched);
+  after that, a step is taken without a command after ``lockstep_wait``,
+  so the fail-safes act in sim time.
+- ``duration`` > 0 ends the run (``finished``) at the tick at ``duration``
+  after the first counted tick (real time) or after sim time 0 (lockstep).
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from dd2lm_hw.calibration import Calibration
+from dd2lm_hw.failsafe import CommandGuard
+from dd2lm_sim.signals import JointState
+
+#: lockstep: wall time before the first sample is published again while no command came [s]
+START_REPUBLISH = 0.1
+#: What a command or a look at the lockstep wait asks the node to do.
+STEP, ANSWERED, REPUBLISH = "step", "answered", "republish"
+
+
+class TickStats:
+    """Counters of the sample clock for /diagnostics (whole run and current window)."""
+
+    def __init__(self, period_ns: int):
+        self.period_ns = period_ns
+        self.t0: int | None = None
+        self.ticks = 0
+        self.skipped = 0
+        self.deadline_misses = 0
+        self.window_ticks = 0
+        self.window_start: int | None = None
+        self.window_late_max = 0
+        self._slot = -1
+
+    def tick(self, now: int, on_time: bool) -> int:
+        """Record a tick at ``now`` [ns]; returns its lateness against the ideal grid [ns]."""
+        if self.t0 is None:
+            self.t0 = self.window_start = now
+        slot = round((now - self.t0) / self.period_ns)
+        if self._slot >= 0 and slot > self._slot + 1:
+            self.skipped += slot - self._slot - 1
+        self._slot = max(slot, self._slot + 1)
+        late = now - (self.t0 + slot * self.period_ns)
+        self.ticks += 1
+        self.window_ticks += 1
+        self.deadline_misses += not on_time
+        self.window_late_max = max(self.window_late_max, late)
+        return late
+
+    def window(self, now: int) -> tuple[float, float]:
+        """(achieved rate [Hz], max lateness [µs]) since the last call."""
+        span = (now - self.window_start) * 1e-9 if self.window_start is not None else 0.0
+        rate = self.window_ticks / span if span > 0 else 0.0
+        late = self.window_late_max * 1e-3
+        self.window_ticks, self.window_start, self.window_late_max = 0, now, 0
+        return rate, late
+
+
+def next_tick(scheduled_ns: int, now_ns: int, period_ns: int) -> int:
+    """Real time: when the tick after the one ``scheduled_ns`` is due, given the time
+    ``now_ns`` after it ran; a tick that came more than a period late skips to the next
+    grid point (:class:`TickStats` counts the skipped slots)."""
+    next_ns = scheduled_ns + period_ns
+    late = now_ns - next_ns
+    return next_ns + (late // period_ns + 1) * period_ns if late > 0 else next_ns
+
+
+class Sample(NamedTuple):
+    """One tick: what the node publishes on ``joint_states`` and ``applied_voltage``."""
+    stamp: int                 # tick time = sampling stamp [ns]
+    state: JointState          # the measured state [rad, rad/s]
+    applied: np.ndarray        # the volts the DAQ outputs [V] (after its resolution)
+    state_stamp: int | None    # the state the applied command answered
+    mode: str                  # why (:data:`dd2lm_hw.failsafe.MODES`, or ``handshake``)
+    start: int | None          # the run's first counted tick [ns]
+
+
+class SampleClock:
+    """The hardware loop around ``daq`` (the DAQ protocol of :mod:`dd2lm_hw.backends`).
+
+    ``clock()`` is the node's time [ns] (real time), ``monotonic()`` wall time [s]
+    for the lockstep waits."""
+
+    def __init__(self, daq, calibration: Calibration, guard: CommandGuard, rate_hz: float, *,
+                 lockstep: bool = False, duration: float = 0.0, lockstep_wait: float = 1.0,
+                 clock: Callable[[], int] | None = None,
+                 monotonic: Callable[[], float] = time.monotonic):
+        self.daq = daq
+        self.calibration = calibration
+        self.guard = guard
+        self.rate_hz = rate_hz
+        self.period_ns = period_ns = int(round(1e9 / rate_hz))
+        self.period = period_ns * 1e-9
+        self.lockstep = lockstep
+        self.duration = duration
+        self.lockstep_wait = lockstep_wait
+        self.clock = clock
+        self.monotonic = monotonic
+        self.stats = TickStats(period_ns)
+        self.mode = "no_command"   # the guard's last decision (also during the handshake)
+        self.saturated = False
+        self.now = 0               # stamp of the last tick [ns]
+        self.started = False
+        self.answered = True       # real time: False while the start-up handshake lasts
+        self.finished = False      # the duration is over
+        self._last_state_stamp: int | None = None  # stamp of the last published state [ns]
+        self._sim = 0                     # lockstep: sim time [ns]
+        self._ahead: JointState | None = None  # lockstep: the next sample, read ahead
+        self._plant: int | None = None    # real time: how far the arm has moved [ns]
+        self._held = False                # real time: the last tick was a handshake
+        self._waiting_since = monotonic()
+
+    # --- both ---------------------------------------------------------------------------------
+    def read(self) -> JointState:
+        return self.calibration.to_joint_state(self.daq.read_inputs())
+
+    def output(self, now: int, state: JointState, handshake: bool = False) -> Sample:
+        """Choose and write the output for ``state`` sampled at ``now`` [ns]."""
+        decision = self.guard.decide(now * 1e-9, state.q)
+        ao = self.calibration.motor_to_dac(decision.volts)
+        self.daq.write_outputs(ao)
+        on_time = (decision.state_stamp_ns is not None
+                   and decision.state_stamp_ns == self._last_state_stamp)
+        if not handshake:
+            self.stats.tick(now, on_time or self._last_state_stamp is None)
+        self.mode, self.saturated = decision.mode, decision.saturated
+        self.now = now
+        self._last_state_stamp = now
+        self._waiting_since = self.monotonic()
+        return Sample(now, state, self.calibration.dac_to_motor(ao), decision.state_stamp_ns,
+                      "handshake" if handshake else decision.mode, self.stats.t0)
+
+    def command(self, values, stamp: int | None, received: int | None = None) -> str | None:
+        """A command for the state stamped ``stamp``, received at ``received`` [ns] (real
+        time; None: now). STEP (lockstep) or ANSWERED (the handshake is over) when it
+        answers the last published state, else None."""
+        if self.lockstep:
+            now = self._sim
+        else:
+            now = received if received is not None else self.clock()
+        self.guard.submit(values, now * 1e-9, stamp)
+        if stamp != self._last_state_stamp:
+            return None
+        if self.lockstep and self.started:
+            return STEP
+        if not self.answered and self.guard.stats.accepted:
+            self.answered = True  # a handshake sample was answered: the run starts
+            return ANSWERED
+        return None
+
+    def advance(self, dt: float) -> None:
+        """Let the arm move for ``dt`` [s] under the held outputs (in steps ≤ one period)."""
+        n = max(1, math.ceil(dt / self.period - 1e-6))
+        for _ in range(n):
+            self.daq.advance(dt / n)
+
+    # --- real time ----------------------------------------------------------------------------
+    def start(self, handshake: bool) -> None:
+        """Real time: the clock starts; ``handshake``: with the start-up handshake."""
+        self.started = True
+        self.answered = not handshake
+
+    def tick(self) -> Sample:
+        """Real time: the tick now (the arm first catches up with a late tick)."""
+        now = self.clock()
+        self._held = handshake = not self.answered
+        if not handshake and self._plant is not None and now > self._plant:
+            self.advance((now - self._plant) * 1e-9)  # a late tick: the arm moved on meanwhile
+        return self.output(now, self.read(), handshake)
+
+    def move_on(self) -> None:
+        """Real time, after the tick went out: the arm moves one period (held during the
+        handshake); ``finished`` once the duration is over."""
+        now = self.now
+        if not self._held:
+            self.advance(self.period)
+            self._plant = now + self.period_ns
+        t0 = self.stats.t0
+        if self.duration and t0 is not None and (now - t0) * 1e-9 >= self.duration - 0.5 * self.period:
+            self.finished = True
+
+    # --- lockstep -----------------------------------------------------------------------------
+    def first(self) -> Sample:
+        """Lockstep: the sample at sim time 0."""
+        self.started = True
+        return self.output(0, self.read())
+
+    def read_ahead(self) -> tuple[int, JointState]:
+        """Lockstep: the arm moves one period; the next sample (stamp [ns], state), read now."""
+        self.advance(self.period)
+        self._ahead = self.read()
+        return self._sim + self.period_ns, self._ahead
+
+    def step(self) -> tuple[int, JointState] | None:
+        """Lockstep: sim time moves one period to the sample read ahead (stamp [ns], state),
+        which goes out before its :meth:`output`; None once finished."""
+        if self.finished:
+            return None
+        self._sim += self.period_ns
+        if self.duration and self._sim * 1e-9 >= self.duration - 0.5 * self.period:
+            self.finished = True
+        return self._sim, self._ahead
+
+    def watch(self) -> str | None:
+        """Lockstep, looked at every few ms: REPUBLISH (no command yet, the last sample
+        again), STEP (no command for ``lockstep_wait``: step without it) or None."""
+        waited = self.monotonic() - self._waiting_since
+        if self.guard.stats.accepted == 0 and waited > START_REPUBLISH:
+            self._waiting_since = self.monotonic()
+            return REPUBLISH
+        if self.guard.stats.accepted and waited > self.lockstep_wait:
+            return STEP
+        return None
+
+    # --- reporting and shutdown ---------------------------------------------------------------
+    def report(self) -> dict:
+        """The sample clock's /diagnostics values (the rate window restarts)."""
+        rate, late_us = self.stats.window(self.now)
+        g, s = self.guard.stats, self.stats
+        return {
+            "rate_hz": f"{rate:.1f}", "nominal_rate_hz": f"{self.rate_hz:g}",
+            "ticks": s.ticks, "skipped_ticks": s.skipped, "deadline_misses": s.deadline_misses,
+            "max_lateness_us": f"{late_us:.0f}", "rejected_commands": g.rejected,
+            "last_rejection": g.last_rejection, "accepted_commands": g.accepted,
+            "saturated_ticks": g.saturated_ticks, "timeout_ticks": g.timeout_ticks,
+            "joint_limit_ticks": g.limit_ticks, "mode": self.mode,
+        }
+
+    def shutdown(self) -> int | None:
+        """0 V out from now on; the stamp [ns] of the final ``shutdown`` output (None if the
+        clock never started)."""
+        self.guard.shutdown()
+        self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))
+        self.mode = "shutdown"
+        if not self.started:
+            return None
+        return self._sim if self.lockstep else self.clock()

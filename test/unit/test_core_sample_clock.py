@@ -1,0 +1,260 @@
+"""The hardware node's sample clock (dd2lm_hw.sample_clock) with a scripted DAQ and clocks.
+
+The fake DAQ's arm sits at q = (t, 0) after t seconds of advance, so each
+sample's angle tells how far the arm had moved when it was read; it logs
+every read, write and advance in order.
+"""
+import numpy as np
+import pytest
+
+from dd2lm_hw.calibration import Calibration
+from dd2lm_hw.failsafe import CommandGuard
+from dd2lm_hw.sample_clock import (
+    ANSWERED,
+    REPUBLISH,
+    START_REPUBLISH,
+    STEP,
+    SampleClock,
+    TickStats,
+    next_tick,
+)
+
+RATE = 1000.0
+T = 1_000_000  # [ns]
+
+
+class FakeDaq:
+    def __init__(self, calibration):
+        self.calibration = calibration
+        self.t = 0.0
+        self.log = []
+        self.closed = False
+
+    def read_inputs(self):
+        self.log.append(("read", round(self.t * 1e3, 6)))
+        return self.calibration.to_inputs((self.t, 0.0), (0.0, 0.0))
+
+    def write_outputs(self, volts):
+        self.log.append(("write", tuple(round(float(v), 9) for v in volts)))
+
+    def advance(self, dt):
+        self.t += dt
+        self.log.append(("advance", round(dt * 1e3, 6)))
+
+    def close(self):
+        self.closed = True
+
+
+class Ns:
+    """A scripted clock [ns] (the node's) and wall clock [s]."""
+
+    def __init__(self, now=0):
+        self.now = now
+
+    def __call__(self):
+        return self.now
+
+
+def make(params, lockstep=False, duration=0.0, timeout=3e-3, wall=None, **kw):
+    cal = Calibration(params)
+    daq = FakeDaq(cal)
+    clock = Ns()
+    guard = CommandGuard(timeout, v_max=24.0, reject_above=100.0)
+    sc = SampleClock(daq, cal, guard, RATE, lockstep=lockstep, duration=duration, clock=clock,
+                     monotonic=wall or (lambda: 0.0), **kw)
+    return sc, daq, clock
+
+
+def angle(sample):
+    return round(float(sample.state.q[0]) * 1e3, 6)  # arm time in ms
+
+
+# --- statistics and the tick schedule ----------------------------------------------------------
+def test_tick_stats_count_skipped_slots_lateness_and_misses():
+    s = TickStats(T)
+    assert s.tick(10 * T, True) == 0
+    assert s.tick(11 * T + 200, True) == 200
+    assert s.tick(14 * T, False) == 0  # slots 12 and 13 skipped, and no command on time
+    assert (s.ticks, s.skipped, s.deadline_misses) == (3, 2, 1)
+    rate, late_us = s.window(14 * T)
+    assert rate == pytest.approx(3 / 4e-3) and late_us == 0.2
+
+
+def test_next_tick_keeps_the_grid_and_skips_the_slots_a_late_tick_missed():
+    assert next_tick(5 * T, 5 * T + 300, T) == 6 * T
+    assert next_tick(5 * T, 6 * T, T) == 6 * T
+    assert next_tick(5 * T, 8 * T + 1, T) == 9 * T
+
+
+# --- real time ---------------------------------------------------------------------------------
+def test_real_time_tick_outputs_first_and_the_arm_moves_after(params):
+    sc, daq, clock = make(params)
+    sc.start(handshake=False)
+    first = sc.tick()
+    assert (first.stamp, first.state_stamp, first.mode, first.start, angle(first)) == (0, None, "no_command", 0, 0)
+    assert daq.log == [("read", 0.0), ("write", (0.0, 0.0))]  # nothing moved before it went out
+    sc.move_on()
+    assert daq.log[-1] == ("advance", 1.0)
+    # a command for the state at 0, received half a period later, applies at the next tick
+    assert sc.command([2.4, -1.2], 0, received=T // 2) is None  # real time: nothing to do now
+    clock.now = T
+    s = sc.tick()
+    assert (s.stamp, s.state_stamp, s.mode, angle(s)) == (T, 0, "command", 1.0)
+    assert s.applied == pytest.approx([2.4, -1.2])
+    assert daq.log[-1] == ("write", (1.0, -0.5))  # DAC volts = motor volts / amplifier gain 2.4
+    assert sc.stats.deadline_misses == 0 and sc.stats.ticks == 2
+
+
+def test_real_time_a_late_tick_lets_the_arm_catch_up_first_and_counts_the_skips(params):
+    sc, daq, clock = make(params)
+    sc.start(handshake=False)
+    sc.tick()
+    sc.move_on()  # the arm is at 1 ms
+    clock.now = 3 * T + T // 5  # the next tick runs 2.2 periods late
+    s = sc.tick()
+    catch_up = [("advance", round(2.2 / 3, 6))] * 3  # (in steps of at most one period)
+    assert daq.log[-5:] == catch_up + [("read", 3.2), ("write", (0.0, 0.0))]
+    assert angle(s) == 3.2 and sc.stats.skipped == 2 and sc.stats.window_late_max == T // 5
+    assert sc.stats.deadline_misses == 1  # (it applied no answer to the state before it)
+    sc.move_on()
+    assert daq.log[-1] == ("advance", 1.0)
+    # the answer to the late sample comes in time for the next tick: on time
+    sc.command([1.0, 1.0], s.stamp, received=4 * T - 10)
+    clock.now = 4 * T
+    s = sc.tick()
+    assert (s.mode, s.state_stamp) == ("command", 3 * T + T // 5)
+    assert sc.stats.deadline_misses == 1 and sc.stats.skipped == 2 and sc.stats.ticks == 3
+
+
+def test_real_time_handshake_holds_the_arm_until_a_command_answers_a_sample(params):
+    sc, daq, clock = make(params)
+    sc.start(handshake=True)
+    assert not sc.answered
+    for k in range(3):
+        clock.now = k * T
+        s = sc.tick()
+        sc.move_on()
+        assert (s.mode, s.start) == ("handshake", None)
+    assert not any(e[0] == "advance" for e in daq.log)  # held
+    assert sc.stats.ticks == 0
+    assert sc.command([float("nan"), 1.0], 2 * T, received=2 * T + 10) is None  # rejected
+    assert sc.command([1.0, 1.0], 0, received=2 * T + 20) is None  # answers an old sample
+    assert not sc.answered
+    assert sc.command([1.0, 1.0], 2 * T, received=2 * T + 30) == ANSWERED
+    assert sc.answered
+    clock.now = 3 * T
+    s = sc.tick()
+    sc.move_on()
+    assert (s.mode, s.state_stamp, s.start) == ("command", 2 * T, 3 * T)
+    assert sc.stats.ticks == 1 and sc.stats.t0 == 3 * T
+    assert daq.log[-1] == ("advance", 1.0)
+    assert sc.command([1.0, 1.0], 3 * T, received=3 * T + 5) is None  # the run goes on
+
+
+def test_real_time_duration_ends_at_the_tick_duration_after_the_first_counted_one(params):
+    sc, daq, clock = make(params, duration=3e-3)
+    sc.start(handshake=False)
+    for k in range(4):
+        clock.now = (10 + k) * T
+        sc.tick()
+        sc.move_on()
+        assert sc.finished == (k == 3)
+
+
+# --- lockstep ----------------------------------------------------------------------------------
+def test_lockstep_steps_when_a_command_answers_the_last_state_with_the_sample_read_ahead(params):
+    sc, daq, _ = make(params, lockstep=True)
+    s0 = sc.first()
+    assert (s0.stamp, s0.mode, angle(s0)) == (0, "no_command", 0.0)
+    stamp, ahead = sc.read_ahead()
+    assert stamp == T and round(ahead.q[0] * 1e3, 6) == 1.0
+    assert daq.log == [("read", 0.0), ("write", (0.0, 0.0)), ("advance", 1.0), ("read", 1.0)]
+    assert sc.command([2.4, 2.4], None) is None  # unlabelled: answers nothing
+    assert sc.command([2.4, 2.4], 0) == STEP
+    before = len(daq.log)
+    stamp, state = sc.step()
+    assert stamp == T and state is ahead and len(daq.log) == before  # no new reading
+    s1 = sc.output(stamp, state)
+    assert (s1.stamp, s1.state_stamp, s1.mode) == (T, 0, "command")
+    assert sc.stats.deadline_misses == 0
+    sc.read_ahead()
+    assert daq.log[-2:] == [("advance", 1.0), ("read", 2.0)]
+    assert sc.command([2.4, 2.4], 0) is None  # a command for an older state: no step
+
+
+def test_lockstep_a_command_before_the_start_makes_no_step_but_counts(params):
+    sc, _, _ = make(params, lockstep=True)
+    assert sc.command([1.0, 1.0], None) is None and sc.guard.stats.accepted == 1
+    assert sc.first().mode == "command"  # (submitted at sim time 0)
+
+
+def test_lockstep_commands_time_out_in_sim_time(params):
+    sc, _, _ = make(params, lockstep=True, timeout=3e-3)
+    sc.first()
+    sc.read_ahead()
+    sc.command([1.0, 1.0], 0)  # submitted at sim time 0
+    modes = []
+    for _ in range(5):  # steps taken without commands (as after lockstep_wait)
+        modes.append(sc.output(*sc.step()).mode)
+        sc.read_ahead()
+    assert modes == ["command", "command", "command", "timeout", "timeout"]
+
+
+def test_lockstep_republishes_the_first_sample_until_a_command_then_waits_lockstep_wait(params):
+    wall = Ns(0.0)
+    sc, _, _ = make(params, lockstep=True, wall=wall, lockstep_wait=1.0)
+    sc.first()
+    sc.read_ahead()
+    wall.now = START_REPUBLISH / 2
+    assert sc.watch() is None
+    wall.now = START_REPUBLISH * 1.5
+    assert sc.watch() is REPUBLISH
+    assert sc.watch() is None  # (the wait starts again)
+    wall.now += START_REPUBLISH * 1.1
+    assert sc.watch() is REPUBLISH
+    assert sc.command([1.0, 1.0], 0) == STEP
+    sc.output(*sc.step())  # the step's output restarts the wait
+    sc.read_ahead()
+    wall.now += 0.9
+    assert sc.watch() is None
+    wall.now += 0.2
+    assert sc.watch() is STEP  # no command for lockstep_wait: step without it
+
+
+def test_lockstep_duration_is_sim_time_and_no_step_follows_the_end(params):
+    sc, _, _ = make(params, lockstep=True, duration=2e-3)
+    sc.first()
+    sc.read_ahead()
+    assert sc.step()[0] == T and not sc.finished
+    assert sc.step()[0] == 2 * T and sc.finished
+    assert sc.step() is None
+
+
+def test_shutdown_outputs_zero_and_gives_the_final_stamp(params):
+    sc, daq, clock = make(params)
+    assert sc.shutdown() is None and daq.log[-1] == ("write", (0.0, 0.0))  # never started
+    sc, daq, clock = make(params)
+    sc.start(handshake=False)
+    sc.tick()
+    sc.command([5.0, 5.0], 0, received=10)
+    clock.now = 5 * T + 7
+    assert sc.shutdown() == 5 * T + 7 and sc.mode == "shutdown"
+    assert sc.output(6 * T, sc.read()).mode == "shutdown"  # whatever came before
+    sc, _, _ = make(params, lockstep=True)
+    sc.first()
+    sc.read_ahead()
+    sc.command([1.0, 1.0], 0)
+    sc.output(*sc.step())
+    assert sc.shutdown() == T
+
+
+def test_report_has_the_diagnostics_fields(params):
+    sc, _, clock = make(params)
+    sc.start(handshake=False)
+    sc.tick()
+    sc.guard.reject("not a std_msgs/Float64MultiArray")
+    r = sc.report()
+    assert r["ticks"] == 1 and r["rejected_commands"] == 1 and r["mode"] == "no_command"
+    assert r["nominal_rate_hz"] == "1000" and r["last_rejection"].startswith("not a")
+    assert list(r)[:2] == ["rate_hz", "nominal_rate_hz"]
+    assert np.isfinite(float(r["rate_hz"]))
