@@ -49,6 +49,7 @@ class Controller:
 
     name = "controller"
     defaults: Mapping[str, tuple[float, float]] = {}
+    gain_units = ("V/rad", "V*s/rad")  # of kp, kv
 
     def __init__(self, params, backend: str = "bondgraph", kp=None, kv=None,
                  v_max: float | None = None):
@@ -139,6 +140,7 @@ class ComputedTorque(_ModelBased):
 
     name = "computed_torque"
     defaults = G.SIMULATED_COMPUTED_TORQUE
+    gain_units = ("1/s^2", "1/s")  # (on the acceleration)
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

@@ -21,6 +21,13 @@ class Daq(Protocol):
     def close(self) -> None: ...
 
 
+#: name -> what the backend drives (the hardware node's ``backend`` choices)
+BACKENDS = {
+    "sim": "the simulated arm (dd2lm_sim) behind its simulated DAQ",
+    "comedi": "a Linux DAQ board through libcomedi",
+}
+
+
 class BackendError(RuntimeError):
     """The chosen backend cannot be opened."""
 

@@ -1,44 +1,36 @@
 """Typed loader for the arm's parameters (`config/dd2lm.yaml`).
 
-Every module and node reads the arm through :func:`load_params`. Each value is
-checked for type and physical range; an error names the key, the value and
-the allowed range. Overrides (``b1=0`` or ``friction.b1=0``) apply on top of
-the file.
+Every module and node reads the arm through :func:`load_params`. The groups
+are schemas (:mod:`dd2lm_sim.schema`): each value is checked for type and
+physical range by the one validator, whose error names the source, the key,
+the value, the allowed range and the unit. Overrides (``b1=0`` or
+``friction.b1=0``) apply on top of the file.
 """
 from __future__ import annotations
 
 import dataclasses
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import yaml
 
+from dd2lm_sim import schema
+from dd2lm_sim.schema import ParamError, flag, group, integer, number
+
+__all__ = ["DEFAULT_PARAMS_FILE", "GROUPS", "ParamError", "Params", "apply_overrides", "bind_values",
+           "load_params", "params_from_mapping", "parse_overrides", "read_yaml", "resolve_key",
+           "ros_parameters"]
+
 DEFAULT_PARAMS_FILE = Path(__file__).resolve().parent.parent / "config" / "dd2lm.yaml"
 
 
-class ParamError(ValueError):
-    """A parameter is missing, mistyped or outside its physical range."""
-
-
-def _q(unit: str, doc: str, lo: float | None = None, hi: float | None = None,
-       lo_open: bool = False, kind: type = float) -> Any:
-    """Declare a quantity with its unit, meaning and allowed range."""
-    return field(metadata={"unit": unit, "doc": doc, "lo": lo, "hi": hi,
-                           "lo_open": lo_open, "kind": kind})
-
-
 def _positive(unit: str, doc: str, hi: float | None = None) -> Any:
-    return _q(unit, doc, lo=0.0, hi=hi, lo_open=True)
+    return number(doc, unit, 0.0, hi, lo_open=True)
 
 
 def _nonneg(unit: str, doc: str, hi: float | None = None) -> Any:
-    return _q(unit, doc, lo=0.0, hi=hi)
-
-
-def _flag(doc: str) -> Any:
-    return _q("", doc, kind=bool)
+    return number(doc, unit, 0.0, hi)
 
 
 @dataclass(frozen=True)
@@ -51,7 +43,7 @@ class ArmParams:
     mm: float = _nonneg("kg", "second motor mass at the end of link 1", 1000.0)
     jr1: float = _nonneg("kg*m^2", "motor 1 rotor inertia", 10.0)
     jr2: float = _nonneg("kg*m^2", "motor 2 rotor inertia", 10.0)
-    rotor_inertia: bool = _flag("add the rotor inertias to the links")
+    rotor_inertia: bool = flag("add the rotor inertias to the links")
 
 
 @dataclass(frozen=True)
@@ -63,7 +55,7 @@ class MotorParams:
     ra_2: float = _positive("ohm", "motor 2 armature resistance", 1e4)
     la_1: float = _positive("H", "motor 1 armature inductance", 10.0)
     la_2: float = _positive("H", "motor 2 armature inductance", 10.0)
-    inductance: bool = _flag("model armature inductance as a state")
+    inductance: bool = flag("model armature inductance as a state")
 
     @property
     def k2(self) -> tuple[float, float]:
@@ -124,12 +116,12 @@ class SensorParams:
     pot_gain_2: float = _positive("rad/V", "potentiometer 2 gain", 1e3)
     tach_gain_1: float = _positive("V/(rad/s)", "tachometer 1 gain", 1e3)
     tach_gain_2: float = _positive("V/(rad/s)", "tachometer 2 gain", 1e3)
-    tach_ripple_1: float = _nonneg("1", "tachometer 1 ripple (pk-pk fraction at 500 rpm)", 1.0)
-    tach_ripple_2: float = _nonneg("1", "tachometer 2 ripple (pk-pk fraction at 500 rpm)", 1.0)
-    tach_segments_1: int = _q("1", "tachometer 1 commutator segments (ripple cycles per rev)",
-                              lo=1, hi=1000, kind=int)
-    tach_segments_2: int = _q("1", "tachometer 2 commutator segments (ripple cycles per rev)",
-                              lo=1, hi=1000, kind=int)
+    tach_ripple_1: float = _nonneg("", "tachometer 1 ripple (pk-pk fraction at 500 rpm)", 1.0)
+    tach_ripple_2: float = _nonneg("", "tachometer 2 ripple (pk-pk fraction at 500 rpm)", 1.0)
+    tach_segments_1: int = integer("tachometer 1 commutator segments (ripple cycles per rev)",
+                                   "", 1, 1000)
+    tach_segments_2: int = integer("tachometer 2 commutator segments (ripple cycles per rev)",
+                                   "", 1, 1000)
     tach_noise_1: float = _nonneg("V", "tachometer 1 white noise std per sample", 10.0)
     tach_noise_2: float = _nonneg("V", "tachometer 2 white noise std per sample", 10.0)
     pot_noise_1: float = _nonneg("V", "potentiometer 1 white noise std per sample", 10.0)
@@ -173,11 +165,11 @@ class DaqParams:
     """Data-acquisition board ranges and resolutions (table 3.1)."""
     adc_range_1: float = _positive("V", "motor 1 ADC input range (symmetric)", 100.0)
     adc_range_2: float = _positive("V", "motor 2 ADC input range (symmetric)", 100.0)
-    adc_bits: int = _q("bit", "ADC resolution", lo=1, hi=32, kind=int)
+    adc_bits: int = integer("ADC resolution", "bit", 1, 32)
     dac_range: float = _positive("V", "DAC output range (symmetric)", 100.0)
-    dac_bits: int = _q("bit", "DAC resolution", lo=1, hi=32, kind=int)
-    aa_filter: bool = _flag("apply the analogue anti-aliasing filter to pot and tach channels")
-    aa_order: int = _q("1", "anti-aliasing elliptic filter order (poles)", lo=1, hi=16, kind=int)
+    dac_bits: int = integer("DAC resolution", "bit", 1, 32)
+    aa_filter: bool = flag("apply the analogue anti-aliasing filter to pot and tach channels")
+    aa_order: int = integer("anti-aliasing elliptic filter order (poles)", "", 1, 16)
     aa_cutoff: float = _positive("Hz", "anti-aliasing filter pass-band edge", 1e5)
     aa_ripple: float = _positive("dB", "anti-aliasing filter pass-band ripple", 10.0)
     aa_attenuation: float = _positive("dB", "anti-aliasing filter stop-band attenuation", 200.0)
@@ -190,12 +182,12 @@ class DaqParams:
 @dataclass(frozen=True)
 class Params:
     """All of the arm's parameters, grouped as in `config/dd2lm.yaml`."""
-    arm: ArmParams
-    motor: MotorParams
-    friction: FrictionParams
-    amplifier: AmplifierParams
-    sensors: SensorParams
-    daq: DaqParams
+    arm: ArmParams = group(ArmParams)
+    motor: MotorParams = group(MotorParams)
+    friction: FrictionParams = group(FrictionParams)
+    amplifier: AmplifierParams = group(AmplifierParams)
+    sensors: SensorParams = group(SensorParams)
+    daq: DaqParams = group(DaqParams)
 
     def replace(self, **overrides: Any) -> "Params":
         """Return a copy with overrides applied (keys as in :func:`apply_overrides`)."""
@@ -205,75 +197,19 @@ class Params:
         return dataclasses.asdict(self)
 
 
-GROUPS: dict[str, type] = {f.name: f.type if isinstance(f.type, type) else
-                           globals()[f.type] for f in dataclasses.fields(Params)}
-
-
-def describe(group: str, key: str) -> str:
-    """Human-readable range of one parameter, e.g. '> 0 ohm'."""
-    meta = _field(group, key).metadata
-    if meta["kind"] is bool:
-        return "true or false"
-    parts = []
-    if meta["lo"] is not None:
-        parts.append(f"{'>' if meta['lo_open'] else '>='} {meta['lo']:g}")
-    if meta["hi"] is not None:
-        parts.append(f"<= {meta['hi']:g}")
-    return " and ".join(parts) + (f" {meta['unit']}" if meta["unit"] else "")
-
-
-def _field(group: str, key: str) -> dataclasses.Field:
-    for f in dataclasses.fields(GROUPS[group]):
-        if f.name == key:
-            return f
-    raise ParamError(f"unknown parameter {group}.{key}; known: "
-                     f"{', '.join(f.name for f in dataclasses.fields(GROUPS[group]))}")
-
-
-def _check(group: str, key: str, value: Any) -> Any:
-    meta = _field(group, key).metadata
-    name = f"{group}.{key}"
-    kind = meta["kind"]
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ParamError(f"{name} = {value!r} has the wrong type: must be true or false")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParamError(f"{name} = {value!r} has the wrong type: must be a number "
-                         f"{describe(group, key)} ({meta['doc']})")
-    if kind is int and float(value) != int(value):
-        raise ParamError(f"{name} = {value!r} must be an integer {describe(group, key)}")
-    value = kind(value)
-    lo, hi = meta["lo"], meta["hi"]
-    bad = (not math.isfinite(value)
-           or (lo is not None and (value <= lo if meta["lo_open"] else value < lo))
-           or (hi is not None and value > hi))
-    if bad:
-        raise ParamError(f"{name} = {value!r} is out of range: must be "
-                         f"{describe(group, key)} ({meta['doc']})")
-    return value
+#: The groups of :class:`Params` by name (``arm``, ``motor``, ...).
+GROUPS: dict[str, type] = schema.groups(Params)
 
 
 def params_from_mapping(data: Mapping[str, Any], source: str = "parameters") -> Params:
     """Build :class:`Params` from ``{group: {key: value}}``; every key is required."""
-    groups = {}
-    for group, cls in GROUPS.items():
-        raw = data.get(group)
+    flat = {}
+    for name in GROUPS:
+        raw = data.get(name)
         if not isinstance(raw, Mapping):
-            raise ParamError(f"{source}: missing parameter group '{group}'")
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(raw) - known)
-        if unknown:
-            raise ParamError(f"{source}: unknown parameter {group}.{unknown[0]}; "
-                             f"known: {', '.join(sorted(known))}")
-        values = {}
-        for key in sorted(known):
-            if key not in raw:
-                raise ParamError(f"{source}: missing parameter {group}.{key} "
-                                 f"({describe(group, key)})")
-            values[key] = _check(group, key, raw[key])
-        groups[group] = cls(**values)
-    return Params(**groups)
+            raise ParamError(f"{source}: missing parameter group '{name}'")
+        flat.update({f"{name}.{key}": value for key, value in raw.items()})
+    return schema.build(Params, flat, source)
 
 
 def ros_parameters(document: Any, source: str) -> dict[str, Any]:
@@ -353,28 +289,26 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
 
 def resolve_key(key: str) -> tuple[str, str]:
     """Map ``b1`` or ``friction.b1`` to ``('friction', 'b1')``."""
+    names = [spec.name for spec in schema.specs(Params)]
     if "." in key:
-        group, _, leaf = key.partition(".")
-        if group not in GROUPS:
-            raise ParamError(f"unknown parameter group '{group}' in '{key}'; "
+        group_name, _, leaf = key.partition(".")
+        if group_name not in GROUPS:
+            raise ParamError(f"unknown parameter group '{group_name}' in '{key}'; "
                              f"known: {', '.join(GROUPS)}")
-        _field(group, leaf)
-        return group, leaf
-    hits = [g for g, cls in GROUPS.items()
-            if key in {f.name for f in dataclasses.fields(cls)}]
+        if key not in names:
+            raise ParamError(f"unknown parameter '{key}'; known: "
+                             f"{', '.join(n for n in names if n.startswith(group_name + '.'))}")
+        return group_name, leaf
+    hits = [n.partition(".")[0] for n in names if n.partition(".")[2] == key]
     if not hits:
         raise ParamError(f"unknown parameter '{key}'")
     return hits[0], key
 
 
 def apply_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
-    """Return ``params`` with each override validated and applied."""
-    changes: dict[str, dict[str, Any]] = {}
-    for key, value in overrides.items():
-        group, leaf = resolve_key(key)
-        changes.setdefault(group, {})[leaf] = _check(group, leaf, value)
-    return dataclasses.replace(params, **{
-        g: dataclasses.replace(getattr(params, g), **c) for g, c in changes.items()})
+    """Return ``params`` with each override validated (source ``override``) and applied."""
+    changes = {".".join(resolve_key(key)): value for key, value in overrides.items()}
+    return schema.replace(params, changes, "override")
 
 
 def bind_values(bindings: Mapping[str, Any], params: Params | None = None,

@@ -38,13 +38,13 @@ def profile_duration(config: Path) -> float:
     """The length [s] of the trajectory node's profile in a stack file."""
     import yaml
 
-    from dd2lm.nodes.trajectory_node import profile_options
+    from dd2lm.nodes.trajectory_node import TrajectoryParameters, build_profile
     from dd2lm.stack.launcher import node_block
-    from dd2lm_control.trajectories import make_profile
+    from dd2lm_sim.schema import build
 
     block = node_block(yaml.safe_load(Path(config).read_text()), interface.TRAJECTORY_NODE)
-    options = {k: block.get(k, 0.0) for k in ("amplitude", "ramp", "hold")}
-    return make_profile(block.get("profile", "smooth"), **profile_options(options)).duration
+    given = {k: block[k] for k in ("profile", "amplitude", "ramp", "hold") if k in block}
+    return build_profile(build(TrajectoryParameters, given, str(config))).duration
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,53 +1,62 @@
 """``dd2lm_observer_node``: the nonlinear observer on the measured state and applied volts.
 
-It wraps :class:`dd2lm_control.observer.Observer` exactly as the offline loop
-does: the estimate used at sample k+1 is the observer advanced over one
+Decode -> core -> publish: :class:`dd2lm_control.cores.observer_steps.ObserverSteps`
+runs :class:`dd2lm_control.observer.Observer` exactly as the offline loop
+does — the estimate used at sample k+1 is the observer advanced over one
 period T from sample k with the measurement at k and the voltage the DAQ
-applies from tick k on. Both are known at tick k, so the node computes that
-estimate as soon as ``joint_states`` and ``applied_voltage`` of tick k have
-arrived and publishes it on ``observed_joint_states`` stamped t_k + T: it is
-waiting for the controller when sample k+1 comes, off the loop's critical
-path. Only ``applied_voltage``, which the hardware node publishes right after
+applies from tick k on — as soon as ``joint_states`` and ``applied_voltage``
+of tick k have both arrived, and the node publishes it on
+``observed_joint_states`` stamped t_k + T: it is waiting for the controller
+when sample k+1 comes, off the loop's critical path. (The first sample's
+start estimate, missed ticks bridged with held inputs and repeated samples
+are the core's job.)
+
+Only ``applied_voltage``, which the hardware node publishes right after
 ``joint_states``, wakes the node; the state is taken from its inbox then
-(:mod:`dd2lm.ros.inbox`), and in lockstep, while a voltage waits
-for its state, every ``inbox.RETRY`` s. The estimate starts at the first measured
-angles, at rest, and is also published for the first sample itself. Ticks whose data never arrived (a
-loaded machine, best-effort delivery) are bridged with the last inputs held.
+(:mod:`dd2lm.ros.inbox`), and in lockstep, while a voltage waits for its
+state, every ``inbox.RETRY`` s.
 """
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 
-import numpy as np
-
-from dd2lm.ros import scheduling
-from dd2lm.ros.parameters import Spec, arm_params, arm_specs, declare, on_set_validator
+from dd2lm.ros.parameters import InputTimeout, Lockstep, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
+from dd2lm.ros.scheduling import Scheduling
+from dd2lm.ros.wire import joint_state_bytes, read_joint_state, read_volts
 from dd2lm_control import interface
+from dd2lm_control.cores import REPEAT
+from dd2lm_control.cores.observer_steps import ObserverSteps
+from dd2lm_control.interface import parse_label, stamp_field
+from dd2lm_control.observer import FORMS, INTEGRATORS
+from dd2lm_sim.friction import FRICTION_MODELS
+from dd2lm_sim.params import Params
+from dd2lm_sim.schema import choice, numbers, text
 
 NAME = interface.OBSERVER_NODE
-MAX_BRIDGE = 100  # most missed ticks bridged at once
-KEEP = 64  # states kept waiting for their voltage
 
 
-def specs() -> list[Spec]:
-    from dd2lm_control.observer import FORMS, INTEGRATORS
-    return [
-        Spec("form", "bondgraph", "observer model: the generated bond-graph form or the "
-             "thesis's appendix B transcription", choices=FORMS, read_only=True),
-        Spec("poles", [-10.0, -10.0, -10.0, -10.0], "observer error poles (eq 5.26)", "1/s",
-             -1e4, -1e-6, length=4, read_only=True),
-        Spec("outputs", "th1,th2,w1", "fed-back outputs, comma separated (th1, th2, w1, w2, "
-             "wa1, wa2)", read_only=True),
-        Spec("integrator", "euler", "integration per sample", choices=INTEGRATORS, read_only=True),
-        Spec("model_friction", "viscous", "friction law in the observer model",
-             choices=("none", "viscous", "stiction"), read_only=True),
-        Spec("rate_hz", 1000.0, "sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
-             read_only=True),
-        Spec("input_timeout", 0.1, "report an input stale on /diagnostics after this long "
-             "without a message", "s", 0.001, 60.0, read_only=True),
-        Spec("lockstep", False, "reliable subscriptions for a lockstep run", read_only=True),
-    ]
+@dataclass(frozen=True, kw_only=True)
+class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
+    form: str = choice("observer model: the generated bond-graph form or the thesis's appendix B "
+                       "transcription", FORMS, default="bondgraph")
+    poles: tuple = numbers("observer error poles (eq 5.26)", "1/s", -1e4, -1e-6, length=4,
+                           default=(-10.0, -10.0, -10.0, -10.0))
+    outputs: str = text("fed-back outputs, comma separated (th1, th2, w1, w2, wa1, wa2)",
+                        default="th1,th2,w1")
+    integrator: str = choice("integration per sample", INTEGRATORS, default="euler")
+    model_friction: str = choice("friction law in the observer model", FRICTION_MODELS,
+                                 default="viscous")
+    arm: Params = arm_group()
+
+
+def build_observer(p: ObserverParameters):
+    """The observer of the node's parameters."""
+    from dd2lm_control.observer import Observer
+
+    return Observer(p.arm, poles=p.poles, outputs=p.outputs, integrator=p.integrator, form=p.form,
+                    friction=p.model_friction)
 
 
 class ObserverNode(stack_node_base()):
@@ -58,34 +67,26 @@ class ObserverNode(stack_node_base()):
 
         from dd2lm.ros import qos
         from dd2lm.ros.inbox import retry_timer
-        from dd2lm_control.observer import Observer
+        from dd2lm.ros.watchdog import attach
 
-        own = specs()
-        self.p = p = declare(self, own + arm_specs() + scheduling.specs(), argv)
-        on_set_validator(self, own)
-        params = arm_params(p, self.get_fully_qualified_name())
+        self.params = p = declare(self, ObserverParameters, argv)
+        on_set(self)
         try:
-            self.observer = Observer(params, poles=p["poles"], outputs=p["outputs"],
-                                     integrator=p["integrator"], form=p["form"],
-                                     friction=p["model_friction"])
+            observer = build_observer(p)
         except ValueError as exc:
             raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
-        self.publish_config(p)
-        self.period_ns = int(round(1e9 / p["rate_hz"]))
-        sub_qos = qos.profile(interface.control_qos(p["lockstep"]))
-        self.pub = self.create_publisher(JointState, interface.OBSERVED_JOINT_STATES, qos.profile(interface.publisher_qos()))
+        self.publish_config()
+        self.lockstep = p.lockstep
+        self.steps = ObserverSteps(observer, int(round(1e9 / p.rate_hz)))
+        self._last_msgs: list = []
+        sub_qos = qos.profile(interface.control_qos(p.lockstep))
+        self.pub = self.create_publisher(JointState, interface.OBSERVED_JOINT_STATES,
+                                         qos.profile(interface.publisher_qos()))
         self.create_subscription(Float64MultiArray, interface.APPLIED_VOLTAGE, self._on_applied, sub_qos,
                                  raw=True)
         self.states = self.inbox().subscribe(JointState, interface.JOINT_STATES, sub_qos)
         self._retry = retry_timer(self, self._look_again)  # lockstep: a voltage waits for it
-        from dd2lm.ros.watchdog import attach
-        self.watch = attach(self, (interface.JOINT_STATES, interface.APPLIED_VOLTAGE), p["input_timeout"])
-        self._states: dict = {}  # stamp -> measured, waiting for their applied voltage
-        self._applied = None   # (tick, volts) waiting for its state
-        self._done = -1        # stamp of the last tick processed
-        self._last_msgs: list = []
-        self._inputs = None    # (measured, volts) of the last tick processed
-        self.bridged = 0       # ticks advanced over with held inputs
+        self.watch = attach(self, (interface.JOINT_STATES, interface.APPLIED_VOLTAGE), p.input_timeout)
 
     def _collect(self):
         for data, _ in self.states.take():
@@ -93,73 +94,35 @@ class ObserverNode(stack_node_base()):
 
     def _look_again(self):
         self._collect()
-        self._try()
-        if self._applied is None:
+        self._publish(self.steps.step())
+        if not self.steps.waiting:
             self._retry.cancel()
 
     def _on_applied(self, data: bytes):
-        from dd2lm.ros.wire import read_volts
-        from dd2lm_control.interface import parse_label, stamp_field
-
         self._collect()
         self.watch.seen(interface.APPLIED_VOLTAGE)
         parsed = read_volts(data)
         if parsed is None:
             return
-        tick = stamp_field(parse_label(parsed[0]), "tick_ns")
-        volts = np.array(parsed[1], float)
-        if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
+        estimates = self.steps.applied(stamp_field(parse_label(parsed[0]), "tick_ns"), parsed[1])
+        if estimates is None:
             return
-        self._applied = (tick, volts)  # (a voltage still waiting for its state is passed over)
-        self._try()
-        if self.p["lockstep"] and self._applied is not None:
+        self._publish(estimates)
+        if self.lockstep and self.steps.waiting:
             self._retry.reset()  # its state has not come yet
 
     def _on_state(self, data: bytes):
-        from dd2lm.ros.wire import read_joint_state
-
         self.watch.seen(interface.JOINT_STATES)
         sample = read_joint_state(data)
-        if sample is None:
-            return
-        stamp, measured = sample
-        if stamp <= self._done:
-            if stamp == self._done:  # a repeated sample (lockstep start-up): answer again
-                for out in self._last_msgs:
-                    self.pub.publish(out)
-            return
-        self._states[stamp] = measured
-        while len(self._states) > KEEP:
-            del self._states[next(iter(self._states))]
+        if sample is not None and self.steps.state(*sample) is REPEAT:
+            for out in self._last_msgs:  # a repeated sample (lockstep start-up): answer again
+                self.pub.publish(out)
 
-    def _try(self):
-        """Advance once the state and the applied voltage of the same tick are both in."""
-        from dd2lm.ros.wire import joint_state_bytes
-
-        if self._applied is None or self._applied[0] not in self._states:
+    def _publish(self, estimates):
+        if not estimates:
             return
-        stamp, volts = self._applied
-        measured = self._states.pop(stamp)
-        for older in [k for k in self._states if k < stamp]:
-            del self._states[older]  # their voltage never came: bridged below
-        self._applied = None
-        self._last_msgs = []
-        if self._done < 0:
-            self.republish_config_once()
-            self.observer.reset(measured.q, np.zeros(2))
-            first = self.observer.estimate()
-            self._last_msgs.append(joint_state_bytes(stamp, first.q, first.v))
-        else:
-            # Ticks whose sample or voltage never arrived: advance over them with the
-            # last inputs held, so the estimate keeps pace with the arm.
-            missed = min(round((stamp - self._done) / self.period_ns) - 1, MAX_BRIDGE)
-            for _ in range(max(0, missed)):
-                self.observer.update(self.period_ns * 1e-9, *self._inputs)
-            self.bridged += max(0, missed)
-        estimate = self.observer.update(self.period_ns * 1e-9, measured, volts)
-        self._inputs = (measured, volts)
-        self._last_msgs.append(joint_state_bytes(stamp + self.period_ns, estimate.q, estimate.v))
-        self._done = stamp
+        self.republish_config_once()
+        self._last_msgs = [joint_state_bytes(stamp, e.q, e.v) for stamp, e in estimates]
         for out in self._last_msgs:
             self.pub.publish(out)
 

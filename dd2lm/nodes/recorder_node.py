@@ -18,26 +18,26 @@ SIGKILL leaves a bag ``rosbags`` reads up to the last closed split.
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
-from dd2lm.ros import scheduling
-from dd2lm.ros.parameters import Spec, declare, on_set_validator
+from dd2lm.ros.parameters import Lockstep, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
+from dd2lm.ros.scheduling import Scheduling
 from dd2lm_control import interface
+from dd2lm_sim.schema import number, text
 
 NAME = interface.RECORDER_NODE
 
 
-def specs() -> list[Spec]:
-    return [
-        Spec("bag", "", "directory of the bag to write (must not exist yet)", read_only=True),
-        Spec("poll_period", 0.01, "take what the subscriptions hold this often (a batch per "
-             "poll instead of a wake-up per message)", "s", 0.001, 1.0, read_only=True),
-        Spec("split_period", 2.0, "close the bag's current MCAP split after this much wall time "
-             "(a killed recorder loses at most one split)", "s", 0.05, 3600.0, read_only=True),
-        Spec("lockstep", False, "lockstep run (recorded QoS is the same; kept for symmetry)",
-             read_only=True),
-    ]
+@dataclass(frozen=True, kw_only=True)
+class RecorderParameters(Scheduling, Lockstep):
+    bag: str = text("directory of the bag to write (must not exist yet)", default="")
+    poll_period: float = number("take what the subscriptions hold this often (a batch per poll "
+                                "instead of a wake-up per message)", "s", 0.001, 1.0, default=0.01)
+    split_period: float = number("close the bag's current MCAP split after this much wall time "
+                                 "(a killed recorder loses at most one split)", "s", 0.05, 3600.0,
+                                 default=2.0)
 
 
 def _ros_type(msgtype: str):
@@ -53,19 +53,19 @@ class RecorderNode(stack_node_base()):
         from dd2lm.ros import qos
         from dd2lm_control.split_bag import SplitBagWriter
 
-        self.p = p = declare(self, specs() + scheduling.specs(), argv)
-        on_set_validator(self, specs())
-        if not p["bag"]:
+        self.params = p = declare(self, RecorderParameters, argv)
+        on_set(self)
+        if not p.bag:
             raise NodeExit("parameter 'bag' is empty: give the directory to write the bag to")
-        if Path(p["bag"]).exists():
-            raise NodeExit(f"parameter 'bag' = {p['bag']!r}: the directory exists; a bag is "
+        if Path(p.bag).exists():
+            raise NodeExit(f"parameter 'bag' = {p.bag!r}: the directory exists; a bag is "
                            "never overwritten")
-        self.publish_config(p)
+        self.publish_config()
         ns = self.get_namespace() if self.get_namespace() != "/" else interface.NAMESPACE
-        self.writer = SplitBagWriter(p["bag"], namespace=ns, split_period=p["split_period"])
+        self.writer = SplitBagWriter(p.bag, namespace=ns, split_period=p.split_period)
         from rclpy.clock import Clock, ClockType
 
-        self.create_timer(min(0.25, p["split_period"]), self.writer.roll_if_due,
+        self.create_timer(min(0.25, p.split_period), self.writer.roll_if_due,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.counts: dict[str, int] = {}
         self._open = True
@@ -74,7 +74,7 @@ class RecorderNode(stack_node_base()):
             profile = qos.profile(interface.config_qos(interface.RECORDER_DEPTH)) if name == interface.CONFIG else qos.profile(interface.recorder_qos())
             box = self.inbox().subscribe(_ros_type(msgtype), interface.topic_name(name, ns), profile)
             self.boxes.append((name, msgtype, box))
-        self.create_timer(p["poll_period"], self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(p.poll_period, self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def poll(self) -> int:
         """Write every message waiting in the subscriptions, in reception order; their count."""

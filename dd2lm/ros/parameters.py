@@ -1,117 +1,69 @@
-"""Declaring a node's parameters with descriptors, and validating them.
+"""A node's parameter schema on ROS: declared with descriptors, validated, watched.
 
-Every parameter is a :class:`Spec` (type, default, description, unit, range
-or choices). :func:`declare` declares them with a ``ParameterDescriptor``
-carrying the description and range (so ``ros2 param describe`` shows them)
-and validates the values from the parameter files; a bad value raises
-:class:`ParameterFileError` naming the node, the parameter and what is
-allowed, and the node exits with status 2 before it does anything.
+Each node's parameters are one schema (:mod:`dd2lm_sim.schema`), a frozen
+dataclass composed of the shared blocks below, :class:`dd2lm.ros.scheduling.Scheduling`,
+the arm (:func:`arm_group`) and its own fields. :func:`declare` declares
+every parameter with a ``ParameterDescriptor`` carrying the description,
+unit and range (so ``ros2 param describe`` shows them), validates the values
+from the parameter files with the schema's validator and returns the typed
+object; a bad value, or a key in a file addressed to the node that it does
+not have, raises :class:`dd2lm_sim.schema.ParamError` naming the node and
+parameter, and the node exits with status 2 before it does anything.
+:func:`on_set` runs ``ros2 param set`` through the same validator. (A value
+rcl refuses although the validator takes it — an integer parameter given
+``3.0`` — is reported as ``refused by ROS``.)
 
 Doubles deliberately accept integers (YAML ``kp: 10``): those parameters are
-declared with dynamic typing and coerced to float here, the range still
-checked. The arm's parameters (``arm.*``, ``motor.*``, …) are declared on
-every node from the typed groups of :mod:`dd2lm_sim.params`.
+declared with dynamic typing, coerced to float by the validator, the range
+still checked.
 """
 from __future__ import annotations
 
-import dataclasses
-import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable
 
 import yaml
+
+from dd2lm_sim import schema
+from dd2lm_sim.schema import ParamError, Spec, flag, group, number
 
 #: Parameters rclpy or ROS tooling handle themselves.
 STANDARD = {"use_sim_time", "start_type_description_service"}
 
 
-class ParameterFileError(ValueError):
-    """A parameter value is missing, mistyped, out of range or unknown."""
+class ParameterFileError(ParamError):
+    """A parameter file cannot be read, is not one, or gives a node a key it does not have."""
 
 
-@dataclass(frozen=True)
-class Spec:
-    """One declared parameter. ``default`` fixes the type (bool, int, float, str, list of float)."""
-    name: str
-    default: Any
-    description: str
-    unit: str = ""
-    lo: float | None = None
-    hi: float | None = None
-    choices: tuple[str, ...] = ()
-    length: int | None = None
-    read_only: bool = False
-
-    @property
-    def kind(self) -> str:
-        d = self.default
-        if isinstance(d, bool):
-            return "bool"
-        if isinstance(d, int):
-            return "integer"
-        if isinstance(d, float):
-            return "double"
-        if isinstance(d, str):
-            return "string"
-        return "double_array"
-
-    def allowed(self) -> str:
-        """Human-readable allowed values, e.g. 'a number in [0, 1000] V'."""
-        if self.kind == "bool":
-            return "true or false"
-        if self.choices:
-            return "one of " + ", ".join(self.choices)
-        if self.kind == "string":
-            return "a string"
-        rng = ""
-        if self.lo is not None or self.hi is not None:
-            lo = "-inf" if self.lo is None else f"{self.lo:g}"
-            hi = "inf" if self.hi is None else f"{self.hi:g}"
-            rng = f" in [{lo}, {hi}]" + (f" {self.unit}" if self.unit else "")
-        if self.kind == "double_array":
-            n = f"{self.length} " if self.length else ""
-            return f"a list of {n}numbers{rng}"
-        return ("an integer" if self.kind == "integer" else "a number") + rng
-
-    def validate(self, value: Any, where: str) -> Any:
-        """Return ``value`` coerced to this parameter's type, or raise naming it."""
-        def bad(why: str = "") -> ParameterFileError:
-            return ParameterFileError(
-                f"{where}: parameter '{self.name}' = {value!r} is invalid{why}: must be "
-                f"{self.allowed()} ({self.description})")
-
-        kind = self.kind
-        if kind == "bool":
-            if not isinstance(value, bool):
-                raise bad()
-            return value
-        if kind == "string":
-            if not isinstance(value, str) or (self.choices and value not in self.choices):
-                raise bad()
-            return value
-        if kind == "double_array":
-            if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) \
-                    and not hasattr(value, "__len__"):
-                raise bad()
-            items = list(value)
-            if self.length is not None and len(items) != self.length:
-                raise bad(f" (length {len(items)})")
-            return [self._number(x, bad, float) for x in items]
-        return self._number(value, bad, int if kind == "integer" else float)
-
-    def _number(self, x: Any, bad, kind: type):
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            raise bad()
-        if not math.isfinite(x) or (kind is int and float(x) != int(x)):
-            raise bad()
-        x = kind(x)
-        if (self.lo is not None and x < self.lo) \
-                or (self.hi is not None and x > self.hi):
-            raise bad(" (out of range)")
-        return x
+# --- shared blocks ---------------------------------------------------------------------------
+@dataclass(frozen=True, kw_only=True)
+class Lockstep:
+    lockstep: bool = flag("lockstep run: the hardware node steps the simulated arm only when the "
+                          "command for the last state has come and publishes /clock; every "
+                          "control-path subscription is reliable", default=False)
 
 
+@dataclass(frozen=True, kw_only=True)
+class SampleRate:
+    rate_hz: float = number("sample rate of the hardware node's clock", "Hz", 1.0, 10000.0,
+                            default=1000.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class InputTimeout:
+    input_timeout: float = number("report an input stale on /diagnostics after this long without "
+                                  "a message", "s", 0.001, 60.0, default=0.1)
+
+
+def arm_group() -> Any:
+    """The arm's groups (``arm.*``, ``motor.*``, … of :mod:`dd2lm_sim.params`) as a node's
+    field; defaults from ``config/dd2lm.yaml``."""
+    from dd2lm_sim.params import Params, load_params
+    return group(Params, flatten=True, defaults=load_params)
+
+
+# --- declaring ---------------------------------------------------------------------------------
 def descriptor(spec: Spec):
     """The ROS ParameterDescriptor of ``spec``: description, range, dynamic typing for doubles."""
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -120,45 +72,13 @@ def descriptor(spec: Spec):
     d = ParameterDescriptor(description=text, read_only=spec.read_only,
                             additional_constraints=f"must be {spec.allowed()}")
     if spec.kind in ("double", "double_array"):
-        d.dynamic_typing = True  # accept YAML integers; validate() checks type and range
+        d.dynamic_typing = True  # accept YAML integers; the validator checks type and range
     if spec.kind == "double" and spec.lo is not None and spec.hi is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
                                                      to_value=float(spec.hi), step=0.0)]
     if spec.kind == "integer" and spec.lo is not None and spec.hi is not None:
         d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=0)]
     return d
-
-
-def arm_specs() -> list[Spec]:
-    """Specs for every arm parameter (``group.key``), defaults from config/dd2lm.yaml."""
-    from dd2lm_sim import params as P
-
-    defaults = P.load_params()
-    specs = []
-    for group, cls in P.GROUPS.items():
-        for f in dataclasses.fields(cls):
-            meta = f.metadata
-            value = getattr(getattr(defaults, group), f.name)
-            hi = meta.get("hi")
-            lo = meta.get("lo")
-            specs.append(Spec(f"{group}.{f.name}", value, meta.get("doc", f.name),
-                              meta.get("unit", ""), lo, hi, read_only=True))
-    return specs
-
-
-def arm_params(values: dict[str, Any], where: str):
-    """Build the typed :class:`dd2lm_sim.params.Params` from declared ``group.key`` values."""
-    from dd2lm_sim import params as P
-
-    data: dict[str, dict[str, Any]] = {}
-    for name, value in values.items():
-        group, dot, key = name.partition(".")
-        if dot and group in P.GROUPS:
-            data.setdefault(group, {})[key] = value
-    try:
-        return P.params_from_mapping(data, where)
-    except P.ParamError as exc:
-        raise ParameterFileError(str(exc)) from exc
 
 
 def params_files(argv: Iterable[str]) -> list[Path]:
@@ -205,11 +125,11 @@ def unknown_in_files(files: Iterable[Path], fqn: str, known: set[str]) -> list[t
     return unknown
 
 
-def declare(node, specs: Sequence[Spec], argv: Sequence[str]) -> dict[str, Any]:
-    """Declare ``specs`` on ``node`` and return their validated values.
+def declare(node, parameters: type, argv: Iterable[str]) -> Any:
+    """Declare the schema ``parameters`` on ``node``; return its validated object.
 
-    Raises :class:`ParameterFileError` for a bad value or for a key in a
-    parameter file that this node does not have.
+    Raises :class:`ParamError` for a bad value, :class:`ParameterFileError` for
+    a key in a parameter file that this node does not have.
     """
     from rclpy.exceptions import (
         InvalidParameterTypeException,
@@ -218,42 +138,49 @@ def declare(node, specs: Sequence[Spec], argv: Sequence[str]) -> dict[str, Any]:
     )
 
     where = node.get_fully_qualified_name()
+    specs = schema.specs(parameters)
     bad = unknown_in_files(params_files(argv), where, {s.name for s in specs})
     if bad:
         path, key = bad[0]
         raise ParameterFileError(f"{where}: unknown parameter '{key}' in {path}; this node has: "
                                  + ", ".join(s.name for s in specs if "." not in s.name))
-    values = {}
+    given = {}
     for spec in specs:
+        default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
         try:
-            value = node.declare_parameter(spec.name, spec.default, descriptor(spec)).value
+            given[spec.name] = node.declare_parameter(spec.name, default, descriptor(spec)).value
         except (InvalidParameterTypeException, InvalidParameterValueException,
                 ParameterException) as exc:
             override = node._parameter_overrides.get(spec.name)  # noqa: SLF001 (for the message)
-            raise ParameterFileError(
-                f"{where}: parameter '{spec.name}' = "
-                f"{getattr(override, 'value', '?')!r} is invalid: must be {spec.allowed()} "
-                f"({spec.description})") from exc
-        values[spec.name] = spec.validate(value, where)
-    return values
+            value = getattr(override, "value", "?")
+            spec.validate(value, where)  # raises, naming why
+            raise spec.error(value, where, "refused by ROS") from exc
+    return schema.build(parameters, given, where)
 
 
-def on_set_validator(node, specs: Sequence[Spec], apply=None):
-    """Validate run-time ``ros2 param set`` calls against ``specs``; ``apply(name, value)`` may veto."""
+def on_set(node, apply: Callable[[Any, set[str]], None] | None = None) -> None:
+    """Run ``ros2 param set`` on ``node`` through the schema of ``node.params``.
+
+    A valid change gives ``node.params`` the new object and republishes the
+    node's configuration; ``apply(new_params, changed_names)`` acts on it first
+    and may refuse it by raising ValueError (its message is the reason)."""
     from rcl_interfaces.msg import SetParametersResult
 
-    by_name = {s.name: s for s in specs}
     where = node.get_fully_qualified_name()
+    known = {s.name for s in schema.specs(type(node.params))}
 
     def callback(parameters):
+        changes = {p.name: p.value for p in parameters if p.name in known}
+        if not changes:
+            return SetParametersResult(successful=True)
         try:
-            checked = [(p.name, by_name[p.name].validate(p.value, where))
-                       for p in parameters if p.name in by_name]
-            for name, value in checked:
-                if apply is not None:
-                    apply(name, value)
-        except (ParameterFileError, ValueError) as exc:
+            new = schema.replace(node.params, changes, where)
+            if apply is not None:
+                apply(new, set(changes))
+        except ValueError as exc:  # ParamError included
             return SetParametersResult(successful=False, reason=str(exc))
+        node.params = new
+        node.publish_config()
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(callback)

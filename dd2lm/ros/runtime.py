@@ -37,7 +37,9 @@ def stack_node_base():
         """A node that can ask to stop (``finished``) and cleans up in :meth:`close`."""
         finished = False
         exit_code = 0
+        params = None  # the node's parameter object (its schema, :mod:`.parameters`)
         _inbox = None
+        _config_again = False
 
         def inbox(self):
             """This node's polled subscriptions (:mod:`.inbox`), closed with the node."""
@@ -58,26 +60,27 @@ def stack_node_base():
         def drain(self, executor) -> None:
             """Called after a stop request, before :meth:`close`: finish queued work."""
 
-        def publish_config(self, values: dict) -> None:
-            """Publish this node's full parameter set as JSON on ``config`` (latched)."""
+        def publish_config(self) -> None:
+            """Publish this node's full parameter set (``self.params``, flat dotted names) as
+            JSON on ``config`` (latched)."""
             import json
 
             from std_msgs.msg import String
 
             from dd2lm.ros import qos
             from dd2lm_control import interface
+            from dd2lm_sim.schema import values
             if not hasattr(self, "_config_pub"):
                 self._config_pub = self.create_publisher(String, interface.CONFIG, qos.profile(interface.config_qos()))
             self._config_pub.publish(String(data=json.dumps(
-                {"node": self.get_fully_qualified_name(), "parameters": values})))
-            self._config = values
+                {"node": self.get_fully_qualified_name(), "parameters": values(self.params)})))
 
         def republish_config_once(self) -> None:
             """Publish the parameter set again once the data flows (a late-joining
             recorder can miss a latched sample sent while discovery was under way)."""
-            if not getattr(self, "_config_again", False):
+            if not self._config_again:
                 self._config_again = True
-                self.publish_config(self._config)
+                self.publish_config()
 
     return StackNode
 
@@ -89,7 +92,7 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from dd2lm.ros.parameters import ParameterFileError
+    from dd2lm_sim.schema import ParamError
 
     argv = list(sys.argv if argv is None else argv)
     stop: list[int] = []
@@ -103,12 +106,12 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     node = None
     try:
         node = make_node(argv)
-    except (ParameterFileError, NodeExit) as exc:
+    except (ParamError, NodeExit) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return getattr(exc, "code", 2)
     from dd2lm.ros import scheduling
-    in_force = scheduling.apply(getattr(node, "p", {}), node.get_logger().warning)
+    in_force = scheduling.apply(node.params, node.get_logger().warning)
     node.get_logger().info(f"scheduling: {in_force}")
     # The objects of the start-up (rclpy, numpy, the models: some 80 000) stay for
     # the whole run: leave them out of every later garbage collection, whose full

@@ -18,17 +18,18 @@ normal priority, so the stack still works, only with more jitter.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
-from dd2lm.ros.parameters import Spec
+from dd2lm_sim.schema import integer
 
 
-def specs() -> list[Spec]:
-    return [
-        Spec("rt_priority", 0, "SCHED_FIFO priority of every thread of this node's process; "
-             "0 keeps the normal scheduler", "", 0, 99, read_only=True),
-        Spec("nice", 0, "nice value of every thread of this node's process (normal scheduler "
-             "only; positive yields the CPU to the control loop)", "", -20, 19, read_only=True),
-    ]
+@dataclass(frozen=True, kw_only=True)
+class Scheduling:
+    """Every node's scheduling parameters (applied by :func:`apply`)."""
+    rt_priority: int = integer("SCHED_FIFO priority of every thread of this node's process; "
+                               "0 keeps the normal scheduler", "", 0, 99, default=0)
+    nice: int = integer("nice value of every thread of this node's process (normal scheduler "
+                        "only; positive yields the CPU to the control loop)", "", -20, 19, default=0)
 
 
 def _each_thread(set_one) -> None:
@@ -40,9 +41,9 @@ def _each_thread(set_one) -> None:
             continue
 
 
-def apply(values: dict, log_warning=print) -> str:
-    """Apply ``rt_priority`` / ``nice`` from ``values``; returns what is in force, e.g. 'fifo 60'."""
-    prio, nice = int(values.get("rt_priority", 0)), int(values.get("nice", 0))
+def apply(values: Scheduling, log_warning=print) -> str:
+    """Apply ``rt_priority`` / ``nice`` of ``values``; returns what is in force, e.g. 'fifo 60'."""
+    prio, nice = values.rt_priority, values.nice
     try:
         if prio:
             _each_thread(lambda tid: os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(prio)))

@@ -38,7 +38,7 @@ EXTRA = f"""
 def _commands_may_outlive(name: str) -> float:
     """How long after a kill commands may still go out [ns]: 0.1 s, plus the references
     already sent ahead and the stand-ins the controller may use (at most STALE_SLOTS old)."""
-    from dd2lm.nodes.controller_node import STALE_SLOTS
+    from dd2lm_control.cores.slots import STALE_SLOTS
     from dd2lm_control.interface import REFERENCE_BURST
     ahead = {interface.TRAJECTORY_NODE: REFERENCE_BURST + STALE_SLOTS, interface.OBSERVER_NODE: STALE_SLOTS}
     return 0.1e9 + ahead.get(name, 0) * PERIOD_NS

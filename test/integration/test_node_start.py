@@ -22,12 +22,15 @@ def run_node(module, *files, timeout=60):
 
 @pytest.mark.parametrize("module, block, text, expected", [
     ("dd2lm.nodes.controller_node", interface.CONTROLLER_NODE, "controller: bogus",
-     "parameter 'controller' = 'bogus' is invalid: must be one of independent_joint"),
+     "/dd2lm/dd2lm_controller: parameter 'controller' = 'bogus' is invalid (unknown name): must be one of "
+     "independent_joint, pd_velocity_ff, feedforward, computed_torque (control law; "),
     ("dd2lm.nodes.controller_node", interface.CONTROLLER_NODE, "computed_torque:\n      kp: [25, 5, 5]",
      "parameter 'computed_torque.kp' = [25, 5, 5] is invalid (length 3): must be a list of 2"),
     ("dd2lm.nodes.controller_node", interface.CONTROLLER_NODE, "computed_torque:\n      kp: [25, x]",
      "bad.yaml'. Error: Sequence should be of same type"),
-    ("dd2lm.nodes.hw_node", interface.HW_NODE, "rate_hz: -5.0", "parameter 'rate_hz' = -5.0"),
+    ("dd2lm.nodes.hw_node", interface.HW_NODE, "rate_hz: -5.0",
+     "/dd2lm/dd2lm_hw: parameter 'rate_hz' = -5.0 is invalid (out of range): must be a number in "
+     "[1, 10000] Hz (sample rate of the hardware node's clock)"),
     ("dd2lm.nodes.hw_node", interface.HW_NODE, "command_timout: 0.01", "unknown parameter 'command_timout'"),
     ("dd2lm.nodes.hw_node", interface.HW_NODE, "backend: comedi\n    comedi_device: /dev/nonexistent_comedi",
      "comedi device /dev/nonexistent_comedi does not exist"),

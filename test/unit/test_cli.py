@@ -59,7 +59,7 @@ def test_bad_csv_names_row_and_column(capsys, monkeypatch, text, message):
 
 def test_bad_override_is_reported(capsys, monkeypatch):
     code, _, err = run(["dynamics", "forward", "-", "--set", "ra_1=0"], CSV, capsys, monkeypatch)
-    assert code == 2 and "motor.ra_1 = 0.0 is out of range" in err
+    assert code == 2 and "override: parameter 'motor.ra_1' = 0 is invalid (out of range)" in err
 
 
 def test_console_script_prints_urdf():

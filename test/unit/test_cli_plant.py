@@ -57,7 +57,7 @@ def test_sensors_are_seeded(capsys, monkeypatch):
     ("t,u1,u2\n0,1,1\n0.001,1,1\n0.001,1,1\n", [], "row 4, column 't': time must increase"),
     ("t,u1\n0,1\n", [], "missing column 'u2'"),
     ("t,u1,u2\n0,1,1\n0.001,1,1\n", ["--friction", "sticky"], "friction model 'sticky'"),
-    ("t,u1,u2\n0,1,1\n0.001,1,1\n", ["--set", "v_max=-1"], "amplifier.v_max = -1.0 is out of range"),
+    ("t,u1,u2\n0,1,1\n0.001,1,1\n", ["--set", "v_max=-1"], "parameter 'amplifier.v_max' = -1 is invalid (out of range)"),
 ])
 def test_errors_name_the_problem(capsys, monkeypatch, text, argv, message):
     code, out, err = run(["plant", "-", *argv], text, capsys, monkeypatch)

@@ -107,18 +107,19 @@ def test_arm_parameter_file_of_garbage_text_is_refused_by_name(tmp_path_factory,
 @FUZZ
 @given(st.sampled_from(["hw", "controller", "observer", "trajectory", "recorder"]), junk)
 def test_node_parameter_values_are_validated_by_name(node, value):
-    from dd2lm.ros.parameters import ParameterFileError
+    from dd2lm_sim.schema import ParamError
     spec = _specs()[node]
     for s in spec:
         try:
             out = s.validate(value, f"/dd2lm/{node}")
-        except ParameterFileError as exc:
+        except ParamError as exc:
             assert f"'{s.name}'" in str(exc) and "must be" in str(exc)
             continue
         # accepted: of the declared type and inside the declared range
         if s.kind == "double":
             assert isinstance(out, float) and math.isfinite(out)
-            assert (s.lo is None or out >= s.lo) and (s.hi is None or out <= s.hi)
+            assert (s.lo is None or out > s.lo or (out == s.lo and not s.lo_open)) \
+                and (s.hi is None or out <= s.hi)
         elif s.kind == "string" and s.choices:
             assert out in s.choices
 
@@ -135,9 +136,11 @@ def _specs():
             recorder_node,
             trajectory_node,
         )
-        _SPECS.update(hw=hw_node.SPECS, controller=controller_node.specs(),
-                      observer=observer_node.specs(), trajectory=trajectory_node.specs(),
-                      recorder=recorder_node.specs())
+        from dd2lm_sim.schema import specs
+        _SPECS.update(hw=specs(hw_node.HwParameters), controller=specs(controller_node.ControllerParameters),
+                      observer=specs(observer_node.ObserverParameters),
+                      trajectory=specs(trajectory_node.TrajectoryParameters),
+                      recorder=specs(recorder_node.RecorderParameters))
     return _SPECS
 
 

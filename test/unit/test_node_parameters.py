@@ -3,40 +3,47 @@ from pathlib import Path
 
 import pytest
 
-from dd2lm.ros.parameters import ParameterFileError, Spec, arm_specs, unknown_in_files
+from dd2lm.ros.parameters import unknown_in_files
 from dd2lm_control import interface
+from dd2lm_sim.schema import ParamError, Spec, specs
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_doubles_accept_integers_and_check_the_range():
-    s = Spec("kp", 1.0, "gain", "V/rad", 0.0, 100.0)
+    s = Spec("kp", "double", "gain", "V/rad", 0.0, 100.0, default=1.0)
     assert s.validate(10, "n") == 10.0 and isinstance(s.validate(10, "n"), float)
-    with pytest.raises(ParameterFileError, match=r"parameter 'kp' = 200 .*\[0, 100\] V/rad"):
+    with pytest.raises(ParamError, match=r"n: parameter 'kp' = 200 is invalid \(out of range\): "
+                                         r"must be a number in \[0, 100\] V/rad \(gain\)"):
         s.validate(200, "n")
-    with pytest.raises(ParameterFileError, match="parameter 'kp' = 'x'"):
+    with pytest.raises(ParamError, match=r"parameter 'kp' = 'x' is invalid \(wrong type\)"):
         s.validate("x", "n")
-    with pytest.raises(ParameterFileError, match="kp"):
+    with pytest.raises(ParamError, match=r"parameter 'kp' = True is invalid \(wrong type\)"):
         s.validate(True, "n")
 
 
 def test_arrays_choices_and_integers():
-    a = Spec("poles", [-1.0, -1.0], "poles", lo=-10.0, hi=0.0, length=2)
-    assert a.validate([-2, -3], "n") == [-2.0, -3.0]
-    with pytest.raises(ParameterFileError, match="length 3"):
+    a = Spec("poles", "double_array", "poles", lo=-10.0, hi=0.0, length=2)
+    assert a.validate([-2, -3], "n") == (-2.0, -3.0)
+    with pytest.raises(ParamError, match=r"is invalid \(length 3\): must be a list of 2 numbers in \[-10, 0\]"):
         a.validate([-1, -1, -1], "n")
-    c = Spec("controller", "a", "law", choices=("a", "b"))
-    with pytest.raises(ParameterFileError, match="one of a, b"):
+    with pytest.raises(ParamError, match=r"\(not finite\)"):
+        a.validate([-1, float("nan")], "n")
+    c = Spec("controller", "string", "law", choices=("a", "b"))
+    with pytest.raises(ParamError, match=r"'z' is invalid \(unknown name\): must be one of a, b \(law\)"):
         c.validate("z", "n")
-    i = Spec("seed", 0, "seed", lo=0, hi=10)
-    with pytest.raises(ParameterFileError, match="an integer"):
+    i = Spec("seed", "integer", "seed", lo=0, hi=10)
+    assert i.validate(3.0, "n") == 3 and isinstance(i.validate(3.0, "n"), int)
+    with pytest.raises(ParamError, match=r"\(not an integer\): must be an integer in \[0, 10\]"):
         i.validate(1.5, "n")
 
 
-def test_arm_parameters_have_ranges_from_the_typed_loader():
-    specs = {s.name: s for s in arm_specs()}
-    ra = specs["motor.ra_1"]
-    assert ra.default == 3.4 and ra.lo == 0.0 and ra.unit == "ohm" and ra.read_only
+def test_arm_parameters_have_ranges_from_the_typed_loader_and_the_shipped_defaults():
+    from dd2lm.nodes.observer_node import ObserverParameters
+
+    ra = {s.name: s for s in specs(ObserverParameters)}["motor.ra_1"]
+    assert ra.default == 3.4 and ra.lo == 0.0 and ra.lo_open and ra.unit == "ohm" and ra.read_only
+    assert ra.allowed() == "a number in (0, 10000] ohm"
 
 
 def test_unknown_keys_are_found_in_node_blocks(tmp_path):

@@ -29,14 +29,16 @@ def write(tmp_path, mutate):
 
 
 @pytest.mark.parametrize("mutate, expected", [
-    (lambda p: p["arm"].pop("m2"), "missing parameter arm.m2"),
-    (lambda p: p["arm"].update(m1=-0.1), r"arm.m1 = -0.1 is out of range: must be > 0"),
-    (lambda p: p["motor"].update(ra_1=0.0), r"motor.ra_1 = 0.0 is out of range: must be > 0 .*ohm"),
-    (lambda p: p["motor"].update(k2_2="fast"), r"motor.k2_2 = 'fast' has the wrong type"),
-    (lambda p: p["arm"].update(rotor_inertia=1), r"arm.rotor_inertia = 1 has the wrong type"),
-    (lambda p: p["daq"].update(adc_bits=12.5), r"daq.adc_bits = 12.5 must be an integer"),
-    (lambda p: p["friction"].update(b1=float("nan")), r"friction.b1 = nan is out of range"),
-    (lambda p: p["friction"].update(bb=1.0), r"unknown parameter friction.bb"),
+    (lambda p: p["arm"].pop("m2"), r"parameter 'arm.m2' is missing: must be a number in \(0, 1000\] kg"),
+    (lambda p: p["arm"].update(m1=-0.1), r"parameter 'arm.m1' = -0.1 is invalid \(out of range\): must be a number in \(0, "),
+    (lambda p: p["motor"].update(ra_1=0.0),
+     r"p.yaml: parameter 'motor.ra_1' = 0.0 is invalid \(out of range\): must be a number in \(0, 10000\] ohm "
+     r"\(motor 1 armature resistance\)"),
+    (lambda p: p["motor"].update(k2_2="fast"), r"parameter 'motor.k2_2' = 'fast' is invalid \(wrong type\)"),
+    (lambda p: p["arm"].update(rotor_inertia=1), r"'arm.rotor_inertia' = 1 is invalid \(wrong type\): must be true or false"),
+    (lambda p: p["daq"].update(adc_bits=12.5), r"'daq.adc_bits' = 12.5 is invalid \(not an integer\): must be an integer in \[1, 32\] bit"),
+    (lambda p: p["friction"].update(b1=float("nan")), r"'friction.b1' = nan is invalid \(not finite\)"),
+    (lambda p: p["friction"].update(bb=1.0), r"unknown parameter 'friction.bb'; known: friction.b1, "),
     (lambda p: p.pop("sensors"), r"missing parameter group 'sensors'"),
 ])
 def test_rejections_name_the_key_and_range(tmp_path, mutate, expected):
@@ -78,7 +80,7 @@ def test_overrides(params):
         load_params(overrides=["nope=1"])
     with pytest.raises(ParamError, match="KEY=VALUE"):
         parse_overrides(["b1"])
-    with pytest.raises(ParamError, match="arm.l1 = -1.0 is out of range"):
+    with pytest.raises(ParamError, match=r"override: parameter 'arm.l1' = -1 is invalid \(out of range\)"):
         load_params(overrides={"l1": -1})
     with pytest.raises(ParamError, match="unknown parameter group 'motors'"):
         load_params(overrides=["motors.k2_1=1"])

@@ -14,12 +14,12 @@ def test_sensor_and_daq_defaults(params):
 
 
 @pytest.mark.parametrize("override, expected", [
-    ("sensors.tach_segments_1=0", r"sensors.tach_segments_1 = 0 is out of range: must be >= 1"),
-    ("sensors.tach_noise_2=-0.1", r"sensors.tach_noise_2 = -0.1 is out of range: must be >= 0"),
-    ("sensors.vmon_divider_1=0", r"sensors.vmon_divider_1 = 0.0 is out of range: must be > 0"),
-    ("daq.aa_cutoff=-12", r"daq.aa_cutoff = -12.0 is out of range: must be > 0 .*Hz"),
-    ("daq.aa_order=8.5", r"daq.aa_order = 8.5 must be an integer"),
-    ("daq.aa_filter=1", r"daq.aa_filter = 1 has the wrong type"),
+    ("sensors.tach_segments_1=0", r"'sensors.tach_segments_1' = 0 is invalid \(out of range\): must be an integer in \[1, 1000\]"),
+    ("sensors.tach_noise_2=-0.1", r"'sensors.tach_noise_2' = -0.1 is invalid \(out of range\): must be a number in \[0, 10\] V"),
+    ("sensors.vmon_divider_1=0", r"'sensors.vmon_divider_1' = 0 is invalid \(out of range\): must be a number in \(0, 1\]"),
+    ("daq.aa_cutoff=-12", r"'daq.aa_cutoff' = -12 is invalid \(out of range\): must be a number in \(0, 100000\] Hz"),
+    ("daq.aa_order=8.5", r"'daq.aa_order' = 8.5 is invalid \(not an integer\)"),
+    ("daq.aa_filter=1", r"'daq.aa_filter' = 1 is invalid \(wrong type\)"),
 ])
 def test_rejections(override, expected):
     with pytest.raises(ParamError, match=expected):
