@@ -1,47 +1,33 @@
 """The dd2lm command end to end: CSV round trip, URDF, error messages."""
-import io
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-
-from dd2lm.cli.main import main
+from cli_run import csv_table, run_cli
 
 CSV = "q1,q2,v1,v2,a1,a2\n0.1,0.5,1.0,-2.0,3.0,4.0\n-1.0,2.0,0.0,0.5,-10.0,2.0\n"
 
 
-def run(argv, stdin="", capsys=None, monkeypatch=None):
-    monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-    code = main(argv)
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def parse(text):
-    lines = text.strip().splitlines()
-    return lines[0].split(","), np.array([[float(x) for x in row.split(",")] for row in lines[1:]])
-
-
 def test_inverse_then_forward_round_trip(capsys, monkeypatch):
-    code, out, _ = run(["dynamics", "inverse", "-"], CSV, capsys, monkeypatch)
+    code, out, _ = run_cli(["dynamics", "inverse", "-"], CSV, capsys, monkeypatch)
     assert code == 0
-    header, inv = parse(out)
+    header, inv = csv_table(out)
     assert header == ["tau1", "tau2", "u1", "u2"]
-    _, states = parse(CSV)
+    _, states = csv_table(CSV)
     fwd_in = "q1,q2,v1,v2,u1,u2\n" + "\n".join(
         ",".join(repr(float(x)) for x in np.concatenate([s[:4], row[2:]])) for s, row in zip(states, inv))
-    code, out, _ = run(["dynamics", "forward", "-"], fwd_in, capsys, monkeypatch)
+    code, out, _ = run_cli(["dynamics", "forward", "-"], fwd_in, capsys, monkeypatch)
     assert code == 0
-    header, acc = parse(out)
+    header, acc = csv_table(out)
     assert header == ["a1", "a2"]
     np.testing.assert_allclose(acc, states[:, 4:], rtol=1e-9, atol=1e-9)
 
 
 def test_set_override_changes_result(capsys, monkeypatch):
-    _, base, _ = run(["dynamics", "inverse", "-"], CSV, capsys, monkeypatch)
-    _, changed, _ = run(["dynamics", "inverse", "-", "--set", "b1=0"], CSV, capsys, monkeypatch)
-    (_, a), (_, b) = parse(base), parse(changed)
+    _, base, _ = run_cli(["dynamics", "inverse", "-"], CSV, capsys, monkeypatch)
+    _, changed, _ = run_cli(["dynamics", "inverse", "-", "--set", "b1=0"], CSV, capsys, monkeypatch)
+    (_, a), (_, b) = csv_table(base), csv_table(changed)
     np.testing.assert_allclose(a[:, 0] - b[:, 0], 0.03 * np.array([1.0, 0.0]), atol=1e-12)
 
 
@@ -53,12 +39,12 @@ def test_set_override_changes_result(capsys, monkeypatch):
     ("", "empty file"),
 ])
 def test_bad_csv_names_row_and_column(capsys, monkeypatch, text, message):
-    code, out, err = run(["dynamics", "inverse", "-"], text, capsys, monkeypatch)
+    code, out, err = run_cli(["dynamics", "inverse", "-"], text, capsys, monkeypatch)
     assert code == 2 and message in err and out == ""
 
 
 def test_bad_override_is_reported(capsys, monkeypatch):
-    code, _, err = run(["dynamics", "forward", "-", "--set", "ra_1=0"], CSV, capsys, monkeypatch)
+    code, _, err = run_cli(["dynamics", "forward", "-", "--set", "ra_1=0"], CSV, capsys, monkeypatch)
     assert code == 2 and "override: parameter 'motor.ra_1' = 0 is invalid (out of range)" in err
 
 

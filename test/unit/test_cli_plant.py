@@ -1,26 +1,12 @@
 """``dd2lm plant``: the simulated arm open loop from a CSV of voltages."""
-import io
-import sys
 
 import numpy as np
 import pytest
+from cli_run import csv_table, run_cli
 
-from dd2lm.cli.main import main
 from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.params import load_params
 from dd2lm_sim.plant import Plant
-
-
-def run(argv, stdin, capsys, monkeypatch):
-    monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-    code = main(argv)
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def table(text):
-    lines = text.strip().splitlines()
-    return lines[0].split(","), np.array([[float(x) for x in r.split(",")] for r in lines[1:]])
 
 
 def voltages(n=200, dt=1e-3):
@@ -32,10 +18,10 @@ def voltages(n=200, dt=1e-3):
 
 def test_matches_a_direct_plant_run(capsys, monkeypatch):
     text, t = voltages()
-    code, out, err = run(["plant", "-", "--friction", "stiction,viscous", "--q0", "0.2,-0.1"],
+    code, out, err = run_cli(["plant", "-", "--friction", "stiction,viscous", "--q0", "0.2,-0.1"],
                          text, capsys, monkeypatch)
     assert code == 0, err
-    header, data = table(out)
+    header, data = csv_table(out)
     assert header[:9] == ["t", "q1", "q2", "v1", "v2", "i1", "i2", "ua1", "ua2"]
     plant = Plant(build_arm_model(load_params()), friction=("stiction", "viscous"))
     plant.reset(q=(0.2, -0.1))
@@ -47,10 +33,10 @@ def test_matches_a_direct_plant_run(capsys, monkeypatch):
 
 def test_sensors_are_seeded(capsys, monkeypatch):
     text, _ = voltages(50)
-    outs = [run(["plant", "-", "--sensors", "--seed", str(s)], text, capsys, monkeypatch)[1]
+    outs = [run_cli(["plant", "-", "--sensors", "--seed", str(s)], text, capsys, monkeypatch)[1]
             for s in (1, 1, 2)]
     assert outs[0] == outs[1] != outs[2]
-    header, data = table(outs[0])
+    header, data = csv_table(outs[0])
     assert header[-6:] == ["pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2"]
 
 
@@ -61,5 +47,5 @@ def test_sensors_are_seeded(capsys, monkeypatch):
     ("t,u1,u2\n0,1,1\n0.001,1,1\n", ["--set", "v_max=-1"], "parameter 'amplifier.v_max' = -1 is invalid (out of range)"),
 ])
 def test_errors_name_the_problem(capsys, monkeypatch, text, argv, message):
-    code, out, err = run(["plant", "-", *argv], text, capsys, monkeypatch)
+    code, out, err = run_cli(["plant", "-", *argv], text, capsys, monkeypatch)
     assert code == 2 and message in err and out == ""
