@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         return [float(v.real) if abs(v.imag) < 1e-9 * max(1.0, abs(v)) else [float(v.real), float(v.imag)]
                 for v in z]
 
-    report = {"form": args.form, "friction": args.friction, "states": list(form.state_names), "outputs": list(gain.outputs),
+    report = {"form": args.form, "friction": args.friction,
+              "states": list(form.state_names), "outputs": list(gain.outputs),
               "linearised_at": x0.tolist(), "T": gain.T.tolist(), "requested_poles": cplx(gain.requested),
               "achieved_poles": cplx(gain.achieved), "open_loop_poles": cplx(gain.open_loop)}
     if args.json:

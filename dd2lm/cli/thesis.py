@@ -26,8 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dd2lm_control.thesis import rerun, row_ids
     from dd2lm_control.thesis import report as R
+    from dd2lm_control.thesis import rerun, row_ids
     from dd2lm_control.thesis.distributed import STACK_ROW
 
     if args.list:

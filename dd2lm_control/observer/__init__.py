@@ -4,6 +4,7 @@
 - :mod:`.estimator`: the observer itself (pole placement of T, one step per sample);
 - :mod:`.appendix_b`: the thesis's appendix-B equations by hand, the tests' cross-check.
 """
+from dd2lm_control.observer.form import FRICTIONS
 from dd2lm_control.observer.estimator import (
                                               ALIASES,
                                               DEFAULT_OUTPUTS,
@@ -18,5 +19,5 @@ from dd2lm_control.observer.estimator import (
                                               parse_poles,
 )
 
-__all__ = ["ALIASES", "DEFAULT_OUTPUTS", "DEFAULT_POLES", "FORMS", "INTEGRATORS", "Observer",
+__all__ = ["ALIASES", "DEFAULT_OUTPUTS", "DEFAULT_POLES", "FORMS", "FRICTIONS", "INTEGRATORS", "Observer",
            "ObserverGain", "design_gain", "observer_form", "parse_outputs", "parse_poles"]

@@ -23,13 +23,15 @@ import numpy as np
 from dd2lm_sim.bondgraph.numeric import JointMap, load_form
 
 
-#: friction laws the bond-graph observer form holds -> suffix of its generated forms
-FRICTIONS = {"none": "_frictionless", "viscous": ""}
+#: friction law the bond-graph observer form holds -> suffix of its generated forms
+_SUFFIX = {"none": "_frictionless", "viscous": ""}
+#: the friction laws an observer form holds
+FRICTIONS = tuple(_SUFFIX)
 
 
 def check_friction(friction: str) -> str:
     """``friction`` if the bond-graph observer form can hold it, else a ValueError naming it."""
-    if friction not in FRICTIONS:
+    if friction not in _SUFFIX:
         raise ValueError(f"observer friction = {friction!r}: the bond-graph observer form holds "
                          f"{' or '.join(FRICTIONS)} (stiction is discontinuous at rest: no "
                          "linearisation for the gain, no Euler step across it)")
@@ -53,7 +55,7 @@ class ObserverForm:
     """
 
     def __init__(self, params, model_file=None, outputs=None, friction: str = "viscous"):
-        suffix = FRICTIONS[check_friction(friction)]
+        suffix = _SUFFIX[check_friction(friction)]
         check_params(params)
         self.friction = friction
         self._obs = load_form("observer" + suffix, params, model_file)

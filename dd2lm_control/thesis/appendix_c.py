@@ -33,7 +33,8 @@ def lag(t, signal, reference, max_lag: float = 0.3) -> float:
     return float(np.argmax(scores) * dt)
 
 
-@task(CH, ["appC-observer-better", "appC-observer-better-square", "appC-filters-degrade", "figC.5-observer-leads", "appC-5af-less",
+@task(CH, ["appC-observer-better", "appC-observer-better-square", "appC-filters-degrade",
+           "figC.5-observer-leads", "appC-5af-less",
            "appC-5af-voltages"], cost=6.0)
 def anti_aliasing(ctx):
     """Tests 1af-5af against each other and against chapter 5's tests 1-2."""

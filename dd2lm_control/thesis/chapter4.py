@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dd2lm_control.thesis.common import plot_joints, record_of, rms, run_spec, specs
+from dd2lm_control.thesis.common import plot_joints, record_of, run_spec, specs
 from dd2lm_control.thesis.rows import Tolerance, row
 from dd2lm_control.thesis.tasks import nominal_model, task
 
@@ -59,10 +59,9 @@ MOVING = {7: (True, True), 8: (True, False), 9: (False, True), 10: (True, True)}
 def _identify_table(table: str):
     """Our two tests of ``table``'s configuration: {method: [result of test a, test b]}, the
     calculated inertia [kg·m²] and the runs."""
-    from dd2lm_sim.arm_model import build_arm_model
-
     from dd2lm_control.identification import identify, make_record, motor_constants
     from dd2lm_control.identification.scenarios import CONFIGURATIONS
+    from dd2lm_sim.arm_model import build_arm_model
 
     cfg = TABLES[table]
     joint = cfg["joint"]
@@ -171,7 +170,8 @@ def _table_rows(table: str, ctx):
     rows.append(row(f"table{table}-viscous", CH, src, f"viscous slope B with stiction, svf and svd (tests {tests})",
               [x.mean() for x in b_t], [x.mean() for x in b_o],
               Tolerance("range", 0.002, why=f"the range of the thesis's tests of joint {joint} "
-                        f"({_joint_test_names(joint)}) ±0.002 N·m·s/rad"), tests=[_joint_tests(table, m, "B") for m in ("svf", "svd")],
+                        f"({_joint_test_names(joint)}) ±0.002 N·m·s/rad"),
+              tests=[_joint_tests(table, m, "B") for m in ("svf", "svd")],
               reason=f"our arm has table 4.4's stiction-model B ({_slope(joint)}), which svf and svd "
                      f"recover ({', '.join(f'{x.mean():.4f}' for x in b_o)}); table 4.4 took it from "
                      f"test {3 if joint == 1 else 5}'s svf; the thesis's svd put "
@@ -252,7 +252,7 @@ def _cross_table_rows(found):
     """The rows over all three tables: condition numbers and §4.2.4's findings."""
     excess_t, excess_o = [], []
     cond = {m: ([], [], []) for m in METHODS}          # thesis means, thesis tests, ours
-    for table, (ours, thesis, mine, conds, sweep) in found.items():
+    for ours, thesis, mine, conds, _ in found.values():
         excess_t.append(np.mean(thesis("linear", "B")) - np.mean(thesis("svf", "B")))
         excess_o.append(np.mean(mine("linear", "B")) - np.mean(mine("svf", "B")))
         for m in METHODS:
@@ -290,8 +290,8 @@ def _cross_table_rows(found):
       cost=14.0)
 def validation(ctx):
     """§4.3: closed- and open-loop simulations of tests 7-10 with no, viscous and stiction friction."""
-    from dd2lm_control.controllers import make_controller
     from dd2lm_control import gains as G
+    from dd2lm_control.controllers import make_controller
     from dd2lm_control.validation import validate, validation_plant
     from dd2lm_sim.arm_model import build_arm_model
 

@@ -154,7 +154,7 @@ def _settle_time(t, err, level: float) -> float:
 def convergence(ctx):
     """Figures 5.5-5.7: the observer from [0, 0, 1, −1] on the model, noise from 2.5 s."""
     results = [run_spec(s) for s in specs("observer-convergence", preset="thesis")]
-    slow, mid, fast = results
+    slow, mid = results[:2]
     t5, t10 = (_settle_time(r.t, r.q_obs - r.q, 0.02) for r in (slow, mid))
     figure = _plot_convergence(ctx, results)
     yield row("fig5.5-5.6-convergence", CH, "figs 5.5-5.6", "time for the observed angles to settle "
@@ -315,7 +315,11 @@ def tests(ctx):
     yield row("fig5.15-observed-w1", CH, "fig 5.15", "test 1: sample-to-sample roughness of the observed "
               "first velocity / of the measured one ('an effectively filtered representation of the "
               "measured velocity')", 0.5, smooth_obs / smooth_meas, Tolerance("at_most", why="half"),
-              reason=f"observed {smooth_obs:.3g}, measured {smooth_meas:.3g} rad/s", thesis_figure="fig 5.15")
+              reason=f"roughness observed {smooth_obs:.3g}, measured {smooth_meas:.3g} rad/s: our first "
+                     f"tachometer is quiet (5 mV white, one ADC step: RMS error "
+                     f"{rms((r1.v_meas - r1.v)[:, 0]):.3g} rad/s; the thesis calls it 'of relatively high "
+                     "quality', §5.3.2), and the estimate moves in Euler steps of its own at 34 Hz "
+                     "against the unmodelled stiction: smoother, not by half", thesis_figure="fig 5.15")
     low = specs("test2-smooth-measured")[0]
     low = run_spec(low, controller=make_controller("independent_joint", model, **G.TABLE_6_1_INDEPENDENT),
                    label="low-gain PD, measured velocities")

@@ -137,9 +137,8 @@ OTWOLM_MPA = {"l_1": 0.34, "l_2": 0.355, "m_m": 0.56, "m_1": 0.360, "m_2": 0.33,
 def parameters(ctx):
     """The thesis's parameter file against the config, the rotor inertias it neglects, and the
     inertias tables 4.1-4.3 quote as calculated against the model's."""
-    from dd2lm_sim.arm_model import build_arm_model
-
     from dd2lm_control.identification.scenarios import CONFIGURATIONS
+    from dd2lm_sim.arm_model import build_arm_model
 
     p = nominal_model().params
     a, m, f = p.arm, p.motor, p.friction

@@ -45,15 +45,15 @@ def _cell(text: str) -> str:
 def markdown(rows: list[dict], errors: list[tuple[str, str]], wall_s: float, jobs: int) -> str:
     """report.md: per chapter a table of rows and the reasons of those that differ."""
     n = counts(rows)
-    lines = ["# The thesis rerun", "",
-             "`dd2lm thesis` reran the thesis's tables and figures (D. W. Roberts, *Bond Graph Model "
+    intro = ("`dd2lm thesis` reran the thesis's tables and figures (D. W. Roberts, *Bond Graph Model "
              "Based Control of Robotic Manipulators*, Glasgow, 1993) on the project's models and "
              "simulated arm, under the thesis preset where the thesis ran the arm "
              "(docs/thesis.md). Each row gives the thesis's number, ours, the tolerance that decides "
-             "between them and, where they differ, the cause.", "",
-             f"{n['all']['rows']} rows: {n['all']['reproduced']} reproduced, {n['all']['differs']} "
+             "between them and, where they differ, the cause.")
+    tally = (f"{n['all']['rows']} rows: {n['all']['reproduced']} reproduced, {n['all']['differs']} "
              f"differ ({100 * n['all']['reproduced'] / max(n['all']['rows'], 1):.0f} % reproduced); "
-             f"{wall_s:.0f} s with {jobs} process{'es' if jobs > 1 else ''}.", ""]
+             f"{wall_s:.0f} s with {jobs} process{'es' if jobs > 1 else ''}.")
+    lines = ["# The thesis rerun", "", intro, "", tally, ""]
     for key, heading in CHAPTERS.items():
         mine = [r for r in rows if r["chapter"] == key]
         if not mine:

@@ -11,11 +11,11 @@ from __future__ import annotations
 import importlib
 import time
 import traceback
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Callable
 
 #: chapter key -> heading of its report section, in report order
 CHAPTERS = {

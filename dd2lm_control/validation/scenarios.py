@@ -56,6 +56,6 @@ def _builder(test: int):
     return build
 
 
-SCENARIOS = {f"validation-test{k}": (f"§4.3.1 test {k}: {d}, table 5.1 PD, 10 Hz tachometer filters "
-                                     "(fig 4.13)", _builder(k))
+SCENARIOS = {f"validation-test{k}": (f"§4.3.1 test {k}: {d}, table 5.1 PD, 10 Hz tachometer filters (fig 4.13)",
+                                     _builder(k))
              for k, (d, _, _) in TESTS.items()}
