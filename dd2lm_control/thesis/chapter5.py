@@ -237,7 +237,7 @@ def _plot_convergence(ctx, results):
             ax.legend(loc="upper right", fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    fig.suptitle("figs 5.5-5.7: observer started at [0, 0, 1, −1], the arm at rest; noise from 2.5 s")
+    fig.suptitle("figs 5.5-5.7: observer started at [0, 0, 1, −1], the arm at [0, 0, 0, 0]; noise from 2.5 s")
     save(fig, path)
     return path.name
 
