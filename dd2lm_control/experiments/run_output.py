@@ -91,7 +91,11 @@ def summary(result) -> dict:
                                             "noise_q": list(s.arm.noise.q), "noise_v": list(s.arm.noise.v),
                                             "noise_start": s.arm.noise.start},
            "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed,
-           "velocity_filter_hz": s.velocity_filter_hz, "differentiate": list(s.differentiate)}
+           "velocity_filter_hz": s.velocity_filter_hz, "differentiate": list(s.differentiate),
+           "observer_filter_hz": s.observer_filter_hz, "observer_voltage": s.observer_voltage}
+    if s.link is not None:
+        out["link"] = {"modules": list(s.link.modules), "max_rate_hz": s.link.max_rate,
+                       "delay_s": s.link.delay}
     if s.overrides:
         out["arm_overrides"] = dict(s.overrides)
     if result.observer_gain is not None:
