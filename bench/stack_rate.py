@@ -5,9 +5,12 @@
 Each run is `dd2lm stack` on config/stack/computed_torque.yaml (simulated
 arm + observer + computed torque with the bond-graph model + trajectory +
 recorder, one process each). Printed per rate: achieved rate, tick jitter
-and command age (p50/p99), the fraction of ticks applying a command computed
-from the previous tick's state (target ≥ 0.99 at 1 kHz), ticks the recorder
-missed (target 0) and CPU per process [% of one core]; then lockstep steps
+and command age (p50/p99), the ticks the run should have had (expected:
+first to last tick at the nominal period), those that ran, skipped and on
+time (applying a command computed from the previous tick's state), the
+on-time fraction = on time / expected (target ≥ 0.99 at 1 kHz; a skipped
+tick is a miss), ticks the recorder missed (target 0) and CPU per process
+[% of one core]; then lockstep steps
 per wall second (target ≥ 1000). Ratios ≥ 1 meet a target. The machine's
 load average and its CPU stalls (:mod:`bench.cpu_stalls`) are printed
 first: real-time figures on a shared machine are pessimistic.
@@ -47,10 +50,12 @@ def row(s: dict) -> dict:
         "rate_hz": s["nominal_rate_hz"], "achieved_hz": s.get("achieved_rate_hz"),
         "jitter_us_p50_p99": [s["tick_jitter_us"]["p50"], s["tick_jitter_us"]["p99"]],
         "command_age_ms_p50_p99": [s["command_age_ms"]["p50"], s["command_age_ms"]["p99"]],
+        "expected_ticks": s.get("expected_ticks"), "ticks": recorded,
+        "skipped_ticks": s.get("skipped_ticks"), "on_time_ticks": s.get("on_time_ticks"),
         "on_time_fraction": s.get("on_time_fraction"),
         "output_modes": s.get("output_modes"),
         "recorder_missed_ticks": (s.get("hw_ticks") or 0) - recorded,
-        "skipped_ticks": s.get("gaps"),
+        "gaps": s.get("gaps"),
         "cpu_percent": s.get("cpu_percent"), "failures": s.get("failures"),
     }
 
@@ -73,7 +78,9 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(r), flush=True)
     if 1000.0 in results and results[1000.0]["on_time_fraction"] is not None:
         f = results[1000.0]["on_time_fraction"]
-        print(f"1 kHz: {f:.4f} of ticks apply the previous tick's command; ratio to the "
+        print(f"1 kHz: {f:.4f} of the expected ticks apply the previous tick's command "
+              f"({results[1000.0]['on_time_ticks']} of {results[1000.0]['expected_ticks']}, "
+              f"{results[1000.0]['skipped_ticks']} skipped); ratio to the "
               f"{ON_TIME_TARGET} target: {f / ON_TIME_TARGET:.3f}; recorder missed "
               f"{results[1000.0]['recorder_missed_ticks']} ticks (target 0)")
     s = one_run(args.lockstep_seconds, 1000.0, lockstep=True)

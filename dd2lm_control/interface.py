@@ -13,11 +13,14 @@ by ``;``:
 
 - ``voltage_command``: ``state_stamp_ns=<ns>``, the sampling stamp of the
   joint state the command was computed from;
-- ``applied_voltage``: ``tick_ns=<ns>;state_stamp_ns=<ns or none>;mode=<mode>;start_ns=<ns or none>``,
+- ``applied_voltage``: ``tick_ns=<ns>;state_stamp_ns=<ns or none>;mode=<mode>;start_ns=<ns or none>;due_ns=<ns>``,
   the tick at which the DAQ output it, the state its command answered, why
   the output holds that value (``dd2lm_hw.failsafe.MODES``, or ``handshake``
-  during the real-time start-up), and the run's first counted tick (none
-  during the handshake), from which a node that joins late times the profile.
+  during the real-time start-up), the run's first counted tick (none
+  during the handshake), from which a node that joins late times the profile,
+  and when the tick was due on the clock's grid (tick_ns is that plus the
+  tick's lateness; lockstep: the same), from which the run's expected ticks
+  are counted (``dd2lm_hw.sample_clock.count_ticks``).
 
 A command without a label is still applied (any tool may publish one); its
 age is then unknown. Command age = tick_ns − state_stamp_ns.

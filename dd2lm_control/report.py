@@ -97,6 +97,14 @@ def _markdown(summary: dict, config: dict, plots: list[Path]) -> str:
     return "\n".join(lines)
 
 
+def _ticks_markdown(source: str) -> str:
+    """summary.md's paragraph on the sample clock's ticks of a stack bag (empty otherwise)."""
+    from dd2lm_control.tick_counts import bag_tick_count, tick_lines
+
+    path = Path(source)
+    return "\n".join(["", *tick_lines(bag_tick_count(path))]) if path.is_dir() else ""
+
+
 def write_report(rec: ArmRecord, out_dir: str | Path, v_max: float, command=None) -> tuple[dict, list[Path]]:
     """Write the plots and ``summary.md`` to ``out_dir``; ``command`` is (t, u) of
     voltage_command when recorded. Returns the summary and the files written."""
@@ -105,5 +113,5 @@ def write_report(rec: ArmRecord, out_dir: str | Path, v_max: float, command=None
     summary = run_summary(rec, v_max)
     plots = _plots(rec, out, v_max, command)
     md = out / "summary.md"
-    md.write_text(_markdown(summary, rec.config or {}, plots))
+    md.write_text(_markdown(summary, rec.config or {}, plots) + _ticks_markdown(rec.source))
     return summary, plots + [md]

@@ -5,8 +5,11 @@ lets the :class:`CommandGuard` choose the output, writes it and returns the
 :class:`Sample` the node publishes: ``joint_states`` stamped at sampling,
 then ``applied_voltage``. The command a tick applies was computed from an
 earlier state, at best the previous tick's (one period of delay, as a
-sampled-data loop with a zero-order hold). :class:`TickStats` counts ticks,
-skipped slots, deadline misses and lateness for /diagnostics.
+sampled-data loop with a zero-order hold). :class:`TickStats` counts, for
+/diagnostics, the run's ticks against every tick it should have had
+(:class:`TickCount`: expected, on time, skipped — a skipped tick is a miss)
+and the window's rate and lateness; :func:`count_ticks` counts a bag's ticks
+the same way (:func:`answers_previous` decides "on time" for both).
 
 - Real time (:meth:`SampleClock.tick`, :meth:`~SampleClock.move_on`): the
   simulated arm moves one period under a tick's output after the tick has
@@ -46,32 +49,124 @@ START_REPUBLISH = 0.1
 STEP, ANSWERED, REPUBLISH = "step", "answered", "republish"
 
 
-class TickStats:
-    """Counters of the sample clock for /diagnostics (whole run and current window)."""
+def answers_previous(mode: str, state_stamp: int | None, due: int,
+                     previous: tuple[int, int] | None, period_ns: int) -> bool:
+    """Is a tick on time: due at ``due`` [ns], does it apply the command computed from the
+    sample of the tick due one period before it (mode ``command``)? ``previous`` is the
+    (stamp, due) [ns] of the last sample published before it, a handshake sample
+    included; None for a run's very first sample, which has nothing to answer and
+    counts as on time. After a skipped tick the next one is late too: the state its
+    command answers is two periods old."""
+    if previous is None:
+        return True
+    prev_stamp, prev_due = previous
+    return (mode == "command" and state_stamp == prev_stamp
+            and round((due - prev_due) / period_ns) == 1)
+
+
+class TickCount:
+    """A run's ticks against the nominal grid: every tick it should have had, from the
+    first counted tick to the last at the nominal period, whether it ran or not.
+
+    A tick's slot is (due − first due)/T, its due time on the clock's grid [ns].
+    ``expected`` ticks = last slot + 1; ``skipped`` = expected − ``present`` (ticks,
+    not gaps); ``misses`` = expected − ``on_time`` (a skipped tick is a miss);
+    ``fraction`` = on_time / expected."""
 
     def __init__(self, period_ns: int):
         self.period_ns = period_ns
-        self.t0: int | None = None
-        self.ticks = 0
-        self.skipped = 0
-        self.deadline_misses = 0
+        self.first_due: int | None = None
+        self.last_slot = -1
+        self.present = 0
+        self.on_time = 0
+
+    def add(self, due: int, on_time: bool) -> int:
+        """Count a tick due at ``due`` [ns]; returns its slot. (Dues on the grid give
+        increasing slots; a slot taken already — dues that are not on one grid — is
+        moved on by one, so no slot counts twice.)"""
+        if self.first_due is None:
+            self.first_due = due
+        slot = max(round((due - self.first_due) / self.period_ns), self.last_slot + 1)
+        self.last_slot = slot
+        self.present += 1
+        self.on_time += bool(on_time)
+        return slot
+
+    @property
+    def expected(self) -> int:
+        return self.last_slot + 1
+
+    @property
+    def skipped(self) -> int:
+        return self.expected - self.present
+
+    @property
+    def misses(self) -> int:
+        return self.expected - self.on_time
+
+    @property
+    def fraction(self) -> float | None:
+        return self.on_time / self.expected if self.expected else None
+
+    def fields(self) -> dict:
+        """The summary's and /diagnostics' names for the counts."""
+        return {"expected_ticks": self.expected, "on_time_ticks": self.on_time,
+                "skipped_ticks": self.skipped, "on_time_fraction": self.fraction}
+
+
+class TickRecord(NamedTuple):
+    """One published tick as a bag holds it (``applied_voltage`` label)."""
+    stamp: int               # tick_ns [ns]
+    due: int                 # due_ns [ns] (tick_ns in a bag without it)
+    state_stamp: int | None  # state_stamp_ns
+    mode: str
+
+
+def count_ticks(ticks, period_ns: int) -> TickCount:
+    """Count a run's ticks as the hardware node does (:class:`TickStats`), from its
+    :class:`TickRecord` s in publishing order: handshake ticks set the sample the first
+    counted tick answers but are not counted; ``shutdown`` entries are left out."""
+    count, previous = TickCount(period_ns), None
+    for t in ticks:
+        if t.mode == "shutdown":
+            continue
+        if t.mode != "handshake":
+            count.add(t.due, answers_previous(t.mode, t.state_stamp, t.due, previous, period_ns))
+        previous = (t.stamp, t.due)
+    return count
+
+
+class TickStats:
+    """Counters of the sample clock for /diagnostics: the run's :class:`TickCount`
+    (``count``) and the current window's rate and lateness."""
+
+    def __init__(self, period_ns: int):
+        self.period_ns = period_ns
+        self.count = TickCount(period_ns)
+        self.t0: int | None = None  # the first counted tick's stamp [ns]
         self.window_ticks = 0
         self.window_start: int | None = None
         self.window_late_max = 0
-        self._slot = -1
 
-    def tick(self, now: int, on_time: bool) -> int:
-        """Record a tick at ``now`` [ns]; returns its lateness against the ideal grid [ns]."""
+    @property
+    def ticks(self) -> int:
+        return self.count.present
+
+    @property
+    def skipped(self) -> int:
+        return self.count.skipped
+
+    @property
+    def deadline_misses(self) -> int:
+        return self.count.misses
+
+    def tick(self, now: int, due: int, on_time: bool) -> int:
+        """Record a tick stamped ``now``, due at ``due`` [ns]; returns its lateness [ns]."""
         if self.t0 is None:
             self.t0 = self.window_start = now
-        slot = round((now - self.t0) / self.period_ns)
-        if self._slot >= 0 and slot > self._slot + 1:
-            self.skipped += slot - self._slot - 1
-        self._slot = max(slot, self._slot + 1)
-        late = now - (self.t0 + slot * self.period_ns)
-        self.ticks += 1
+        self.count.add(due, on_time)
+        late = now - due
         self.window_ticks += 1
-        self.deadline_misses += not on_time
         self.window_late_max = max(self.window_late_max, late)
         return late
 
@@ -87,7 +182,7 @@ class TickStats:
 def next_tick(scheduled_ns: int, now_ns: int, period_ns: int) -> int:
     """Real time: when the tick after the one ``scheduled_ns`` is due, given the time
     ``now_ns`` after it ran; a tick that came more than a period late skips to the next
-    grid point (:class:`TickStats` counts the skipped slots)."""
+    grid point (:class:`TickStats` counts the skipped ticks as misses)."""
     next_ns = scheduled_ns + period_ns
     late = now_ns - next_ns
     return next_ns + (late // period_ns + 1) * period_ns if late > 0 else next_ns
@@ -96,6 +191,7 @@ def next_tick(scheduled_ns: int, now_ns: int, period_ns: int) -> int:
 class Sample(NamedTuple):
     """One tick: what the node publishes on ``joint_states`` and ``applied_voltage``."""
     stamp: int                 # tick time = sampling stamp [ns]
+    due: int                   # when the tick was due on the clock's grid [ns] (lockstep: stamp)
     state: JointState          # the measured state [rad, rad/s]
     applied: np.ndarray        # the volts the DAQ outputs [V] (after its resolution)
     state_stamp: int | None    # the state the applied command answered
@@ -132,6 +228,7 @@ class SampleClock:
         self.answered = True       # real time: False while the start-up handshake lasts
         self.finished = False      # the duration is over
         self._last_state_stamp: int | None = None  # stamp of the last published state [ns]
+        self._previous: tuple[int, int] | None = None  # (stamp, due) of the last sample [ns]
         self._sim = 0                     # lockstep: sim time [ns]
         self._ahead: JointState | None = None  # lockstep: the next sample, read ahead
         self._plant: int | None = None    # real time: how far the arm has moved [ns]
@@ -142,20 +239,23 @@ class SampleClock:
     def read(self) -> JointState:
         return self.calibration.to_joint_state(self.daq.read_inputs())
 
-    def output(self, now: int, state: JointState, handshake: bool = False) -> Sample:
-        """Choose and write the output for ``state`` sampled at ``now`` [ns]."""
+    def output(self, now: int, state: JointState, handshake: bool = False,
+               due: int | None = None) -> Sample:
+        """Choose and write the output for ``state`` sampled at ``now`` [ns], the tick due
+        at ``due`` [ns] (None: ``now``)."""
+        due = now if due is None else due
         decision = self.guard.decide(now * 1e-9, state.q)
         ao = self.calibration.motor_to_dac(decision.volts)
         self.daq.write_outputs(ao)
-        on_time = (decision.state_stamp_ns is not None
-                   and decision.state_stamp_ns == self._last_state_stamp)
         if not handshake:
-            self.stats.tick(now, on_time or self._last_state_stamp is None)
+            self.stats.tick(now, due, answers_previous(decision.mode, decision.state_stamp_ns, due,
+                                                       self._previous, self.period_ns))
         self.mode, self.saturated = decision.mode, decision.saturated
         self.now = now
         self._last_state_stamp = now
+        self._previous = (now, due)
         self._waiting_since = self.monotonic()
-        return Sample(now, state, self.calibration.dac_to_motor(ao), decision.state_stamp_ns,
+        return Sample(now, due, state, self.calibration.dac_to_motor(ao), decision.state_stamp_ns,
                       "handshake" if handshake else decision.mode, self.stats.t0)
 
     def command(self, values, stamp: int | None, received: int | None = None) -> str | None:
@@ -188,13 +288,14 @@ class SampleClock:
         self.started = True
         self.answered = not handshake
 
-    def tick(self) -> Sample:
-        """Real time: the tick now (the arm first catches up with a late tick)."""
+    def tick(self, due: int | None = None) -> Sample:
+        """Real time: the tick now, due at ``due`` [ns] on the clock's grid (None: now);
+        the arm first catches up with a late tick."""
         now = self.clock()
         self._held = handshake = not self.answered
         if not handshake and self._plant is not None and now > self._plant:
             self.advance((now - self._plant) * 1e-9)  # a late tick: the arm moved on meanwhile
-        return self.output(now, self.read(), handshake)
+        return self.output(now, self.read(), handshake, due)
 
     def move_on(self) -> None:
         """Real time, after the tick went out: the arm moves one period (held during the
@@ -247,7 +348,7 @@ class SampleClock:
         g, s = self.guard.stats, self.stats
         return {
             "rate_hz": f"{rate:.1f}", "nominal_rate_hz": f"{self.rate_hz:g}",
-            "ticks": s.ticks, "skipped_ticks": s.skipped, "deadline_misses": s.deadline_misses,
+            "ticks": s.ticks, **s.count.fields(), "deadline_misses": s.deadline_misses,
             "max_lateness_us": f"{late_us:.0f}", "rejected_commands": g.rejected,
             "last_rejection": g.last_rejection, "accepted_commands": g.accepted,
             "saturated_ticks": g.saturated_ticks, "timeout_ticks": g.timeout_ticks,

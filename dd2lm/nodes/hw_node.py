@@ -233,7 +233,7 @@ class HwNode(stack_node_base()):
                 wait = next_ns - clock.now().nanoseconds
                 if wait > 0:
                     time.sleep(wait * 1e-9)
-                self._tick()
+                self._tick(next_ns)
                 collect_when_due()  # (the collector waits for the tick, not inside it)
                 next_ns = next_tick(next_ns, clock.now().nanoseconds, T)
         except Exception as exc:  # a DAQ or plant failure ends the run, loudly
@@ -241,10 +241,10 @@ class HwNode(stack_node_base()):
             self.exit_code = 1
             self.finished = True
 
-    def _tick(self):
+    def _tick(self, due: int):
         for data, received in self.sub_cmd.take():
             self._on_command(data, received)
-        self._publish(self.clock.tick())
+        self._publish(self.clock.tick(due))
         self.clock.move_on()
         if self.clock.finished:
             self.finished = True
@@ -254,7 +254,7 @@ class HwNode(stack_node_base()):
         controller waits for it, and the observer takes it when the volts come), then
         ``applied_voltage``."""
         label = format_label(tick_ns=sample.stamp, state_stamp_ns=sample.state_stamp, mode=sample.mode,
-                             start_ns=sample.start)
+                             start_ns=sample.start, due_ns=sample.due)
         applied = volts_bytes(sample.applied, label)
         if state_msg is None:
             state_msg = joint_state_bytes(sample.stamp, sample.state.q, sample.state.v)

@@ -8,9 +8,16 @@ and the output mode; see :mod:`dd2lm_control.interface`), so:
   real-time start-up handshake's samples, mode ``handshake``, are left out);
 - tick jitter: |Δt − T| between consecutive sampling stamps [µs];
 - command age: tick − stamp of the state the applied command was computed
-  from [ms]; ``on_time_fraction`` is the share of ticks (after the first)
-  applying a command computed from the previous tick's state;
-- deadline misses: ticks that did not (the fail-safe or an older command acted);
+  from [ms];
+- ticks against the nominal grid, counted as the hardware node counts them
+  (:func:`dd2lm_hw.sample_clock.count_ticks`, from the labels' ``due_ns``):
+  ``expected_ticks``, every tick the run should have had from its first
+  counted tick to its last at the nominal period; ``on_time_ticks``, those
+  that ran and applied a command computed from the state of the tick one
+  period before; ``skipped_ticks``, expected ticks that never ran;
+  ``on_time_fraction`` = on_time_ticks / expected_ticks;
+- deadline misses: expected_ticks − on_time_ticks (a skipped tick is a miss, and
+  so is the tick after it, whose command answers a state two periods old);
 - gaps: consecutive sampling stamps more than 1.5 T apart;
 - received span: wall time from the first sample's reception to the last's [s] (the
   bag time; in lockstep the steps per second are ticks over it);
@@ -29,6 +36,8 @@ from rosbags.highlevel import AnyReader
 from dd2lm_control import interface
 from dd2lm_control.bag import TYPESTORE, BagError
 from dd2lm_control.interface import NAMESPACE, RECORDED, ns, parse_label, stamp_field, topic_name
+from dd2lm_control.tick_counts import tick_records
+from dd2lm_hw.sample_clock import count_ticks
 
 
 def _percentiles(x, scale: float) -> dict:
@@ -65,19 +74,17 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
         elif mode != "shutdown" and tick not in seen:
             seen.add(tick)
             ticks.append((tick, stamp_field(f), mode, np.array(m.data, float)))
+    counted = count_ticks(tick_records(m.layout.dim[0].label for _, m in msgs[interface.APPLIED_VOLTAGE]
+                                       if m.layout.dim), int(round(period)))
     states = [s for s in _unique(msgs[interface.JOINT_STATES], _stamp) if _stamp(s[1]) not in handshake]
     if not states:
         raise BagError(f"bag {path}: no joint_states: the stack never ran")
     stamps = np.array([_stamp(m) for _, m in states])
     q = np.array([m.position for _, m in states])
     dt = np.diff(stamps)
-    ages, on_time, prev = [], [], None
-    for tick, state, mode, _ in ticks:
-        if mode == "command" and tick is not None and state is not None:
-            ages.append(tick - state)
-        if prev is not None:
-            on_time.append(mode == "command" and state == prev)
-        prev = tick
+    ages = [tick - state for tick, state, mode, _ in ticks
+            if mode == "command" and tick is not None and state is not None]
+
     def slot(stamp):  # references are stamped t_k + T ahead of the sample they are for
         return round((stamp - stamps[0]) / period)
 
@@ -95,8 +102,8 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
         "achieved_rate_hz": round((len(stamps) - 1) / span, 2) if span > 0 else None,
         "tick_jitter_us": _percentiles(np.abs(dt - period), 1e-3),
         "command_age_ms": _percentiles(ages, 1e-6),
-        "on_time_fraction": round(float(np.mean(on_time)), 5) if on_time else None,
-        "deadline_misses": int(len(on_time) - sum(on_time)),
+        **counted.fields(),
+        "deadline_misses": counted.misses,
         "output_modes": dict(Counter(t[2] for t in ticks)),
         "gaps": int(np.sum(dt > 1.5 * period)),
         "received_span_s": round((max(received) - min(received)) * 1e-9, 6),
@@ -106,6 +113,8 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
         "rejected_commands": _int(diag.get("rejected_commands")),
         "saturated_ticks": _int(diag.get("saturated_ticks")),
         "hw_ticks": _int(diag.get("ticks")),
+        "hw_expected_ticks": _int(diag.get("expected_ticks")),
+        "hw_on_time_ticks": _int(diag.get("on_time_ticks")),
         "messages": {name: len(v) for name, v in msgs.items()},
         "configs": [json.loads(m.data)["node"] for _, m in msgs[interface.CONFIG]],
     }

@@ -15,7 +15,10 @@ from dd2lm_hw.sample_clock import (
     START_REPUBLISH,
     STEP,
     SampleClock,
+    TickRecord,
     TickStats,
+    answers_previous,
+    count_ticks,
     next_tick,
 )
 
@@ -70,14 +73,48 @@ def angle(sample):
 
 
 # --- statistics and the tick schedule ----------------------------------------------------------
-def test_tick_stats_count_skipped_slots_lateness_and_misses():
+def test_tick_stats_count_every_expected_tick_and_skipped_ones_as_misses():
     s = TickStats(T)
-    assert s.tick(10 * T, True) == 0
-    assert s.tick(11 * T + 200, True) == 200
-    assert s.tick(14 * T, False) == 0  # slots 12 and 13 skipped, and no command on time
-    assert (s.ticks, s.skipped, s.deadline_misses) == (3, 2, 1)
+    assert s.tick(10 * T, 10 * T, True) == 0
+    assert s.tick(11 * T + 200, 11 * T, True) == 200  # lateness against its due time
+    assert s.tick(14 * T + 50, 14 * T, False) == 50  # ticks due at 12 and 13 never ran
+    c = s.count
+    assert (c.expected, c.present, c.skipped, c.on_time, c.misses) == (5, 3, 2, 2, 3)
+    assert c.fraction == 2 / 5  # (over the ticks that ran it would be 2/3)
+    assert (s.ticks, s.skipped, s.deadline_misses) == (3, 2, 3)
+    assert c.fields() == {"expected_ticks": 5, "on_time_ticks": 2, "skipped_ticks": 2,
+                          "on_time_fraction": 0.4}
     rate, late_us = s.window(14 * T)
     assert rate == pytest.approx(3 / 4e-3) and late_us == 0.2
+
+
+def test_a_tick_is_on_time_when_it_answers_the_tick_due_one_period_before():
+    assert answers_previous("no_command", None, 0, None, T)  # the first sample: nothing to answer
+    assert answers_previous("command", 5 * T + 7, 6 * T, (5 * T + 7, 5 * T), T)
+    assert not answers_previous("timeout", None, 6 * T, (5 * T + 7, 5 * T), T)
+    assert not answers_previous("command", 4 * T, 6 * T, (5 * T + 7, 5 * T), T)  # an older state
+    # after a skipped tick the command answers a state two periods old: late too
+    assert not answers_previous("command", 5 * T, 7 * T, (5 * T, 5 * T), T)
+
+
+def test_count_ticks_of_a_bag_counts_as_the_clock_does():
+    """Records in publishing order: a handshake, then ticks with one skipped (due 4T)."""
+    rec = [TickRecord(0, 0, None, "handshake"), TickRecord(T + 3, T, None, "handshake"),
+           TickRecord(2 * T + 9, 2 * T, T + 3, "command"),   # answers the last handshake sample
+           TickRecord(3 * T, 3 * T, 2 * T + 9, "command"),
+           TickRecord(5 * T + 400, 5 * T, 3 * T, "command"),  # after the skip: two periods old
+           TickRecord(6 * T, 6 * T, 5 * T + 400, "command"),
+           TickRecord(6 * T + 10, 6 * T + 10, None, "shutdown")]
+    c = count_ticks(rec, T)
+    assert (c.expected, c.present, c.skipped, c.on_time) == (5, 4, 1, 3)
+    assert c.fraction == 3 / 5
+    # the clock itself, fed the same ticks, agrees
+    s = TickStats(T)
+    previous = (rec[1].stamp, rec[1].due)
+    for r in rec[2:6]:
+        s.tick(r.stamp, r.due, answers_previous(r.mode, r.state_stamp, r.due, previous, T))
+        previous = (r.stamp, r.due)
+    assert s.count.fields() == c.fields()
 
 
 def test_next_tick_keeps_the_grid_and_skips_the_slots_a_late_tick_missed():
@@ -108,22 +145,24 @@ def test_real_time_tick_outputs_first_and_the_arm_moves_after(params):
 def test_real_time_a_late_tick_lets_the_arm_catch_up_first_and_counts_the_skips(params):
     sc, daq, clock = make(params)
     sc.start(handshake=False)
-    sc.tick()
+    sc.tick(0)
     sc.move_on()  # the arm is at 1 ms
-    clock.now = 3 * T + T // 5  # the next tick runs 2.2 periods late
-    s = sc.tick()
+    clock.now = 3 * T + T // 5  # the tick due at 3T runs 0.2 periods late; 1T and 2T never ran
+    s = sc.tick(3 * T)
     catch_up = [("advance", round(2.2 / 3, 6))] * 3  # (in steps of at most one period)
     assert daq.log[-5:] == catch_up + [("read", 3.2), ("write", (0.0, 0.0))]
+    assert (s.stamp, s.due) == (3 * T + T // 5, 3 * T)
     assert angle(s) == 3.2 and sc.stats.skipped == 2 and sc.stats.window_late_max == T // 5
-    assert sc.stats.deadline_misses == 1  # (it applied no answer to the state before it)
+    assert sc.stats.deadline_misses == 3  # the two skipped ticks, and it applied no answer
     sc.move_on()
     assert daq.log[-1] == ("advance", 1.0)
     # the answer to the late sample comes in time for the next tick: on time
     sc.command([1.0, 1.0], s.stamp, received=4 * T - 10)
     clock.now = 4 * T
-    s = sc.tick()
+    s = sc.tick(4 * T)
     assert (s.mode, s.state_stamp) == ("command", 3 * T + T // 5)
-    assert sc.stats.deadline_misses == 1 and sc.stats.skipped == 2 and sc.stats.ticks == 3
+    assert sc.stats.deadline_misses == 3 and sc.stats.skipped == 2 and sc.stats.ticks == 3
+    assert sc.stats.count.expected == 5 and sc.stats.count.on_time == 2
 
 
 def test_real_time_handshake_holds_the_arm_until_a_command_answers_a_sample(params):
@@ -255,6 +294,7 @@ def test_report_has_the_diagnostics_fields(params):
     sc.guard.reject("not a std_msgs/Float64MultiArray")
     r = sc.report()
     assert r["ticks"] == 1 and r["rejected_commands"] == 1 and r["mode"] == "no_command"
+    assert (r["expected_ticks"], r["on_time_ticks"], r["skipped_ticks"]) == (1, 1, 0)
     assert r["nominal_rate_hz"] == "1000" and r["last_rejection"].startswith("not a")
     assert list(r)[:2] == ["rate_hz", "nominal_rate_hz"]
     assert np.isfinite(float(r["rate_hz"]))

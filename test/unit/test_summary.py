@@ -1,0 +1,89 @@
+"""The stack's run summary and run report count every tick the run should have had."""
+import json
+
+import numpy as np
+import pytest
+
+from dd2lm.stack.summary import summarize
+from dd2lm_control import interface
+from dd2lm_control.bag import TYPESTORE, BagWriter, joint_state_msg, string_msg
+from dd2lm_control.interface import format_label
+from dd2lm_control.report import write_report
+from dd2lm_control.tick_counts import bag_tick_count
+from dd2lm_control.validation import arm_record_from_bag
+
+T = 1_000_000  # [ns] at 1 kHz
+
+
+def labelled(volts, label):
+    types = TYPESTORE.types
+    dim = types["std_msgs/msg/MultiArrayDimension"](label=label, size=2, stride=2)
+    layout = types["std_msgs/msg/MultiArrayLayout"](dim=[dim], data_offset=0)
+    return types[interface.ARRAY_TYPE](layout=layout, data=np.asarray(volts, np.float64))
+
+
+def stack_bag(path, ticks):
+    """A bag as the stack records it: ``ticks`` = [(stamp, due, state_stamp, mode)] [ns]."""
+    with BagWriter(path) as bag:
+        bag.write(interface.CONFIG, 0.0, string_msg(json.dumps(
+            {"node": "/dd2lm/dd2lm_hw", "parameters": {"rate_hz": 1000.0}})))
+        for stamp, due, state, mode in ticks:
+            t = stamp * 1e-9
+            bag.write(interface.JOINT_STATES, t + 1e-4, joint_state_msg(t, [t, 0.0], [1.0, 0.0]))
+            label = format_label(tick_ns=stamp, state_stamp_ns=state, mode=mode, start_ns=0, due_ns=due)
+            bag.write(interface.APPLIED_VOLTAGE, t + 2e-4, labelled([1.0, -1.0], label))
+
+
+def ten_ticks_one_skipped():
+    """Ticks due at 0..9 ms; the one due at 5 ms never ran. Each command answers the tick
+    before it: the one at 6 ms answers 4 ms, two periods old."""
+    ran = [k for k in range(10) if k != 5]
+    ticks = []
+    for i, k in enumerate(ran):
+        stamp = k * T + 30_000 * (k % 3)  # some lateness
+        state = None if i == 0 else ticks[-1][0]
+        ticks.append((stamp, k * T, state, "no_command" if i == 0 else "command"))
+    return ticks
+
+
+def test_summary_counts_the_skipped_tick_and_the_one_after_it_as_misses(tmp_path):
+    stack_bag(tmp_path / "bag", ten_ticks_one_skipped())
+    s = summarize(tmp_path / "bag", 1000.0)
+    assert s["ticks"] == 9 and s["gaps"] == 1
+    # expected: 0..9 ms; on time: the first (nothing to answer), 1-4, 7-9 ms
+    assert (s["expected_ticks"], s["on_time_ticks"], s["skipped_ticks"]) == (10, 8, 1)
+    assert s["on_time_fraction"] == 0.8 and s["deadline_misses"] == 2
+
+
+def test_summary_of_a_run_without_misses_is_one(tmp_path):
+    ticks = [(k * T, k * T, None if k == 0 else (k - 1) * T, "no_command" if k == 0 else "command")
+             for k in range(20)]
+    stack_bag(tmp_path / "bag", ticks)
+    s = summarize(tmp_path / "bag", 1000.0)
+    assert (s["expected_ticks"], s["on_time_ticks"], s["skipped_ticks"]) == (20, 20, 0)
+    assert s["on_time_fraction"] == 1.0 and s["deadline_misses"] == 0
+
+
+def test_report_states_the_expected_ticks_in_summary_md(tmp_path):
+    stack_bag(tmp_path / "bag", ten_ticks_one_skipped())
+    assert bag_tick_count(tmp_path / "bag").fields() == {
+        "expected_ticks": 10, "on_time_ticks": 8, "skipped_ticks": 1, "on_time_fraction": 0.8}
+    write_report(arm_record_from_bag(tmp_path / "bag"), tmp_path / "out", 24.0)
+    md = (tmp_path / "out" / "summary.md").read_text()
+    assert ("Sample clock: 10 ticks expected at 1000 Hz from the first counted tick to the last, "
+            "9 ran, 1 skipped; 8 on time") in md
+    assert "on-time fraction 80.00% of the expected ticks" in md
+
+
+@pytest.mark.parametrize("config", [False, True])
+def test_report_of_an_offline_bag_has_no_tick_paragraph(tmp_path, config):
+    from dd2lm_control.bag import array_msg
+    with BagWriter(tmp_path / "bag") as bag:
+        if config:
+            bag.write(interface.CONFIG, 0.0, string_msg(json.dumps({"controller": "pd"})))
+        for k in range(5):
+            bag.write(interface.JOINT_STATES, k * 1e-3, joint_state_msg(k * 1e-3, [0, 0], [0, 0]))
+            bag.write(interface.APPLIED_VOLTAGE, k * 1e-3, array_msg([0.0, 0.0]))
+    assert bag_tick_count(tmp_path / "bag") is None
+    write_report(arm_record_from_bag(tmp_path / "bag"), tmp_path / "out", 24.0)
+    assert "Sample clock" not in (tmp_path / "out" / "summary.md").read_text()
