@@ -52,6 +52,10 @@ class Calibration:
         """Applied armature voltages [V] from the monitor channels."""
         return self._pick(ai, ("vmon1", "vmon2")) / self.vmon_divider
 
+    def monitor_to_motor(self, vmon) -> np.ndarray:
+        """Applied armature voltages [V] from the two monitor volts (vmon1, vmon2)."""
+        return np.asarray(vmon, float) / self.vmon_divider
+
     def to_inputs(self, q, v, motor_voltage=(0.0, 0.0)) -> np.ndarray:
         """The ideal input volts for a state (the inverse of the above)."""
         ai = np.empty(len(self.channels))

@@ -4,8 +4,9 @@ This is the only module that knows Comedi. :class:`ComediDaq` offers the same
 analogue-in/analogue-out interface as the simulated DAQ: ``read_inputs()``
 returns the six input channels in volts (pot1, tach1, pot2, tach2, vmon1,
 vmon2 wired to channels ``ai_channels``), ``write_outputs(volts)`` drives the
-two amplifier inputs (``ao_channels``). ``advance`` does nothing: the real arm
-moves on its own.
+two amplifier inputs (``ao_channels``), ``read_monitor()`` converts vmon1 and
+vmon2 again (after a write: the voltage the amplifiers now apply). ``advance``
+does nothing: the real arm moves on its own.
 """
 from __future__ import annotations
 
@@ -78,13 +79,17 @@ class ComediDaq:
         return r
 
     def read_inputs(self) -> list[float]:
-        out = []
-        for sub, chan, rng, r, maxdata in self._ai:
-            if self._lib.comedi_data_read(self._dev, sub, chan, rng, self._aref,
-                                          ctypes.byref(self._raw)) < 0:
-                raise ComediError(f"comedi_data_read failed on subdevice {sub} channel {chan}")
-            out.append(self._lib.comedi_to_phys(self._raw.value, r, maxdata))
-        return out
+        return [self._read(*ai) for ai in self._ai]
+
+    def read_monitor(self) -> list[float]:
+        """vmon1 and vmon2 [V], converted now."""
+        return [self._read(*self._ai[self.input_channels.index(c)]) for c in ("vmon1", "vmon2")]
+
+    def _read(self, sub: int, chan: int, rng: int, r, maxdata: int) -> float:
+        if self._lib.comedi_data_read(self._dev, sub, chan, rng, self._aref,
+                                      ctypes.byref(self._raw)) < 0:
+            raise ComediError(f"comedi_data_read failed on subdevice {sub} channel {chan}")
+        return self._lib.comedi_to_phys(self._raw.value, r, maxdata)
 
     def write_outputs(self, volts: Sequence[float]) -> None:
         for (sub, chan, rng, r, maxdata), v in zip(self._ao, volts):

@@ -1,9 +1,12 @@
 """The hardware node's sample clock: ticks, the DAQ, the start-up handshake, lockstep steps (no ROS).
 
 Each tick reads the DAQ's inputs, converts them to SI (:class:`Calibration`),
-lets the :class:`CommandGuard` choose the output, writes it and returns the
-:class:`Sample` the node publishes: ``joint_states`` stamped at sampling,
-then ``applied_voltage``. The command a tick applies was computed from an
+lets the :class:`CommandGuard` choose the output, writes it, reads the
+voltage monitors again and returns the :class:`Sample` the node publishes:
+``joint_states`` stamped at sampling, then ``applied_voltage``, the armature
+voltage the amplifiers apply from this tick on, limits included (the
+monitors as sampled with the inputs show the previous tick's; see
+docs/ros-stack.md, "Which voltage"). The command a tick applies was computed from an
 earlier state, at best the previous tick's (one period of delay, as a
 sampled-data loop with a zero-order hold). :class:`TickStats` counts, for
 /diagnostics, the run's ticks against every tick it should have had
@@ -193,7 +196,8 @@ class Sample(NamedTuple):
     stamp: int                 # tick time = sampling stamp [ns]
     due: int                   # when the tick was due on the clock's grid [ns] (lockstep: stamp)
     state: JointState          # the measured state [rad, rad/s]
-    applied: np.ndarray        # the volts the DAQ outputs [V] (after its resolution)
+    applied: np.ndarray        # the armature volts the amplifiers apply from this tick on [V]:
+                               # the monitor channels, read right after the output was written
     state_stamp: int | None    # the state the applied command answered
     mode: str                  # why (:data:`dd2lm_hw.failsafe.MODES`, or ``handshake``)
     start: int | None          # the run's first counted tick [ns]
@@ -245,8 +249,8 @@ class SampleClock:
         at ``due`` [ns] (None: ``now``)."""
         due = now if due is None else due
         decision = self.guard.decide(now * 1e-9, state.q)
-        ao = self.calibration.motor_to_dac(decision.volts)
-        self.daq.write_outputs(ao)
+        self.daq.write_outputs(self.calibration.motor_to_dac(decision.volts))
+        applied = self.calibration.monitor_to_motor(self.daq.read_monitor())
         if not handshake:
             self.stats.tick(now, due, answers_previous(decision.mode, decision.state_stamp_ns, due,
                                                        self._previous, self.period_ns))
@@ -255,7 +259,7 @@ class SampleClock:
         self._last_state_stamp = now
         self._previous = (now, due)
         self._waiting_since = self.monotonic()
-        return Sample(now, due, state, self.calibration.dac_to_motor(ao), decision.state_stamp_ns,
+        return Sample(now, due, state, applied, decision.state_stamp_ns,
                       "handshake" if handshake else decision.mode, self.stats.t0)
 
     def command(self, values, stamp: int | None, received: int | None = None) -> str | None:

@@ -10,7 +10,11 @@ voltages through the monitor dividers (§3.5.1: "scaled down using a
 potential divider"). Motor 1's channels use the ±adc_range_1 (10 V) board,
 motor 2's the ±adc_range_2 (2.5 V) board (table 3.1), 12-bit each.
 Outputs ``ao1, ao2``: 12-bit DACs over ±dac_range; the amplifier demand is
-amplifier.gain × the DAC voltage.
+amplifier.gain × the DAC voltage. ``read_monitor`` converts the two monitor
+channels again after an output was written: the amplifiers respond at once
+(their dynamics are not modelled), so it shows the armature voltage the new
+output makes them apply, with their voltage and current limits, at the
+arm's present state.
 
 Noise: white noise on the pots and tachs (``sensors.*_noise``) and tach
 commutation ripple, from one ``numpy.random.default_rng(seed)``; ``noise``
@@ -51,6 +55,7 @@ class SimulatedDaq:
         d, s = params.daq, params.sensors
         r1, r2 = d.adc_range
         self.adc = Converter([r1, r1, r2, r2, r1, r2], d.adc_bits)
+        self.monitor_adc = Converter([r1, r2], d.adc_bits)  # vmon1, vmon2 on their boards
         self.dac = Converter([d.dac_range, d.dac_range], d.dac_bits)
         self._rng = np.random.default_rng(seed)
         self._sigma = np.array([s.pot_noise_1, s.tach_noise_1, s.pot_noise_2, s.tach_noise_2,
@@ -73,6 +78,14 @@ class SimulatedDaq:
         else:
             volts = self._analogue()
         return self.adc.quantise(volts) if self.quantise else volts
+
+    def read_monitor(self) -> np.ndarray:
+        """Convert the monitor channels (vmon1, vmon2) once more, now [V]: the armature
+        voltages under the outputs last written (no noise source is drawn from)."""
+        self._check_open()
+        demand = self.params.amplifier.gain * self._ao
+        volts = self.plant.applied_voltage_for((float(demand[0]), float(demand[1]))) * self._divider
+        return self.monitor_adc.quantise(volts) if self.quantise else volts
 
     def write_outputs(self, volts) -> None:
         """Set the DAC outputs [V] (``ao1, ao2``); beyond ±dac_range they saturate."""

@@ -126,6 +126,13 @@ class Plant:
         """Armature voltages the amplifiers apply now [V] (after both limits)."""
         return np.array(self._electrical(self._x, self._m)[0:2])
 
+    def applied_voltage_for(self, demand) -> np.ndarray:
+        """Armature voltages [V] the amplifiers apply at the present state under ``demand``
+        [V] (both limits): what the voltage monitors show as soon as a new demand is
+        output, before the arm has moved (:attr:`applied_voltage` is under the demand of
+        the last :meth:`step`, at its end)."""
+        return np.array(self._electrical(self._x, _pair(demand, "demand") + self._m_rest)[0:2])
+
     @property
     def current_limit(self) -> np.ndarray:
         """Present current limit of each amplifier [A]."""

@@ -4,8 +4,10 @@ Decode -> core -> publish: :class:`dd2lm_hw.sample_clock.SampleClock`
 reads the DAQ's inputs each tick (``rate_hz``), converts them to SI, lets
 the :class:`dd2lm_hw.failsafe.CommandGuard` choose the output (the latest
 valid command, or 0 V) and writes it; the node publishes ``joint_states``
-stamped at sampling, then ``applied_voltage`` (:mod:`dd2lm_control.interface`
-labels), and ``/diagnostics``. The core decides the start-up handshake
+stamped at sampling, then ``applied_voltage`` — the armature voltage the
+amplifiers apply from the tick on, their limits included: the monitor
+channels vmon1/2 read right after the output was written, calibrated
+(:mod:`dd2lm_control.interface` labels) — and ``/diagnostics``. The core decides the start-up handshake
 (real time), the lockstep steps and the end of the run.
 
 Real time: a thread of its own drives the ticks (:meth:`HwNode._run_clock`);

@@ -3,8 +3,9 @@
 Decode -> core -> publish: :class:`dd2lm_control.cores.observer_steps.ObserverSteps`
 runs :class:`dd2lm_control.observer.Observer` exactly as the offline loop
 does — the estimate used at sample k+1 is the observer advanced over one
-period T from sample k with the measurement at k and the voltage the DAQ
-applies from tick k on — as soon as ``joint_states`` and ``applied_voltage``
+period T from sample k with the measurement at k and the armature voltage
+the amplifiers apply from tick k on (``applied_voltage``, the monitors read
+after tick k's output) — as soon as ``joint_states`` and ``applied_voltage``
 of tick k have both arrived, and the node publishes it on
 ``observed_joint_states`` stamped t_k + T: it is waiting for the controller
 when sample k+1 comes, off the loop's critical path. (The first sample's

@@ -1,8 +1,9 @@
 """The observer node's step schedule around a :class:`dd2lm_control.observer.Observer` (no ROS).
 
 The estimate used at sample k+1 is the observer advanced over one period T
-from sample k with the measurement at k and the voltage applied from tick k
-on, exactly as the offline loop. A step runs as soon as the state and the
+from sample k with the measurement at k and the armature voltage applied from
+tick k on (the hardware node's ``applied_voltage``: the monitors read right
+after tick k's output), as the offline loop does with the plant's. A step runs as soon as the state and the
 applied voltage of the same tick are both in, and its estimate is stamped
 t_k + T (one tick ahead of the controller, which pairs it with sample k+1).
 

@@ -27,9 +27,13 @@ T = 1_000_000  # [ns]
 
 
 class FakeDaq:
-    def __init__(self, calibration):
+    """``limit`` [V]: the most the fake amplifiers apply (the monitor shows it)."""
+
+    def __init__(self, calibration, limit=np.inf):
         self.calibration = calibration
+        self.limit = limit
         self.t = 0.0
+        self.ao = np.zeros(2)
         self.log = []
         self.closed = False
 
@@ -37,7 +41,13 @@ class FakeDaq:
         self.log.append(("read", round(self.t * 1e3, 6)))
         return self.calibration.to_inputs((self.t, 0.0), (0.0, 0.0))
 
+    def read_monitor(self):
+        self.log.append(("monitor", round(self.t * 1e3, 6)))
+        applied = np.clip(self.calibration.dac_to_motor(self.ao), -self.limit, self.limit)
+        return applied * self.calibration.vmon_divider
+
     def write_outputs(self, volts):
+        self.ao = np.asarray(volts, float)
         self.log.append(("write", tuple(round(float(v), 9) for v in volts)))
 
     def advance(self, dt):
@@ -58,9 +68,9 @@ class Ns:
         return self.now
 
 
-def make(params, lockstep=False, duration=0.0, timeout=3e-3, wall=None, **kw):
+def make(params, lockstep=False, duration=0.0, timeout=3e-3, wall=None, limit=np.inf, **kw):
     cal = Calibration(params)
-    daq = FakeDaq(cal)
+    daq = FakeDaq(cal, limit)
     clock = Ns()
     guard = CommandGuard(timeout, v_max=24.0, reject_above=100.0)
     sc = SampleClock(daq, cal, guard, RATE, lockstep=lockstep, duration=duration, clock=clock,
@@ -129,7 +139,7 @@ def test_real_time_tick_outputs_first_and_the_arm_moves_after(params):
     sc.start(handshake=False)
     first = sc.tick()
     assert (first.stamp, first.state_stamp, first.mode, first.start, angle(first)) == (0, None, "no_command", 0, 0)
-    assert daq.log == [("read", 0.0), ("write", (0.0, 0.0))]  # nothing moved before it went out
+    assert daq.log == [("read", 0.0), ("write", (0.0, 0.0)), ("monitor", 0.0)]  # nothing moved
     sc.move_on()
     assert daq.log[-1] == ("advance", 1.0)
     # a command for the state at 0, received half a period later, applies at the next tick
@@ -138,8 +148,21 @@ def test_real_time_tick_outputs_first_and_the_arm_moves_after(params):
     s = sc.tick()
     assert (s.stamp, s.state_stamp, s.mode, angle(s)) == (T, 0, "command", 1.0)
     assert s.applied == pytest.approx([2.4, -1.2])
-    assert daq.log[-1] == ("write", (1.0, -0.5))  # DAC volts = motor volts / amplifier gain 2.4
+    assert daq.log[-2:] == [("write", (1.0, -0.5)), ("monitor", 1.0)]  # DAC volts = motor volts / gain
     assert sc.stats.deadline_misses == 0 and sc.stats.ticks == 2
+
+
+def test_applied_voltage_is_what_the_monitor_reads_after_the_output_is_written(params):
+    """The amplifiers limit at 5 V: the DAC asks for 12 V, the tick reports the 5 V applied."""
+    sc, daq, clock = make(params, limit=5.0)
+    sc.start(handshake=False)
+    sc.tick(0)
+    sc.move_on()
+    sc.command([12.0, -3.0], 0, received=T // 2)
+    clock.now = T
+    s = sc.tick(T)
+    assert daq.log[-2:] == [("write", (5.0, -1.25)), ("monitor", 1.0)]  # the demand: 12 V, -3 V
+    assert s.applied == pytest.approx([5.0, -3.0])
 
 
 def test_real_time_a_late_tick_lets_the_arm_catch_up_first_and_counts_the_skips(params):
@@ -150,7 +173,7 @@ def test_real_time_a_late_tick_lets_the_arm_catch_up_first_and_counts_the_skips(
     clock.now = 3 * T + T // 5  # the tick due at 3T runs 0.2 periods late; 1T and 2T never ran
     s = sc.tick(3 * T)
     catch_up = [("advance", round(2.2 / 3, 6))] * 3  # (in steps of at most one period)
-    assert daq.log[-5:] == catch_up + [("read", 3.2), ("write", (0.0, 0.0))]
+    assert daq.log[-6:] == catch_up + [("read", 3.2), ("write", (0.0, 0.0)), ("monitor", 3.2)]
     assert (s.stamp, s.due) == (3 * T + T // 5, 3 * T)
     assert angle(s) == 3.2 and sc.stats.skipped == 2 and sc.stats.window_late_max == T // 5
     assert sc.stats.deadline_misses == 3  # the two skipped ticks, and it applied no answer
@@ -207,7 +230,8 @@ def test_lockstep_steps_when_a_command_answers_the_last_state_with_the_sample_re
     assert (s0.stamp, s0.mode, angle(s0)) == (0, "no_command", 0.0)
     stamp, ahead = sc.read_ahead()
     assert stamp == T and round(ahead.q[0] * 1e3, 6) == 1.0
-    assert daq.log == [("read", 0.0), ("write", (0.0, 0.0)), ("advance", 1.0), ("read", 1.0)]
+    assert daq.log == [("read", 0.0), ("write", (0.0, 0.0)), ("monitor", 0.0), ("advance", 1.0),
+                       ("read", 1.0)]
     assert sc.command([2.4, 2.4], None) is None  # unlabelled: answers nothing
     assert sc.command([2.4, 2.4], 0) == STEP
     before = len(daq.log)
@@ -298,3 +322,39 @@ def test_report_has_the_diagnostics_fields(params):
     assert r["nominal_rate_hz"] == "1000" and r["last_rejection"].startswith("not a")
     assert list(r)[:2] == ["rate_hz", "nominal_rate_hz"]
     assert np.isfinite(float(r["rate_hz"]))
+
+
+def test_with_the_simulated_arm_applied_voltage_is_the_armature_voltage_of_the_interval(params):
+    """Lockstep on the simulated arm with a step demand of 24 V on link 1 from rest after it
+    has been spun to −50 rad/s: the current limit acts. Each tick's applied voltage is the
+    plant's armature voltage under that tick's output at its sample (the interval's start);
+    the offline loop's (``DaqArm.step``'s return) is that of the interval's end; they differ
+    by the back-emf's change over the period, and not at all where no limit acts."""
+    from dd2lm_hw.backends import SimOptions, open_sim
+    from dd2lm_sim.arm_model import build_arm_model
+
+    model = build_arm_model(params)
+    daq = open_sim(model, SimOptions(v0=(-50.0, 0.0), noise=False, friction="none"))
+    cal = Calibration(params)
+    guard = CommandGuard(1.0, v_max=24.0, reject_above=100.0)
+    sc = SampleClock(daq, cal, guard, RATE, lockstep=True, monotonic=lambda: 0.0)
+    lsb = daq.monitor_adc.lsb / np.array(params.sensors.vmon_divider)
+    sc.first()
+    sc.read_ahead()
+    start, end = [], []
+    stamp = 0
+    for k in range(30):
+        assert sc.command([24.0, 2.0], stamp) == STEP
+        stamp, state = sc.step()
+        plant = daq.plant
+        s = sc.output(stamp, state)
+        start.append(plant.applied_voltage_for(daq.outputs * params.amplifier.gain))
+        assert np.all(np.abs(s.applied - start[-1]) <= lsb / 2 + 1e-12)
+        sc.read_ahead()
+        end.append(plant.applied_voltage)  # what the offline loop's arm.step returns
+    start, end = np.array(start), np.array(end)
+    assert np.all(start[:, 0] < 23.0)  # limited, not the 24 V demanded
+    # link 1 decelerates under the limited current: its back-emf, and the limited voltage
+    # with it, moves within the period
+    assert 0.001 < np.abs(end[:, 0] - start[:, 0]).max() < 0.2
+    assert np.abs(end[:, 1] - start[:, 1]).max() < 1e-12  # link 2: no limit, the demand

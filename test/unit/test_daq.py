@@ -207,3 +207,27 @@ def test_anti_aliasing_lag_destabilises_the_measured_velocity_loop(params):
         return np.std(v, axis=0)
     plain, filtered = residual_motion(False), residual_motion(True)
     assert np.all(plain < 0.05) and np.all(filtered > 5 * plain)
+
+
+def test_monitor_read_after_a_write_shows_what_the_amplifier_applies(params):
+    """Link 1 turning at −50 rad/s: 24 V would drive (24 + 0.23·50)/3.4 = 10.4 A, above the
+    10 A peak limit, so the amplifier applies e + ra·i_peak = −11.5 + 34 = 22.5 V."""
+    plant = Plant(build_arm_model(params), friction="none")
+    plant.reset(q=(0.0, 0.0), v=(-50.0, 0.0))
+    daq = SimulatedDaq(plant, params, noise=False)
+    cal = Calibration(params)
+    before = cal.motor_voltage(daq.read_inputs())  # sampled with the inputs: nothing output yet
+    daq.write_outputs(cal.motor_to_dac([24.0, 3.0]))
+    applied = cal.monitor_to_motor(daq.read_monitor())
+    lsb = daq.monitor_adc.lsb / np.array(params.sensors.vmon_divider)
+    assert np.all(np.abs(before) <= lsb / 2)
+    expected = np.array([-0.23 * 50 + 3.4 * 10.0, 3.0])
+    np.testing.assert_allclose(plant.applied_voltage_for(daq.outputs * params.amplifier.gain), expected,
+                               atol=0.01)  # (the DAC's 12 bits on the demand)
+    assert np.all(np.abs(applied - expected) <= lsb / 2 + 0.01)
+    assert applied[0] < 24.0 - 1.0  # not the demand
+    # the read draws no noise: the next conversion of the inputs is the same with and without it
+    quiet = SimulatedDaq(Plant(build_arm_model(params)), params, seed=3)
+    loud = SimulatedDaq(Plant(build_arm_model(params)), params, seed=3)
+    loud.read_monitor()
+    np.testing.assert_array_equal(quiet.read_inputs(), loud.read_inputs())
