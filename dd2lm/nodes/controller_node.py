@@ -12,7 +12,9 @@ unknown name is refused by the parameter callback). The command goes out on
 ``voltage_command`` at once, labelled with the state's stamp
 (:mod:`dd2lm_control.interface`). Without states (the hardware node died)
 it sends nothing, and it reports its stale inputs and the matcher's
-counters on /diagnostics (:mod:`dd2lm.ros.watchdog`).
+counters on /diagnostics (:mod:`dd2lm.ros.watchdog`), and when the states or
+references come at another period than its own ``rate_hz``, it says so there
+and in its log (:mod:`dd2lm_control.cores.input_period`).
 
 Only ``joint_states`` wakes the node; the references and estimates,
 published a tick ahead, are taken from its inbox (:mod:`dd2lm.ros.inbox`)
@@ -35,6 +37,7 @@ from dd2lm_control import interface
 from dd2lm_control.controllers import CONTROLLERS
 from dd2lm_control.cores import REPEAT
 from dd2lm_control.cores.feedback import VELOCITY_SOURCES, FeedbackVelocity
+from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.cores.slots import SlotMatcher
 from dd2lm_control.interface import format_label
 from dd2lm_sim.arm_model import BACKENDS
@@ -97,6 +100,8 @@ def build_switch(p: ControllerParameters):
 
 
 class ControllerNode(stack_node_base()):
+    PARAMETERS = ControllerParameters
+
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
         from sensor_msgs.msg import JointState as JointStateMsg
@@ -107,7 +112,7 @@ class ControllerNode(stack_node_base()):
         from dd2lm.ros.inbox import retry_timer
         from dd2lm.ros.watchdog import attach
 
-        self.params = p = declare(self, ControllerParameters, argv)
+        self.params = p = declare(self, self.PARAMETERS, argv)
         try:
             self.switch = build_switch(p)
             self.velocity = FeedbackVelocity(p.velocity_source, p.velocity_filter_hz, p.rate_hz)
@@ -118,6 +123,7 @@ class ControllerNode(stack_node_base()):
         self.lockstep = p.lockstep
         self.matcher = SlotMatcher(int(round(1e9 / p.rate_hz)), p.lockstep,
                                    observed=p.velocity_source == "observed")
+        self.periods = PeriodWatch(self.matcher.period_ns, (interface.JOINT_STATES, interface.REFERENCE))
         self._last_msg = None
         self.pub = self.create_publisher(Float64MultiArray, interface.VOLTAGE_COMMAND,
                                          qos.profile(interface.publisher_qos()))
@@ -139,7 +145,7 @@ class ControllerNode(stack_node_base()):
                                                      qos.profile(interface.control_qos(False)))
         self._retry = retry_timer(self, self._look_again)  # lockstep: a state waits for them
         self.watch = attach(self, (TOPIC[s] for s in self.matcher.streams), p.input_timeout,
-                            counters=self.matcher.counters)
+                            counters=self.matcher.counters, periods=self.periods)
 
     def _set(self, new: ControllerParameters, changed: set[str]) -> None:
         if "controller" in changed:
@@ -172,6 +178,8 @@ class ControllerNode(stack_node_base()):
         sample = READ[stream](data)
         if sample is None:
             return  # malformed: dropped before it can set the slot origin
+        if stream != "observed":  # (the estimates follow the states' ticks)
+            self.check_period(TOPIC[stream], sample[0])
         match = self.matcher.arrive(stream, *sample)
         if match is None:
             return

@@ -12,6 +12,9 @@ when sample k+1 comes, off the loop's critical path. (The first sample's
 start estimate, missed ticks bridged with held inputs and repeated samples
 are the core's job.)
 
+States that come at another period than the node's ``rate_hz`` are reported
+in its log and on /diagnostics (:mod:`dd2lm_control.cores.input_period`).
+
 Only ``applied_voltage``, which the hardware node publishes right after
 ``joint_states``, wakes the node; the state is taken from its inbox then
 (:mod:`dd2lm.ros.inbox`), and in lockstep, while a voltage waits for its
@@ -28,6 +31,7 @@ from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.wire import joint_state_bytes, read_joint_state, read_volts
 from dd2lm_control import interface
 from dd2lm_control.cores import REPEAT
+from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.cores.observer_steps import ObserverSteps
 from dd2lm_control.interface import parse_label, stamp_field
 from dd2lm_control.observer import FORMS, INTEGRATORS
@@ -61,6 +65,8 @@ def build_observer(p: ObserverParameters):
 
 
 class ObserverNode(stack_node_base()):
+    PARAMETERS = ObserverParameters
+
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
         from sensor_msgs.msg import JointState
@@ -70,7 +76,7 @@ class ObserverNode(stack_node_base()):
         from dd2lm.ros.inbox import retry_timer
         from dd2lm.ros.watchdog import attach
 
-        self.params = p = declare(self, ObserverParameters, argv)
+        self.params = p = declare(self, self.PARAMETERS, argv)
         on_set(self)
         try:
             observer = build_observer(p)
@@ -79,6 +85,7 @@ class ObserverNode(stack_node_base()):
         self.publish_config()
         self.lockstep = p.lockstep
         self.steps = ObserverSteps(observer, int(round(1e9 / p.rate_hz)))
+        self.periods = PeriodWatch(self.steps.period_ns, (interface.JOINT_STATES,))
         self._last_msgs: list = []
         sub_qos = qos.profile(interface.control_qos(p.lockstep))
         self.pub = self.create_publisher(JointState, interface.OBSERVED_JOINT_STATES,
@@ -87,7 +94,8 @@ class ObserverNode(stack_node_base()):
                                  raw=True)
         self.states = self.inbox().subscribe(JointState, interface.JOINT_STATES, sub_qos)
         self._retry = retry_timer(self, self._look_again)  # lockstep: a voltage waits for it
-        self.watch = attach(self, (interface.JOINT_STATES, interface.APPLIED_VOLTAGE), p.input_timeout)
+        self.watch = attach(self, (interface.JOINT_STATES, interface.APPLIED_VOLTAGE), p.input_timeout,
+                            periods=self.periods)
 
     def _collect(self):
         for data, _ in self.states.take():
@@ -115,7 +123,10 @@ class ObserverNode(stack_node_base()):
     def _on_state(self, data: bytes):
         self.watch.seen(interface.JOINT_STATES)
         sample = read_joint_state(data)
-        if sample is not None and self.steps.state(*sample) is REPEAT:
+        if sample is None:
+            return
+        self.check_period(interface.JOINT_STATES, sample[0])
+        if self.steps.state(*sample) is REPEAT:
             for out in self._last_msgs:  # a repeated sample (lockstep start-up): answer again
                 self.pub.publish(out)
 

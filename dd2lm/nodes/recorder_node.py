@@ -48,12 +48,14 @@ def _ros_type(msgtype: str):
 
 
 class RecorderNode(stack_node_base()):
+    PARAMETERS = RecorderParameters
+
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
         from dd2lm.ros import qos
         from dd2lm_control.split_bag import SplitBagWriter
 
-        self.params = p = declare(self, RecorderParameters, argv)
+        self.params = p = declare(self, self.PARAMETERS, argv)
         on_set(self)
         if not p.bag:
             raise NodeExit("parameter 'bag' is empty: give the directory to write the bag to")

@@ -11,7 +11,9 @@ reference, and the controller, which pairs state and reference by sample
 slot, finds the reference waiting: it is never on the loop's critical path.
 
 - Real time: the node reads ``applied_voltage`` until it has learned the
-  tick grid and the run's start (``start_ns``), then unsubscribes; a timer
+  tick grid and the run's start (``start_ns``) and checked the ticks' period
+  against its own ``rate_hz`` (:mod:`dd2lm_control.cores.input_period`: a
+  mismatch goes to its log and /diagnostics), then unsubscribes; a timer
   on its own clock keeps references sent for the next B/2 … B ticks.
 - Lockstep: the node follows ``joint_states``, taken from its inbox every
   ``LOOK`` s (:mod:`dd2lm.ros.inbox`; waking for each sample cost more than
@@ -28,6 +30,7 @@ from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.wire import read_joint_state, read_volts, reference_bytes
 from dd2lm_control import interface
 from dd2lm_control.cores import REPEAT
+from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.cores.reference_schedule import ReferenceSchedule
 from dd2lm_control.interface import parse_label, stamp_field
 from dd2lm_control.trajectories import PROFILES
@@ -64,6 +67,8 @@ def build_profile(p: TrajectoryParameters):
 
 
 class TrajectoryNode(stack_node_base()):
+    PARAMETERS = TrajectoryParameters
+
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
         from rclpy.clock import Clock, ClockType
@@ -74,7 +79,7 @@ class TrajectoryNode(stack_node_base()):
         from dd2lm.ros import qos
         from dd2lm.ros.watchdog import attach
 
-        self.params = p = declare(self, TrajectoryParameters, argv)
+        self.params = p = declare(self, self.PARAMETERS, argv)
         on_set(self)
         try:
             profile = build_profile(p)
@@ -88,28 +93,33 @@ class TrajectoryNode(stack_node_base()):
         self.pub = self.create_publisher(JointTrajectory, interface.REFERENCE, qos.profile(interface.publisher_qos()))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if p.lockstep:
+            self.periods = PeriodWatch(period_ns, (interface.JOINT_STATES,))
             self.states = self.inbox().subscribe(JointState, interface.JOINT_STATES,
                                                  qos.profile(interface.control_qos(True)))
             self.create_timer(LOOK, self._look, clock=steady)
-            self.watch = attach(self, (interface.JOINT_STATES,), p.input_timeout)
+            self.watch = attach(self, (interface.JOINT_STATES,), p.input_timeout, periods=self.periods)
         else:
+            self.periods = PeriodWatch(period_ns, (interface.APPLIED_VOLTAGE,))
             self._sub_applied = self.create_subscription(
                 Float64MultiArray, interface.APPLIED_VOLTAGE, self._on_applied,
                 qos.profile(interface.control_qos(False)), raw=True)
-            self.watch = attach(self, (interface.APPLIED_VOLTAGE,), p.input_timeout)
+            self.watch = attach(self, (interface.APPLIED_VOLTAGE,), p.input_timeout, periods=self.periods)
             self.create_timer(interface.REFERENCE_BURST / 2 * period_ns * 1e-9,
                               lambda: self._send(self.schedule.top_up()), clock=steady)
 
     # --- real time ----------------------------------------------------------------------------
     def _on_applied(self, data: bytes):
-        """Learn the tick grid and the run's start, then stop listening (one message a tick)."""
+        """Learn the tick grid and the run's start and check the ticks' period, then stop
+        listening (one message a tick)."""
         if self._sub_applied is None:
             return  # queued before the subscription went
         self.watch.seen(interface.APPLIED_VOLTAGE)
         parsed = read_volts(data)
         fields = parse_label(parsed[0]) if parsed else {}
-        self._send(self.schedule.applied(stamp_field(fields, "tick_ns"), stamp_field(fields, "start_ns")))
-        if self.schedule.started:
+        tick = stamp_field(fields, "tick_ns")
+        self.check_period(interface.APPLIED_VOLTAGE, tick)
+        self._send(self.schedule.applied(tick, stamp_field(fields, "start_ns")))
+        if self.schedule.started and self.periods.decided(interface.APPLIED_VOLTAGE):
             self.destroy_subscription(self._sub_applied)
             self._sub_applied = None
             self.watch.forget(interface.APPLIED_VOLTAGE)
@@ -121,6 +131,7 @@ class TrajectoryNode(stack_node_base()):
             sample = read_joint_state(data)
             if sample is None:
                 continue
+            self.check_period(interface.JOINT_STATES, sample[0])
             batch = self.schedule.state(sample[0])
             if batch is REPEAT:  # a repeated sample (lockstep start-up): answer again
                 for out in self._last_msgs:

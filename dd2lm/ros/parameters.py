@@ -5,10 +5,12 @@ dataclass composed of the shared blocks below, :class:`dd2lm.ros.scheduling.Sche
 the arm (:func:`arm_group`) and its own fields. :func:`declare` declares
 every parameter with a ``ParameterDescriptor`` carrying the description,
 unit and range (so ``ros2 param describe`` shows them), validates the values
-from the parameter files with the schema's validator and returns the typed
-object; a bad value, or a key in a file addressed to the node that it does
-not have, raises :class:`dd2lm_sim.schema.ParamError` naming the node and
-parameter, and the node exits with status 2 before it does anything.
+from the parameter files and ``-p`` with the schema's validator and returns
+the typed object; a bad value, or a name the node does not have — a key in a
+file addressed to the node, or a ``-p name:=value`` — raises
+:class:`dd2lm_sim.schema.ParamError` naming the node and parameter, and the
+node exits with status 2 before it does anything. :func:`usage` is a node's
+``--help`` text, from the same schema.
 :func:`on_set` runs ``ros2 param set`` through the same validator. (A value
 rcl refuses although the validator takes it — an integer parameter given
 ``3.0`` — is reported as ``refused by ROS``.)
@@ -87,6 +89,75 @@ def params_files(argv: Iterable[str]) -> list[Path]:
     return [Path(args[i + 1]) for i, a in enumerate(args[:-1]) if a == "--params-file"]
 
 
+def ros_arguments(argv: Iterable[str]) -> list[str]:
+    """The arguments inside ``--ros-args`` … (``--`` or the end), every such section."""
+    out, inside = [], False
+    for a in argv:
+        if a == "--ros-args":
+            inside = True
+        elif a == "--" and inside:
+            inside = False
+        elif inside:
+            out.append(a)
+    return out
+
+
+def command_line_parameters(argv: Iterable[str], node_name: str, fqn: str) -> list[str]:
+    """Names given with ``-p [node:]name:=value`` (or ``--param``) that apply to this node:
+    without a node prefix, or with its name, full name or ``**``."""
+    args = ros_arguments(argv)
+    names = []
+    for flag_, rule in zip(args, args[1:]):
+        if flag_ not in ("-p", "--param") or ":=" not in rule:
+            continue
+        target, _, name = rule.split(":=", 1)[0].rpartition(":")
+        if not target or target.lstrip("/") in (node_name, fqn.lstrip("/"), "**"):
+            names.append(name)
+    return names
+
+
+def wants_help(argv: Iterable[str]) -> bool:
+    """``-h`` or ``--help`` among the program's own arguments (before ``--ros-args``)."""
+    args = list(argv)[1:]
+    own = args[:args.index("--ros-args")] if "--ros-args" in args else args
+    return "-h" in own or "--help" in own
+
+
+def usage(executable: str, parameters: type, description: str = "") -> str:
+    """The ``--help`` text of a node: how to start it, and every parameter of its schema
+    with what it must be, its default and whether it may be set while running."""
+    from dd2lm_sim.params import GROUPS
+
+    own, arm = [], []
+    for spec in schema.specs(parameters):
+        (arm if spec.name.split(".")[0] in GROUPS and "." in spec.name else own).append(spec)
+    lines = [f"usage: {executable} [-h] [--ros-args [--params-file FILE]... [-p NAME:=VALUE]...]",
+             "", description.strip(), "",
+             "Parameters (a later --params-file and -p win over earlier ones; a name the node",
+             "does not have is an error; 'settable' ones may be changed while running):"]
+    lines += [_describe(spec) for spec in own]
+    if arm:
+        lines += ["", "The arm's parameters (defaults from config/dd2lm.yaml; files may address",
+                  "them to /**):"]
+        lines += [_describe(spec) for spec in arm]
+    return "\n".join(lines) + "\n"
+
+
+def _describe(spec: Spec) -> str:
+    default = spec.default
+    if isinstance(default, bool):
+        default = str(default).lower()
+    elif isinstance(default, tuple):
+        default = "[" + ", ".join(f"{x:g}" for x in default) + "]"
+    elif isinstance(default, float):
+        default = f"{default:g}"
+    elif default == "":
+        default = "''"
+    settable = "" if spec.read_only else ", settable"
+    return (f"  {spec.name}: {spec.allowed()}; default {default}{settable}\n"
+            f"      {spec.description}")
+
+
 def _flatten(block: Any, prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     if isinstance(block, dict):
@@ -139,11 +210,15 @@ def declare(node, parameters: type, argv: Iterable[str]) -> Any:
 
     where = node.get_fully_qualified_name()
     specs = schema.specs(parameters)
-    bad = unknown_in_files(params_files(argv), where, {s.name for s in specs})
+    known = {s.name for s in specs}
+    has = "; this node has: " + ", ".join(s.name for s in specs if "." not in s.name)
+    bad = unknown_in_files(params_files(argv), where, known)
     if bad:
         path, key = bad[0]
-        raise ParameterFileError(f"{where}: unknown parameter '{key}' in {path}; this node has: "
-                                 + ", ".join(s.name for s in specs if "." not in s.name))
+        raise ParameterFileError(f"{where}: unknown parameter '{key}' in {path}{has}")
+    for key in command_line_parameters(argv, node.get_name(), where):
+        if key not in known and key not in STANDARD and not key.startswith("qos_overrides."):
+            raise ParameterFileError(f"{where}: unknown parameter '{key}' (given with -p){has}")
     given = {}
     for spec in specs:
         default = list(spec.default) if isinstance(spec.default, tuple) else spec.default

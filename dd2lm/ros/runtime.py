@@ -37,9 +37,22 @@ def stack_node_base():
         """A node that can ask to stop (``finished``) and cleans up in :meth:`close`."""
         finished = False
         exit_code = 0
+        PARAMETERS: type = None  # the node's parameter schema (``--help`` lists it)
         params = None  # the node's parameter object (its schema, :mod:`.parameters`)
+        periods = None  # its inputs' PeriodWatch (:mod:`dd2lm_control.cores.input_period`)
         _inbox = None
         _config_again = False
+
+        def check_period(self, name: str, stamp: int | None) -> None:
+            """Feed ``periods`` a sample of input ``name`` stamped ``stamp`` [ns]; log when
+            its period stops (a warning) or starts again (info) matching the node's."""
+            message = self.periods.arrive(name, stamp)
+            if message is None:
+                return
+            if name in self.periods.mismatched:  # (rclpy wants one severity per call site)
+                self.get_logger().warning(message)
+            else:
+                self.get_logger().info(message)
 
         def inbox(self):
             """This node's polled subscriptions (:mod:`.inbox`), closed with the node."""
@@ -87,7 +100,9 @@ def stack_node_base():
 
 def run(make_node: Callable[[Sequence[str]], object], name: str,
         argv: Sequence[str] | None = None) -> int:
-    """Create the node with ``make_node(argv)``, spin it until stopped, return the exit code."""
+    """Create the node with ``make_node(argv)``, spin it until stopped, return the exit code;
+    with ``-h``/``--help`` print its usage (``make_node.PARAMETERS``, its module's first
+    paragraph) and return 0 instead."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -95,6 +110,11 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     from dd2lm_sim.schema import ParamError
 
     argv = list(sys.argv if argv is None else argv)
+    from dd2lm.ros.parameters import usage, wants_help
+    if wants_help(argv):  # the parameters, their ranges and defaults; no node starts
+        doc = sys.modules[make_node.__module__].__doc__ or ""
+        print(usage(name, make_node.PARAMETERS, doc.split("\n\n")[0].replace("``", "")), end="")
+        return 0
     stop: list[int] = []
     signal.signal(signal.SIGINT, lambda signum, frame: stop.append(signum))
     signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))

@@ -11,7 +11,11 @@ the stale set (checked every ``CHECK`` s) and once per ``period`` s; its
 values are ``stale_inputs`` (comma separated, empty when none),
 ``<input>_age_s`` (time since the last message, ``inf`` before the first)
 and ``<input>_count``, then the node's own ``counters()`` if it gives one
-(the controller's commands, stand-ins and passed-over states).
+(the controller's commands, stand-ins and passed-over states), and with a
+``periods`` watch (:class:`dd2lm_control.cores.input_period.PeriodWatch`)
+``<input>_period_ms`` and ``rate_mismatch``: an input that comes at another
+period than the node's own makes the status WARN (when none is stale), with
+the watch's message.
 """
 from __future__ import annotations
 
@@ -53,7 +57,7 @@ class InputWatch:
 
 
 def attach(node, inputs: Iterable[str], timeout: float, period: float = 1.0,
-           counters: Callable[[], dict] | None = None) -> InputWatch:
+           counters: Callable[[], dict] | None = None, periods=None) -> InputWatch:
     """Give ``node`` an :class:`InputWatch` reported on /diagnostics (see the module docstring)."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rclpy.clock import Clock, ClockType
@@ -67,20 +71,26 @@ def attach(node, inputs: Iterable[str], timeout: float, period: float = 1.0,
 
     def check():
         stale = watch.stale()
+        mismatch = tuple(sorted(periods.mismatched)) if periods is not None else ()
         now = time.monotonic()
-        if stale == state["stale"] and now - state["sent"] < period:
+        if (stale, mismatch) == state["stale"] and now - state["sent"] < period:
             return
-        state["stale"], state["sent"] = stale, now
+        state["stale"], state["sent"] = (stale, mismatch), now
         values = [KeyValue(key="stale_inputs", value=",".join(stale))]
         for n, age in watch.ages().items():
             values += [KeyValue(key=f"{n}_age_s", value=f"{age:.4f}"),
                        KeyValue(key=f"{n}_count", value=str(watch.count[n]))]
         if counters is not None:
             values += [KeyValue(key=k, value=str(v)) for k, v in counters().items()]
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.STALE if stale else DiagnosticStatus.OK, name=name,
-            message=f"no {', '.join(stale)} for > {timeout:g} s" if stale else "inputs flowing",
-            values=values)
+        if periods is not None:
+            values += [KeyValue(key=k, value=v) for k, v in periods.values().items()]
+        if stale:
+            level, message = DiagnosticStatus.STALE, f"no {', '.join(stale)} for > {timeout:g} s"
+        elif mismatch:
+            level, message = DiagnosticStatus.WARN, "; ".join(periods.message(n) for n in mismatch)
+        else:
+            level, message = DiagnosticStatus.OK, "inputs flowing"
+        status = DiagnosticStatus(level=level, name=name, message=message, values=values)
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = node.get_clock().now().to_msg()
         pub.publish(msg)

@@ -68,3 +68,88 @@ def test_node_started_with_a_bad_value_exits_2_naming_it(tmp_path, key, text):
     assert proc.returncode == 2, (proc.returncode, err)
     assert "Traceback" not in proc.stderr and len(err) == 1, err
     assert key in err[0], err[0]
+
+
+def test_help_prints_the_parameters_and_exits_0_without_starting_the_node():
+    env = dict(os.environ, ROS_DOMAIN_ID="231")
+    r = subprocess.run([sys.executable, "-m", "dd2lm.nodes.controller_node", "--help"],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("usage: dd2lm_controller_node [-h] [--ros-args")
+    assert ("  controller: one of independent_joint, pd_velocity_ff, feedforward, computed_torque; "
+            "default independent_joint, settable\n") in r.stdout
+    assert "  computed_torque.kp: a list of 2 numbers in [0, 1e+06] 1/s^2; default" in r.stdout
+    assert "clock started" not in r.stdout + r.stderr
+
+
+def test_an_unknown_p_parameter_fails_at_start_naming_it():
+    env = dict(os.environ, ROS_DOMAIN_ID="231")
+    r = subprocess.run([sys.executable, "-m", "dd2lm.nodes.hw_node", "--ros-args", "--params-file",
+                        str(ARM), "-p", "command_timout:=0.01"],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert ("dd2lm_hw_node: error: /dd2lm/dd2lm_hw: unknown parameter 'command_timout' (given with -p); "
+            "this node has: ") in r.stderr
+
+
+def test_nodes_started_at_mismatched_rates_say_so(tmp_path):
+    """The hardware node at 1000 Hz, controller and trajectory node started by hand at 250 Hz:
+    each of the three warns in its log and on /diagnostics that its input comes at another
+    period than its own."""
+    import signal
+    import time
+
+    from fault_harness import LiveProbe, domain, values
+
+    d = domain()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(d))
+    stack = tmp_path / "stack.yaml"
+    stack.write_text("/dd2lm/dd2lm_controller:\n  ros__parameters:\n    controller: pd_velocity_ff\n")
+    runs = {"dd2lm.nodes.hw_node": [], "dd2lm.nodes.controller_node": ["-p", "rate_hz:=250.0"],
+            "dd2lm.nodes.trajectory_node": ["-p", "rate_hz:=250.0"]}
+    procs, logs = {}, {}
+    probe = LiveProbe(d)
+    try:
+        for module, extra in runs.items():
+            logs[module] = tmp_path / f"{module}.log"
+            with open(logs[module], "wb") as out:
+                procs[module] = subprocess.Popen(
+                    [sys.executable, "-m", module, "--ros-args", "--params-file", str(ARM),
+                     "--params-file", str(stack), *extra],
+                    stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        want = {"dd2lm_controller: inputs": "joint_states", "dd2lm_trajectory: inputs": "applied_voltage",
+                "dd2lm_hw: sample clock": "voltage_command"}
+        found = {}
+        end = time.monotonic() + 120
+        while set(found) != set(want) and time.monotonic() < end:
+            for _, s in list(probe.diagnostics):
+                if s.name in want and want[s.name] in values(s).get("rate_mismatch", "").split(","):
+                    found.setdefault(s.name, s)
+            time.sleep(0.2)
+        assert set(found) == set(want), ({n: values(s) for n, s in found.items()},
+                                         {m: (p.poll(), logs[m].read_text()[-2000:])
+                                          for m, p in procs.items()})
+    finally:
+        probe.close()
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+    levels = {n: s.level if isinstance(s.level, int) else ord(s.level) for n, s in found.items()}
+    assert set(levels.values()) == {1}, levels  # WARN (rclpy's level is a byte)
+    assert "but this node runs every 4 ms (250 Hz, rate_hz)" in found["dd2lm_controller: inputs"].message
+    assert abs(float(values(found["dd2lm_controller: inputs"])["joint_states_period_ms"]) - 1.0) < 0.05
+    assert abs(float(values(found["dd2lm_hw: sample clock"])["voltage_command_period_ms"]) - 4.0) < 0.2
+    import re
+    log = logs["dd2lm.nodes.controller_node"].read_text()
+    assert re.search(r"WARN.*joint_states comes every 1(\.\d+)? ms \((99\d|100\d) Hz\) but this node runs every "
+                     r"4 ms \(250 Hz, rate_hz\): give every node of the stack the same rate_hz", log), log
+    assert re.search(r"WARN.*applied_voltage comes every 1(\.\d+)? ms .* but this node runs every 4 ms",
+                     logs["dd2lm.nodes.trajectory_node"].read_text())
+    assert re.search(r"WARN.*voltage_command comes every 4(\.\d+)? ms .* but this node runs every 1 ms \(1000 Hz",
+                     logs["dd2lm.nodes.hw_node"].read_text())

@@ -98,3 +98,65 @@ def test_an_inbox_keeps_its_own_name_and_the_topic_remaps(tmp_path):
         node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
+
+
+def test_command_line_parameters_are_the_ones_for_this_node():
+    from dd2lm.ros.parameters import command_line_parameters, wants_help
+
+    argv = ["exe", "--ros-args", "-p", "rate_hz:=250.0", "--param", "dd2lm_hw:duration:=2",
+            "-p", "/dd2lm/dd2lm_controller:blend:=1", "-p", "**:nice:=3", "-r", "a:=b",
+            "--params-file", "f.yaml", "--", "-p", "outside:=1"]
+    assert command_line_parameters(argv, "dd2lm_hw", "/dd2lm/dd2lm_hw") == ["rate_hz", "duration", "nice"]
+    assert command_line_parameters(argv, "dd2lm_controller", "/dd2lm/dd2lm_controller") == [
+        "rate_hz", "blend", "nice"]
+    assert wants_help(["exe", "--help"]) and wants_help(["exe", "-h", "--ros-args", "-p", "x:=1"])
+    assert not wants_help(["exe", "--ros-args", "-p", "x:=1"])
+
+
+def test_an_unknown_parameter_given_with_p_is_fatal_as_in_a_file():
+    import rclpy
+
+    from dd2lm.nodes.recorder_node import RecorderParameters
+    from dd2lm.ros.parameters import ParameterFileError, declare
+
+    for args, ok in ((["-p", "poll_period:=0.02"], True), (["-p", "pol_period:=0.02"], False),
+                     (["-p", "other_node:pol_period:=0.02"], True)):
+        argv = ["x", "--ros-args", *args]
+        context = rclpy.Context()
+        rclpy.init(args=argv, context=context)
+        try:
+            node = rclpy.create_node("dd2lm_recorder", namespace="/dd2lm", context=context)
+            if ok:
+                declare(node, RecorderParameters, argv)
+            else:
+                with pytest.raises(ParameterFileError, match=r"/dd2lm/dd2lm_recorder: unknown parameter "
+                                   r"'pol_period' \(given with -p\); this node has: lockstep, .*poll_period"):
+                    declare(node, RecorderParameters, argv)
+            node.destroy_node()
+        finally:
+            rclpy.shutdown(context=context)
+
+
+@pytest.mark.parametrize("module", ["hw_node", "controller_node", "observer_node", "trajectory_node",
+                                    "recorder_node"])
+def test_help_lists_every_parameter_with_its_range_and_default_and_starts_nothing(module, capsys):
+    import importlib
+
+    import rclpy
+
+    from dd2lm.ros.runtime import run
+
+    mod = importlib.import_module(f"dd2lm.nodes.{module}")
+    node_class = next(v for v in vars(mod).values()
+                      if isinstance(v, type) and getattr(v, "PARAMETERS", None) and v.__module__ == mod.__name__)
+    assert run(node_class, f"dd2lm_{module}", [f"dd2lm_{module}", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"usage: dd2lm_{module} [-h] [--ros-args")
+    assert not rclpy.ok()  # no context was initialised, no node started
+    for spec in specs(node_class.PARAMETERS):
+        assert f"  {spec.name}: {spec.allowed()}; default " in out, spec.name
+    if module == "hw_node":
+        assert "  rate_hz: a number in [1, 10000] Hz; default 1000\n" in out
+        assert "  command_timeout: a number in [0, 10] s; default 0, settable\n" in out
+        assert "  motor.ra_1: a number in (0, 10000] ohm; default 3.4\n" in out
+        assert "  joint_min: a list of 2 numbers in [-100, 100] rad; default [-3.14159, -2.8], settable" in out
