@@ -31,6 +31,11 @@ the same way (:func:`answers_previous` decides "on time" for both).
   (:data:`REPUBLISH`: it may have gone out before every reader matched);
   after that, a step is taken without a command after ``lockstep_wait``,
   so the fail-safes act in sim time.
+- Lockstep pause (:meth:`~SampleClock.set_pause`): once sim time reaches
+  ``pause_at`` (> 0) the clock holds — the sample at pause_at has gone out,
+  and the command answering it (:data:`PAUSED`, the first time) makes no
+  step — until pause_at is set to 0 or a later time. A run-time parameter
+  change made meanwhile applies between two known steps: deterministic.
 - ``duration`` > 0 ends the run (``finished``) at the tick at ``duration``
   after the first counted tick (real time) or after sim time 0 (lockstep).
 """
@@ -49,7 +54,7 @@ from dd2lm_sim.signals import JointState
 #: lockstep: wall time before the first sample is published again while no command came [s]
 START_REPUBLISH = 0.1
 #: What a command or a look at the lockstep wait asks the node to do.
-STEP, ANSWERED, REPUBLISH = "step", "answered", "republish"
+STEP, ANSWERED, REPUBLISH, PAUSED = "step", "answered", "republish", "paused"
 
 
 def answers_previous(mode: str, state_stamp: int | None, due: int,
@@ -211,7 +216,7 @@ class SampleClock:
 
     def __init__(self, daq, calibration: Calibration, guard: CommandGuard, rate_hz: float, *,
                  lockstep: bool = False, duration: float = 0.0, lockstep_wait: float = 1.0,
-                 clock: Callable[[], int] | None = None,
+                 pause_at: float = 0.0, clock: Callable[[], int] | None = None,
                  monotonic: Callable[[], float] = time.monotonic):
         self.daq = daq
         self.calibration = calibration
@@ -222,6 +227,7 @@ class SampleClock:
         self.lockstep = lockstep
         self.duration = duration
         self.lockstep_wait = lockstep_wait
+        self.pause_at_ns = int(round(pause_at * 1e9))  # lockstep: hold from this sim time [ns]
         self.clock = clock
         self.monotonic = monotonic
         self.stats = TickStats(period_ns)
@@ -238,6 +244,7 @@ class SampleClock:
         self._plant: int | None = None    # real time: how far the arm has moved [ns]
         self._held = False                # real time: the last tick was a handshake
         self._waiting_since = monotonic()
+        self._held_step = False           # lockstep: a step the pause holds back
 
     # --- both ---------------------------------------------------------------------------------
     def read(self) -> JointState:
@@ -274,6 +281,9 @@ class SampleClock:
         if stamp != self._last_state_stamp:
             return None
         if self.lockstep and self.started:
+            if self.paused:
+                first, self._held_step = not self._held_step, True
+                return PAUSED if first else None
             return STEP
         if not self.answered and self.guard.stats.accepted:
             self.answered = True  # a handshake sample was answered: the run starts
@@ -334,9 +344,32 @@ class SampleClock:
             self.finished = True
         return self._sim, self._ahead
 
+    @property
+    def paused(self) -> bool:
+        """Lockstep: the clock holds at ``pause_at``."""
+        return (self.lockstep and self.started and self.pause_at_ns > 0
+                and self._sim >= self.pause_at_ns)
+
+    def set_pause(self, pause_at: float) -> str | None:
+        """Lockstep: hold the clock once sim time reaches ``pause_at`` [s] (0: never); STEP
+        when that lets go of a step the clock was holding."""
+        was_paused = self.paused
+        self.pause_at_ns = int(round(pause_at * 1e9))
+        if self.paused:
+            return None
+        if was_paused:  # (the lockstep wait starts again: the pause was no missing command)
+            self._waiting_since = self.monotonic()
+        if not self._held_step:
+            return None
+        self._held_step = False
+        return STEP
+
     def watch(self) -> str | None:
         """Lockstep, looked at every few ms: REPUBLISH (no command yet, the last sample
-        again), STEP (no command for ``lockstep_wait``: step without it) or None."""
+        again), STEP (no command for ``lockstep_wait``: step without it) or None (also
+        while paused)."""
+        if self.paused:
+            return None
         waited = self.monotonic() - self._waiting_since
         if self.guard.stats.accepted == 0 and waited > START_REPUBLISH:
             self._waiting_since = self.monotonic()
@@ -356,7 +389,8 @@ class SampleClock:
             "max_lateness_us": f"{late_us:.0f}", "rejected_commands": g.rejected,
             "last_rejection": g.last_rejection, "accepted_commands": g.accepted,
             "saturated_ticks": g.saturated_ticks, "timeout_ticks": g.timeout_ticks,
-            "joint_limit_ticks": g.limit_ticks, "mode": self.mode,
+            "joint_limit_ticks": g.limit_ticks, "mode": self.mode, "paused": self.paused,
+            "sim_time_s": f"{self._sim * 1e-9:.6f}" if self.lockstep else "",
         }
 
     def shutdown(self) -> int | None:

@@ -7,8 +7,10 @@ valid command, or 0 V) and writes it; the node publishes ``joint_states``
 stamped at sampling, then ``applied_voltage`` — the armature voltage the
 amplifiers apply from the tick on, their limits included: the monitor
 channels vmon1/2 read right after the output was written, calibrated
-(:mod:`dd2lm_control.interface` labels) — and ``/diagnostics``. The core decides the start-up handshake
-(real time), the lockstep steps and the end of the run.
+(:mod:`dd2lm_control.interface` labels) — and ``/diagnostics`` (with a
+warning, also in the log, when the commands answer states at another period
+than the node's own: a controller at another ``rate_hz``). The core decides
+the start-up handshake (real time), the lockstep steps and the end of the run.
 
 Real time: a thread of its own drives the ticks (:meth:`HwNode._run_clock`);
 each tick first takes the newest ``voltage_command`` from the node's inbox
@@ -18,8 +20,10 @@ one period after the tick has published (off the loop's critical path: the
 controller is working on the sample meanwhile). Lockstep (simulated arm
 only): a command that answers the last published state wakes the node and
 makes the next step; the node publishes ``/clock`` (sim time) so a run is
-deterministic. As the arm does not move while the node waits, the next
-sample is read and serialised right after the arm's step, and goes out first
+deterministic; with ``pause_at`` the clock holds at that sim time until the
+parameter is set again, so a parameter changed meanwhile (on any node)
+applies between two known steps. As the arm does not move while the node
+waits, the next sample is read and serialised right after the arm's step, and goes out first
 when the command comes (the output, ``applied_voltage``, ``/clock`` and the
 next step follow).
 """
@@ -40,11 +44,12 @@ from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.wire import joint_state_bytes, read_volts, volts_bytes
 from dd2lm_control import interface
+from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.interface import format_label, parse_label, stamp_field
 from dd2lm_hw.backends import BACKENDS
 from dd2lm_hw.comedi import AREF
 from dd2lm_hw.failsafe import CommandGuard
-from dd2lm_hw.sample_clock import ANSWERED, REPUBLISH, STEP, SampleClock, next_tick
+from dd2lm_hw.sample_clock import ANSWERED, PAUSED, REPUBLISH, STEP, SampleClock, next_tick
 from dd2lm_sim.arm_model import BACKENDS as MODEL_BACKENDS
 from dd2lm_sim.friction import FRICTION_MODELS
 from dd2lm_sim.integrators import FIXED_STEP
@@ -75,6 +80,10 @@ class HwParameters(Scheduling, SampleRate, Lockstep):
     lockstep_wait: float = number("lockstep: wall time to wait for that command before stepping "
                                   "without it (the fail-safe then counts the step as commandless)",
                                   "s", 0.001, 600.0, default=1.0, read_only=False)
+    pause_at: float = number("lockstep: hold the clock once sim time reaches this (the sample there is "
+                             "published and answered, the next step waits) until it is set to 0 or "
+                             "later; parameters changed meanwhile apply between two known steps. "
+                             "0 never pauses", "s", 0.0, 1e6, default=0.0, read_only=False)
     wait_for_subscribers: int = integer("hold the clock until joint_states has this many matched "
                                         "subscriptions and voltage_command a publisher", "", 0, 100,
                                         default=0)
@@ -127,6 +136,7 @@ def joint_range(p: HwParameters) -> tuple:
 
 class HwNode(stack_node_base()):
     """The hardware-interface node; see the module docstring."""
+    PARAMETERS = HwParameters
 
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
@@ -138,7 +148,7 @@ class HwNode(stack_node_base()):
         from dd2lm.ros import qos
         from dd2lm_hw.calibration import Calibration
 
-        self.params = p = declare(self, HwParameters, argv)
+        self.params = p = declare(self, self.PARAMETERS, argv)
         joint_min, joint_max = joint_range(p)
         guard = CommandGuard(command_timeout(p), v_max=p.arm.amplifier.v_max,
                              reject_above=p.reject_above, joint_min=joint_min, joint_max=joint_max)
@@ -146,9 +156,14 @@ class HwNode(stack_node_base()):
         self.lockstep = p.lockstep
         if self.lockstep and p.backend != "sim":
             raise NodeExit("lockstep needs the sim backend: a real arm cannot wait for commands")
+        if p.pause_at and not self.lockstep:
+            raise NodeExit(f"pause_at = {p.pause_at:g} s: only a lockstep run can pause its clock")
         self.clock = SampleClock(open_backend(p), Calibration(p.arm), guard, p.rate_hz,
                                  lockstep=p.lockstep, duration=p.duration, lockstep_wait=p.lockstep_wait,
-                                 clock=lambda: self.get_clock().now().nanoseconds)
+                                 pause_at=p.pause_at, clock=lambda: self.get_clock().now().nanoseconds)
+        # the states the commands answer: at another period than ours, the controller runs
+        # at another rate_hz
+        self.periods = PeriodWatch(self.clock.period_ns, (interface.VOLTAGE_COMMAND,))
         self.pub_state = self.create_publisher(JointState, interface.JOINT_STATES, qos.profile(interface.publisher_qos()))
         self.pub_applied = self.create_publisher(Float64MultiArray, interface.APPLIED_VOLTAGE, qos.profile(interface.publisher_qos()))
         self.pub_diag = self.create_publisher(DiagnosticArray, interface.DIAGNOSTICS, qos.profile(interface.diagnostics_qos()))
@@ -179,6 +194,12 @@ class HwNode(stack_node_base()):
         guard.reject_above = new.reject_above
         guard.joint_min, guard.joint_max = joint_range(new)
         self.clock.lockstep_wait = new.lockstep_wait
+        if "pause_at" in changed:
+            if new.pause_at and not self.lockstep:
+                raise ValueError(f"pause_at = {new.pause_at:g} s: only a lockstep run can pause its clock")
+            if self.clock.set_pause(new.pause_at) is STEP:
+                self.get_logger().info(f"lockstep goes on (pause_at = {new.pause_at:g} s)")
+                self._step()
 
     def _maybe_start(self):
         p = self.params
@@ -271,11 +292,17 @@ class HwNode(stack_node_base()):
             self.clock.guard.reject("not a std_msgs/Float64MultiArray")
             return
         label, values = parsed
-        action = self.clock.command(values, stamp_field(parse_label(label)), received_ns)
+        stamp = stamp_field(parse_label(label))
+        self.check_period(interface.VOLTAGE_COMMAND, stamp)
+        action = self.clock.command(values, stamp, received_ns)
         if action is STEP:
             self._step()
         elif action is ANSWERED:
             self._announce()
+        elif action is PAUSED:
+            self.get_logger().info(f"lockstep paused at sim time {self.clock.now * 1e-9:.6f} s "
+                                   "(pause_at): set pause_at to 0 or later to go on")
+            self._publish_diagnostics()  # (so a waiting tool sees the pause at once)
 
     def _step(self):
         """Lockstep: the sample read ahead goes out at once; then the output for it, /clock,
@@ -318,9 +345,13 @@ class HwNode(stack_node_base()):
         from dd2lm.ros.wire import time_msg
         mode = self.clock.mode
         level = DiagnosticStatus.OK if mode == "command" else DiagnosticStatus.WARN
-        values = dict(self.clock.report(), final=final)
+        message = f"output: {mode}"
+        if self.periods.mismatched:
+            level = DiagnosticStatus.WARN
+            message += "; " + self.periods.message(interface.VOLTAGE_COMMAND)
+        values = dict(self.clock.report(), **self.periods.values(), final=final)
         status = DiagnosticStatus(level=level, name=f"{NAME}: sample clock", hardware_id=self.params.backend,
-                                  message=f"output: {mode}",
+                                  message=message,
                                   values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = time_msg(self.clock.now)

@@ -20,7 +20,16 @@ import math
 import time
 
 import numpy as np
-from fault_harness import FaultRun, LiveProbe, applied_ticks, read_bag, stack_file, statuses, values
+from fault_harness import (
+    FaultRun,
+    LiveProbe,
+    applied_ticks,
+    read_bag,
+    stack_file,
+    statuses,
+    values,
+    wait_for_bag,
+)
 
 from dd2lm_control import interface
 from dd2lm_control.interface import ns, parse_label, stamp_field
@@ -57,29 +66,52 @@ def _timeout_ticks(ticks, t_kill, t_back, name):
     return [ticks[i] for i in after if i > last], last + 1 - held[0]
 
 
+def _diagnostics_recorded_from(bag, node: str, since_ns: int) -> bool:
+    """Has the recorder written a /diagnostics status of ``node`` received after ``since_ns``?"""
+    return wait_for_bag(bag, interface.DIAGNOSTICS, lambda t, m: t > since_ns and any(
+        s.name == f"{node}: inputs" for s in m.status))
+
+
 def test_each_node_killed_and_restarted(tmp_path):
+    """Each step waits for what the next needs (a loaded host may take seconds for one, e.g.
+    the recorder discovering a restarted node's writers), never for a fixed time."""
     config = stack_file(tmp_path, "observer_pd", EXTRA)
     events = {}
-    with FaultRun(config, tmp_path, rate=RATE) as run:
+    # (the run lasts until stopped: its steps may take minutes on a loaded host)
+    with FaultRun(config, tmp_path, duration=3600.0, rate=RATE) as run:
+        bag = run.stack.bag
         probe = LiveProbe(run.domain_id)
         try:
             assert probe.wait_commands(0, n=100), "the loop never ran"
             for name in (interface.OBSERVER_NODE, interface.CONTROLLER_NODE, interface.TRAJECTORY_NODE):
                 t_kill = run.kill(name)
-                time.sleep(1.0)  # long enough for ticks even when the machine stalls the clock
+                # the commands stop and the hardware node times out to 0 V
+                assert probe.wait_modes(t_kill, "timeout", n=25), \
+                    (f"no timeout after killing {name}", probe.mode_counts(t_kill))
                 t_back = time.time_ns()
                 run.restart(name)
-                assert probe.wait_commands(t_back, n=100), \
-                    f"{name} did not rejoin (alive: {run.alive(name)})"
+                # (a second of commands: the checks below look at the run from 0.5 s on)
+                assert probe.wait_commands(t_back, n=int(RATE), timeout=180.0), \
+                    (f"{name} did not rejoin (alive: {run.alive(name)})", probe.mode_counts(t_back))
                 events[name] = (t_kill, t_back)
-            time.sleep(1.5)  # let discovery of the restarted nodes' /diagnostics writers settle
+            # the recorder has discovered the restarted nodes' /diagnostics writers
+            for name in (interface.CONTROLLER_NODE, interface.OBSERVER_NODE):
+                assert _diagnostics_recorded_from(bag, name, events[name][1]), \
+                    f"no /diagnostics of the restarted {name} in the bag"
             t_kill = run.kill(interface.HW_NODE)
-            time.sleep(1.5)
+            for name in (interface.CONTROLLER_NODE, interface.OBSERVER_NODE):
+                assert probe.wait_stale(name, interface.JOINT_STATES, t_kill), \
+                    f"{name} did not report joint_states stale"
             t_back = time.time_ns()
             run.restart(interface.HW_NODE)
-            assert probe.wait_commands(t_back, n=100), "the restarted hardware node got no commands"
+            assert probe.wait_commands(t_back, n=100, timeout=180.0), \
+                ("the restarted hardware node got no commands", probe.mode_counts(t_back))
             events[interface.HW_NODE] = (t_kill, t_back)
-            time.sleep(0.5)
+            # the recorder, which may take seconds to discover the new writers, has closed a
+            # split holding a tick of the restarted hardware node
+            assert wait_for_bag(bag, interface.topic_name(interface.APPLIED_VOLTAGE), lambda t, m: (
+                stamp_field(parse_label(m.layout.dim[0].label), "tick_ns") or 0) > t_back), \
+                "the recorder recorded nothing from the restarted hardware node"
             t_rec = run.kill(interface.RECORDER_NODE)
         finally:
             probe.close()
@@ -90,12 +122,13 @@ def test_each_node_killed_and_restarted(tmp_path):
                                        interface.TRAJECTORY_NODE)), codes
     assert not run.tracebacks()
 
-    # the killed recorder's bag reads up to its last closed split
+    # the killed recorder's bag reads up to its last closed split: it lost at most the
+    # split open at the kill (bag time is when DDS received a message)
     msgs = read_bag(run.stack.bag)
     ticks = applied_ticks(msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
-    last_recorded = ticks[-1][0]
-    assert t_rec - last_recorded < (SPLIT + 1.0) * 1e9, (t_rec - last_recorded) / 1e9
-    assert last_recorded > events[interface.HW_NODE][1]  # the run after the hardware restart is there
+    last_received = max(t for t, _ in msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
+    assert t_rec - last_received < (SPLIT + 1.0) * 1e9, (t_rec - last_received) / 1e9
+    assert ticks[-1][0] > events[interface.HW_NODE][1]  # the run after the hardware restart is there
 
     # controller, observer or trajectory node dead: 0 V within the command timeout
     for name in (interface.OBSERVER_NODE, interface.CONTROLLER_NODE, interface.TRAJECTORY_NODE):

@@ -178,13 +178,23 @@ def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path)
     print(f"0 V {(ticks[zero][0] - ticks[first_new][0]) / period:.2f} periods after the last new command")
 
 
-def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
-    """Junk on voltage_command from another participant, in lockstep so every one arrives.
+def paused_at(tmp_path: Path, name: str, pause_at: float) -> Path:
+    """config/stack/<name>.yaml with the hardware node's lockstep clock pausing at ``pause_at`` [s]."""
+    import yaml
 
-    The run lasts long enough (4 s of sim time) for the probe to discover the
-    node and deliver all 70 even when lockstep runs at full speed.
-    """
-    plan = make_plan(STACK / "pd_velocity_ff.yaml", 4.0, RATE, tmp_path / "bag", lockstep=True)
+    doc = yaml.safe_load((STACK / f"{name}.yaml").read_text())
+    doc.setdefault("/dd2lm/dd2lm_hw", {}).setdefault("ros__parameters", {})["pause_at"] = pause_at
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
+    """Junk on voltage_command from another participant, in lockstep so every one arrives:
+    the clock holds at 0.5 s (pause_at) until the probe has delivered all 70, however fast
+    the run."""
+    plan = make_plan(paused_at(tmp_path, "pd_velocity_ff", 0.5), 1.0, RATE, tmp_path / "bag",
+                     lockstep=True)
     bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
            [-1e9, 1.0]] * 10
     state = {}
@@ -193,7 +203,9 @@ def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
         if "sent" not in state:
             probe = Probe(int(stack.env["ROS_DOMAIN_ID"]))
             try:
+                probe.wait_paused()
                 state["sent"] = probe.publish_commands(bad, ["state_stamp_ns=1"] * len(bad), matched=2)
+                state["resumed"] = probe.set_parameter(interface.HW_NODE, "pause_at", 0.0)
             finally:
                 probe.close()
 
@@ -201,7 +213,7 @@ def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
     assert result.ok, result.failures
     assert result.exit_codes[interface.HW_NODE] == 0
     summary = summarize(result.bag, plan.rate_hz)
-    assert state["sent"] == len(bad)
+    assert state["sent"] == len(bad) and state["resumed"].successful
     assert summary["rejected_commands"] == len(bad), summary
     volts = np.array([v for *_, v in applied_ticks(read(result.bag)[interface.topic_name(interface.APPLIED_VOLTAGE)])])
     assert np.all(np.isfinite(volts)) and np.abs(volts).max() <= 24.0
@@ -213,6 +225,7 @@ SWITCH_CONFIG = """\
   ros__parameters:
     sim_noise: false
     sim_friction: viscous
+    pause_at: 0.6  # the switch is made while the clock holds there
 /dd2lm/dd2lm_trajectory:
   ros__parameters:
     profile: smooth
@@ -230,26 +243,28 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
 
     config = tmp_path / "switch.yaml"
     config.write_text(SWITCH_CONFIG)
-    # long enough that the switch, asked for at 0.6 s of sim time, lands with 300 ticks to
-    # spare even when the parameter service answers late (lockstep does not wait for it)
-    plan = make_plan(config, 3.0, RATE, tmp_path / "bag", lockstep=True)
+    # the lockstep clock holds at 0.6 s (pause_at) while the switch is made, then goes on:
+    # the new law takes over at the next state, 0.601 s, however fast the host
+    plan = make_plan(config, 2.0, RATE, tmp_path / "bag", lockstep=True)
     state = {}
 
     def switch(stack):
         if "done" not in state:
             probe = Probe(int(stack.env["ROS_DOMAIN_ID"]))
             try:
-                state["t"] = probe.wait_sim_time(0.6)  # the arm is moving by then
+                state["paused"] = probe.wait_paused()  # the arm is moving by then
                 state["bogus"] = probe.set_parameter(interface.CONTROLLER_NODE, "controller", "bogus")
                 state["done"] = probe.set_parameter(interface.CONTROLLER_NODE, "controller", "computed_torque")
+                state["resumed"] = probe.set_parameter(interface.HW_NODE, "pause_at", 0.0)
             finally:
                 probe.close()
 
     result = run_stack(plan, during=switch)
     assert result.ok, result.failures
+    assert state["paused"]["sim_time_s"] == "0.600000"
     assert not state["bogus"].successful and "'bogus'" in state["bogus"].reason
     assert "one of independent_joint" in state["bogus"].reason
-    assert state["done"].successful
+    assert state["done"].successful and state["resumed"].successful
     msgs = read(result.bag)
     q = {ns(m.header.stamp.sec, m.header.stamp.nanosec): (np.array(m.position), np.array(m.velocity))
          for _, m in msgs[interface.topic_name(interface.JOINT_STATES)]}
@@ -268,7 +283,7 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
         laws.append((u, pd.law(0.0, s, r), ct.law(0.0, s, r)))
     before = [np.allclose(u, a, atol=1e-9) for u, a, _ in laws]
     k = before.index(False)  # the first command of the new law
-    assert all(before[:k]) and 100 < k < len(laws) - 300, k
+    assert all(before[:k]) and present[k][0] == 601_000_000, (k, present[k][0])
     u_prev, u_sw = laws[k - 1][0], laws[k][0]
     naive_jump = np.abs(laws[k][2] - laws[k][1]).max()
     assert naive_jump > 0.5, "the two laws agree at the switch: the test shows nothing"

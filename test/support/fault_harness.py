@@ -131,9 +131,28 @@ class LiveProbe:
 
     def wait_commands(self, since_ns: int, n: int = 50, timeout: float = 90.0) -> bool:
         """Wait until ``n`` ticks in mode 'command' arrived after ``since_ns``."""
+        return self.wait_modes(since_ns, "command", n, timeout)
+
+    def wait_modes(self, since_ns: int, mode: str, n: int, timeout: float = 90.0) -> bool:
+        """Wait until ``n`` ticks in ``mode`` arrived after ``since_ns`` (wall time [ns])."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            if sum(1 for t, m in list(self.modes) if t > since_ns and m == "command") >= n:
+            if sum(1 for t, m in list(self.modes) if t > since_ns and m == mode) >= n:
+                return True
+            time.sleep(0.05)
+        return False
+
+    def mode_counts(self, since_ns: int) -> dict[str, int]:
+        """Ticks per mode that arrived after ``since_ns`` (for a failure's message)."""
+        from collections import Counter
+        return dict(Counter(m for t, m in list(self.modes) if t > since_ns))
+
+    def wait_stale(self, node: str, topic: str, since_ns: int, timeout: float = 60.0) -> bool:
+        """Wait until ``node``'s input watchdog reported ``topic`` stale after ``since_ns``."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if any(t > since_ns and s.name == f"{node}: inputs"
+                   and topic in values(s)["stale_inputs"].split(",") for t, s in list(self.diagnostics)):
                 return True
             time.sleep(0.05)
         return False
@@ -161,6 +180,23 @@ def read_bag(bag: Path) -> dict[str, list]:
         for conn, t, raw in reader.messages():
             out.setdefault(conn.topic, []).append((t, reader.deserialize(raw, conn.msgtype)))
     return out
+
+
+def wait_for_bag(bag: Path, topic: str, found, timeout: float = 120.0) -> bool:
+    """Poll the closed splits of the bag a recorder is writing until a message on ``topic``
+    (absolute name) satisfies ``found(bag time [ns], message)``."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+                conns = [c for c in reader.connections if c.topic == topic]
+                for conn, t, raw in reader.messages(connections=conns):
+                    if found(t, reader.deserialize(raw, conn.msgtype)):
+                        return True
+        except Exception:  # (a split being closed or the metadata being rewritten: look again)
+            pass
+        time.sleep(0.5)
+    return False
 
 
 def applied_ticks(items) -> list[tuple[int, int | None, str, np.ndarray]]:

@@ -1,4 +1,5 @@
-"""A test-side rclpy participant on a stack run's domain: publish bad commands, set parameters."""
+"""A test-side rclpy participant on a stack run's domain: publish bad commands, wait for a
+lockstep pause, set parameters."""
 from __future__ import annotations
 
 import time
@@ -41,29 +42,44 @@ class Probe:
         pub.wait_for_all_acked(Duration(seconds=5.0))  # delivered before the probe goes away
         return sent
 
-    def wait_sim_time(self, t: float, timeout: float = 120.0) -> float:
-        """Spin until /clock reaches ``t`` [s]; returns the sim time seen."""
-        from rosgraph_msgs.msg import Clock
+    def wait_paused(self, timeout: float = 120.0) -> dict:
+        """Spin until the hardware node's /diagnostics says its lockstep clock is paused
+        (``pause_at``); returns that status's values."""
+        from diagnostic_msgs.msg import DiagnosticArray
 
-        seen = [0.0]
-        sub = self.node.create_subscription(
-            Clock, interface.CLOCK, lambda m: seen.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9), 10)
+        from dd2lm.ros import qos
+        found: list[dict] = []
+
+        def seen(msg):
+            for st in msg.status:
+                values = {kv.key: kv.value for kv in st.values}
+                if st.name.startswith(interface.HW_NODE) and values.get("paused") == "True":
+                    found.append(values)
+
+        sub = self.node.create_subscription(DiagnosticArray, interface.DIAGNOSTICS, seen,
+                                            qos.profile(interface.diagnostics_qos()))
         end = time.monotonic() + timeout
-        while seen[0] < t and time.monotonic() < end:
+        while not found and time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
         self.node.destroy_subscription(sub)
-        return seen[0]
+        if not found:
+            raise TimeoutError(f"the lockstep clock did not pause within {timeout:g} s")
+        return found[0]
 
-    def set_parameter(self, node: str, name: str, value: str, timeout: float = 20.0):
-        """Set a string parameter on ``node``; returns rcl_interfaces SetParametersResult."""
+    def set_parameter(self, node: str, name: str, value, timeout: float = 20.0):
+        """Set a string or double parameter on ``node``; returns rcl_interfaces
+        SetParametersResult."""
         from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
         from rcl_interfaces.srv import SetParameters
 
         client = self.node.create_client(SetParameters, f"/dd2lm/{node}/set_parameters")
         if not client.wait_for_service(timeout_sec=timeout):
             raise TimeoutError(f"no parameter service on {node}")
-        req = SetParameters.Request(parameters=[Parameter(
-            name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])
+        if isinstance(value, str):
+            v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        else:
+            v = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
         future = client.call_async(req)
         self.executor.spin_until_future_complete(future, timeout_sec=timeout)
         return future.result().results[0]

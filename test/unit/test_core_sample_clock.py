@@ -358,3 +358,44 @@ def test_with_the_simulated_arm_applied_voltage_is_the_armature_voltage_of_the_i
     # with it, moves within the period
     assert 0.001 < np.abs(end[:, 0] - start[:, 0]).max() < 0.2
     assert np.abs(end[:, 1] - start[:, 1]).max() < 1e-12  # link 2: no limit, the demand
+
+
+def test_lockstep_pause_holds_the_step_after_pause_at_until_it_is_moved(params):
+    from dd2lm_hw.sample_clock import PAUSED
+
+    wall = Ns(0.0)
+    sc, _, _ = make(params, lockstep=True, wall=wall, lockstep_wait=1.0, pause_at=2e-3)
+    sc.first()
+    sc.read_ahead()
+    stamps = [0]
+    for _ in range(2):
+        assert sc.command([1.0, 1.0], stamps[-1]) == STEP and not sc.paused
+        stamps.append(sc.output(*sc.step()).stamp)
+        sc.read_ahead()
+    assert stamps == [0, T, 2 * T] and sc.paused  # the sample at pause_at went out
+    assert sc.command([1.0, 1.0], 2 * T) is PAUSED  # answered: no step, said once
+    assert sc.command([1.0, 1.0], 2 * T) is None
+    wall.now += 10.0  # far beyond lockstep_wait: a pause is no missing command
+    assert sc.watch() is None
+    assert sc.set_pause(5e-3) is STEP and not sc.paused  # moved on: the held step is taken
+    assert sc.output(*sc.step()).stamp == 3 * T
+    sc.read_ahead()
+    assert sc.set_pause(0.0) is None  # nothing held
+    assert sc.report()["paused"] is False and sc.report()["sim_time_s"] == "0.003000"
+
+
+def test_lockstep_pause_reached_without_a_command_still_holds(params):
+    wall = Ns(0.0)
+    sc, _, _ = make(params, lockstep=True, wall=wall, lockstep_wait=1.0, pause_at=1e-3)
+    sc.first()
+    sc.read_ahead()
+    sc.command([1.0, 1.0], 0)
+    sc.output(*sc.step())
+    sc.read_ahead()
+    assert sc.paused
+    wall.now += 5.0
+    assert sc.watch() is None  # no step without a command while paused
+    assert sc.set_pause(0.0) is None and not sc.paused  # no step was held; the wait restarts
+    assert sc.watch() is None
+    wall.now += 1.1
+    assert sc.watch() is STEP
