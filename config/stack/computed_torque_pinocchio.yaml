@@ -10,9 +10,8 @@
     sim_seed: 1
 /dd2lm/dd2lm_trajectory:
   ros__parameters:
-    profile: demanding
-    amplitude: 0.6   # [rad]; the profile's default 1.5 rad in 0.6 s ramps needs ~190 V on joint 2
-    ramp: 1.2        # [s]; at 0.6 rad / 1.2 s the inverse model needs at most ~20 V (of 24 V)
+    profile: demanding   # at its defaults: ±0.8 rad reversals, 1.1 s ramps, 0.2 s holds; the
+                         # inverse model needs about 17 V and 22 V of the amplifiers' 24 V
 /dd2lm/dd2lm_observer:
   ros__parameters:
     form: bondgraph

@@ -31,8 +31,8 @@ RMS_BOUND = {
     "independent_joint": (0.20, 0.15),          # ~0.15, 0.10: PD lags on the ramps
     "pd_velocity_ff": (0.06, 0.16),             # ~0.04, 0.12
     "feedforward": (0.02, 0.05),                # ~0.008, 0.03: the inverse model does the work
-    "computed_torque": (0.03, 0.10),            # ~0.018, 0.070 (bond-graph inverse model)
-    "computed_torque_pinocchio": (0.03, 0.10),  # ~0.014, 0.056
+    "computed_torque": (0.03, 0.10),            # ~0.012, 0.045 (bond-graph inverse model)
+    "computed_torque_pinocchio": (0.03, 0.10),  # ~0.012, 0.045 (demanding profile, ±0.8 rad)
     "observer_pd": (0.22, 0.20),                # ~0.16, 0.14
 }
 _RUNS: dict = {}

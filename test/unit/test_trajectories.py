@@ -116,3 +116,25 @@ def test_random_ramp_chains_are_continuous_and_bounded(moves):
         mid = seq.sample(m.t0 + m.duration / 2)
         assert abs(mid[1]) == pytest.approx(2 * abs(m.target - previous) / m.duration, abs=1e-9)
         previous = m.target
+
+
+@pytest.mark.parametrize("name", ["computed_torque", "computed_torque_pinocchio"])
+def test_the_computed_torque_stack_files_run_the_demanding_profile_at_its_defaults(name, model):
+    """What the demo runs: ±0.8 rad in 1.1 s ramps, for which the inverse model needs about
+    17 V and 22 V (the files' comments), within the amplifiers' 24 V."""
+    from pathlib import Path
+
+    import yaml
+
+    from dd2lm.nodes.trajectory_node import TrajectoryParameters, build_profile
+    from dd2lm.stack.launcher import node_block
+    from dd2lm_control import interface
+    from dd2lm_sim.schema import build
+
+    path = Path(__file__).resolve().parents[2] / "config" / "stack" / f"{name}.yaml"
+    block = node_block(yaml.safe_load(path.read_text()), interface.TRAJECTORY_NODE)
+    p = build(TrajectoryParameters, block, str(path))
+    assert p.profile == "demanding" and p.profile_options() == {}
+    report = check_feasible(build_profile(p), model, warn=False)
+    assert report.feasible
+    assert report.peak_voltage == pytest.approx([17.0, 21.6], abs=0.3)
