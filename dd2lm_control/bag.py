@@ -2,7 +2,8 @@
 
 Offline simulations write the same topics and message types as the ROS 2
 stack records, so every tool that reads a bag (identification, validation,
-replay, report) takes either. Times are seconds from the bag's first sample.
+replay, report) takes either. Times are sampling times in seconds from the
+run's start (:func:`read_topics`), never the recorder's reception times.
 """
 from __future__ import annotations
 
@@ -16,9 +17,11 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from dd2lm_control.interface import (
+    APPLIED_VOLTAGE,
     ARRAY_TYPE,
     JOINT_NAMES,
     JOINT_STATE_TYPE,
+    JOINT_STATES,
     NAMESPACE,
     STRING_TYPE,
     TOPICS,
@@ -111,21 +114,35 @@ class BagWriter:
 
 @dataclass
 class Series:
-    """One topic as arrays: sampling times ``t`` [s from the bag's start] and values (N, k)."""
+    """One topic as arrays: sampling times ``t`` [s from the run's start] and values (N, k)."""
     t: np.ndarray
     values: dict[str, np.ndarray]
 
 
+#: applied_voltage modes that are not ticks of the run: the real-time start-up handshake
+#: (0 V out before the first command) and the output written when the node stops
+NOT_RUN_MODES = ("handshake", "shutdown")
+
+
+def _label(msg) -> dict[str, str]:
+    dims = getattr(getattr(msg, "layout", None), "dim", None)
+    return parse_label(dims[0].label) if dims else {}
+
+
 def _sampled_ns(msg, received_ns: int) -> int:
-    """When a message's values were sampled: its header stamp, else the ``tick_ns`` label
-    of an ``applied_voltage``, else when the recorder received it. (Receive times are
-    not sampling times: references come ahead of their ticks, and every sample
-    arrives some time after it was taken.)"""
+    """When a message's values were sampled: its header stamp; else the ``tick_ns`` label
+    of an ``applied_voltage``; else the ``state_stamp_ns`` label of a ``voltage_command``
+    (the state it was computed from); else when the recorder received it. (Receive times
+    are not sampling times: references come ahead of their ticks, every sample arrives
+    some time after it was taken, and in lockstep the stamps are sim time.)"""
     if hasattr(msg, "header"):
         return ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-    dims = getattr(getattr(msg, "layout", None), "dim", None)
-    tick = stamp_field(parse_label(dims[0].label), "tick_ns") if dims else None
-    return received_ns if tick is None else tick
+    label = _label(msg)
+    for key in ("tick_ns", "state_stamp_ns"):
+        stamp = stamp_field(label, key)
+        if stamp is not None:
+            return stamp
+    return received_ns
 
 
 def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
@@ -144,15 +161,21 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
     """Read numeric topics of a bag into :class:`Series`, keyed by the names given.
 
     A missing bag or topic raises :class:`BagError` naming it and the topics
-    the bag does have. Times are sampling times (:func:`_sampled_ns`) relative
-    to the bag's first message, in increasing order, one sample per time (the
-    last one received: a reference sent again replaces the first).
+    the bag does have. Times are sampling times (:func:`_sampled_ns`) in
+    seconds from the run's start, in increasing order, one sample per time
+    (the last one received: a reference sent again replaces the first). The
+    run starts at the first tick of ``applied_voltage`` that is not the
+    real-time start-up handshake (else at the first ``joint_states`` stamp,
+    else at the earliest sample read); what was sampled before it (the
+    handshake's states, and the commands and estimates for them) and the
+    hardware node's shutdown output are left out.
     """
     path = Path(path)
     if not path.exists():
         raise BagError(f"bag {path} does not exist")
     names = list(names)
     wanted = {topic_name(n, namespace): n for n in names}
+    applied, states = topic_name(APPLIED_VOLTAGE, namespace), topic_name(JOINT_STATES, namespace)
     try:
         reader = AnyReader([path], default_typestore=TYPESTORE)
         reader.open()
@@ -164,23 +187,35 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
             if topic not in present:
                 raise BagError(f"bag {path} has no topic {topic} (needed for '{name}'); "
                                f"it has: {', '.join(sorted(present)) or 'no topics'}")
-        t0 = reader.start_time
         rows: dict[str, list] = {n: [] for n in names}
-        conns = [c for c in reader.connections if c.topic in wanted]
+        ticks, first_state = [], None
+        conns = [c for c in reader.connections if c.topic in wanted or c.topic in (applied, states)]
         for conn, ts, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
-            rows[wanted[conn.topic]].append((_sampled_ns(msg, ts) - t0, _values(conn.msgtype, msg)))
+            t = _sampled_ns(msg, ts)
+            if conn.topic == applied:
+                if _label(msg).get("mode") in NOT_RUN_MODES:
+                    continue
+                if "tick_ns" in _label(msg):
+                    ticks.append(t)
+            elif conn.topic == states and first_state is None:
+                first_state = t
+            if conn.topic in wanted:
+                rows[wanted[conn.topic]].append((t, _values(conn.msgtype, msg)))
     finally:
         reader.close()
+    sampled = [t for items in rows.values() for t, _ in items]
+    t0 = min(ticks) if ticks else first_state if first_state is not None else min(sampled, default=0)
     out = {}
     for name, items in rows.items():
         topic = topic_name(name, namespace)
+        items = sorted({t: values for t, values in items if t >= t0}.items())  # the last per time
         if not items:
-            raise BagError(f"bag {path}: topic {topic} has no messages")
-        items = sorted({t: values for t, values in items}.items())  # the last per time
+            raise BagError(f"bag {path}: topic {topic} has no messages"
+                           + (" after the run's start" if rows[name] else ""))
         keys = items[0][1].keys()
         _check_lengths(path, topic, name, items)
-        out[name] = Series(t=np.array([i[0] * 1e-9 for i in items]),
+        out[name] = Series(t=np.array([(i[0] - t0) * 1e-9 for i in items]),
                            values={k: np.array([i[1][k] for i in items]) for k in keys})
     return out
 

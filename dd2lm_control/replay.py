@@ -69,9 +69,10 @@ def replay_metrics(r: Replay) -> dict:
             "rms_q_obs_minus_measured": rms(r.q_obs - r.q)}
 
 
-def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, config: dict) -> Path:
+def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, records: list[dict]) -> Path:
     """A new bag: the held measurements, applied voltages, the replayed observer's
-    estimates on observed_joint_states, the reference (if recorded) and the config."""
+    estimates on observed_joint_states, the reference (if recorded) and the ``config``
+    records (:mod:`dd2lm_control.run_config`), one message each."""
     import json
 
     from dd2lm_control.bag import BagWriter, array_msg, joint_state_msg, reference_msg, string_msg
@@ -81,7 +82,8 @@ def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, config: dict) 
         raise ValueError(f"bag {path} already exists; choose another --out directory")
     ref = rec.reference_at(r.t) if rec.t_ref is not None else None
     with BagWriter(path) as bag:
-        bag.write(interface.CONFIG, float(r.t[0]), string_msg(json.dumps(config)))
+        for record in records:
+            bag.write(interface.CONFIG, float(r.t[0]), string_msg(json.dumps(record)))
         for k, t in enumerate(r.t):
             t = float(t)
             bag.write(interface.JOINT_STATES, t, joint_state_msg(t, r.q[k], r.v[k]))
@@ -95,7 +97,7 @@ def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, config: dict) 
 def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
     """Observed against measured and differentiated velocities (figures 5.9-5.11): one
     figure per pole set, and one of joint 2's observed velocity for all pole sets."""
-    from dd2lm_control.plotting import joint_figure, pyplot, save, save_joint_figure
+    from dd2lm_control.plotting import TIME_LABEL, joint_figure, pyplot, save, save_joint_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -108,14 +110,14 @@ def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
             ax.plot(r.t, r.v_obs[:, j], color="C1", lw=1.0, label="observed")
             ax.set_ylabel(f"link {j + 1} velocity [rad/s]")
         paths.append(save_joint_figure(fig, axes, f"observer replay, {label}",
-                                       out / f"observer_{_slug(label)}.png"))
+                                       out / f"observer_{slug(label)}.png"))
     if len(replays) > 1:
         fig, ax = pyplot().subplots(figsize=(8, 4))
         first = next(iter(replays.values()))
         ax.plot(first.t, first.v_diff[:, 1], color="k", lw=0.6, ls=":", label="differentiated angle")
         for label, r in replays.items():
             ax.plot(r.t, r.v_obs[:, 1], lw=1.0, label=label)
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel("link 2 velocity [rad/s]")
         ax.set_title("effect of pole placement on the observed second link velocity (figure 5.11)")
         ax.legend(loc="best", fontsize=8)
@@ -124,6 +126,10 @@ def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
     return paths
 
 
-def _slug(label: str) -> str:
+def slug(label: str) -> str:
+    """A file-name part: letters, digits, '.', '+' and 'j' kept, every other run as one '_'
+    (no commas, no leading dash): 'poles -10,-10,-10,-10' -> 'poles_10_10_10_10' (a pole's
+    real part is negative, so its sign says nothing)."""
     import re
-    return re.sub(r"[^A-Za-z0-9.]+", "_", label).strip("_")
+    return re.sub(r"[^A-Za-z0-9.+]+", "_", label).strip("_.")
+

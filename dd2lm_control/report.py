@@ -2,11 +2,15 @@
 
 ``run_summary(rec)`` computes the figures of merit; ``write_report(rec, out)``
 writes ``positions.png`` (angles and set points), ``velocities.png``
-(measured and observed), ``voltages.png`` (applied, and commanded when
-recorded) and ``summary.md`` linking them.
+(measured, observed and desired), ``voltages.png`` (applied and, when
+recorded, commanded, on one time axis), ``tracking_error.png`` (θd − θ, when
+the reference is recorded), optionally ``arm.gif`` (:mod:`.animation`), and
+``summary.md`` with the run's configuration, linking them. Every time axis
+is seconds from the run's start, from the samples' stamps.
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -22,20 +26,27 @@ def _timing(t: np.ndarray) -> dict:
             "gaps": int(np.sum(dt > 3 * med))}
 
 
+def tracking_error(rec: ArmRecord) -> np.ndarray | None:
+    """θd − θ (N, 2) [rad] at the joint-state samples, None without a reference."""
+    if rec.t_ref is None:
+        return None
+    qd, _, _ = rec.reference_at(rec.t)
+    return qd - rec.q
+
+
 def run_summary(rec: ArmRecord, v_max: float) -> dict:
     """Timing, tracking error, velocity, voltage and observer figures per joint (SI units)."""
-    out = {"source": rec.source, "timing": _timing(rec.t), "joints": []}
-    qd = None
-    if rec.t_ref is not None:
-        qd, _, _ = rec.reference_at(rec.t)
+    out = {"source": rec.source, "configuration": rec.config.title(), "timing": _timing(rec.t),
+           "joints": []}
+    err = tracking_error(rec)
     u = rec.u
     for j in range(2):
         joint = {"peak_velocity": float(np.max(np.abs(rec.v[:, j]))),
                  "peak_voltage": float(np.max(np.abs(u[:, j]))),
                  "rms_voltage": float(np.sqrt(np.mean(u[:, j] ** 2))),
                  "saturated_fraction": float(np.mean(np.abs(u[:, j]) >= 0.999 * v_max))}
-        if qd is not None:
-            e = qd[:, j] - rec.q[:, j]
+        if err is not None:
+            e = err[:, j]
             joint.update(rms_error=float(np.sqrt(np.mean(e ** 2))), max_error=float(np.max(np.abs(e))),
                          final_error=float(e[-1]))
         if rec.t_obs is not None:
@@ -45,44 +56,75 @@ def run_summary(rec: ArmRecord, v_max: float) -> dict:
     return out
 
 
-def _plots(rec: ArmRecord, out: Path, v_max: float, command) -> list[Path]:
-    from dd2lm_control.plotting import joint_figure, save_joint_figure
+def _plots(rec: ArmRecord, out: Path, v_max: float) -> list[Path]:
+    from dd2lm_control.plotting import joint_panels
 
+    name = Path(rec.source).name
+    if name == "bag":                        # runs/demo-<time>/bag: the run's folder names it
+        name = Path(rec.source).resolve().parent.name
+    subtitle = rec.config.title()
+    thin, line, ref, steps = {"lw": 0.6}, {"lw": 1.0}, {"color": "k", "ls": "--", "lw": 1.0}, {"drawstyle": "steps-post"}
+    t_end = float(rec.t[-1])
     panels = {
-        "positions": ("angle [rad]", [("actual", rec.t, rec.q, "C0-", 1.0)]
-                      + ([("set point", rec.t_ref, rec.q_ref, "k--", 1.0)] if rec.t_ref is not None else [])),
-        "velocities": ("velocity [rad/s]", [("measured", rec.t, rec.v, "C7-", 0.6)]
-                       + ([("observed", rec.t_obs, rec.v_obs, "C1-", 1.0)] if rec.t_obs is not None else [])
-                       + ([("desired", rec.t_ref, rec.v_ref, "k--", 1.0)] if rec.t_ref is not None else [])),
-        "voltages": ("voltage [V]", [("applied", rec.t_u, rec.u, "C3-", 1.0)]
-                     + ([("commanded", command[0], command[1], "C0:", 1.0)] if command is not None else [])),
+        "positions": ("angle [rad]", [("measured", rec.t, rec.q, {"color": "C0", **line})]
+                      + ([("set point", rec.t_ref, rec.q_ref, ref)] if rec.t_ref is not None else []), None),
+        "velocities": ("velocity [rad/s]", [("measured", rec.t, rec.v, {"color": "C7", **thin})]
+                       + ([("observed", rec.t_obs, rec.v_obs, {"color": "C1", **line})] if rec.t_obs is not None else [])
+                       + ([("desired", rec.t_ref, rec.v_ref, ref)] if rec.t_ref is not None else []), None),
+        "voltages": ("voltage [V]", [("applied", rec.t_u, rec.u, {"color": "C3", **line, **steps})]
+                     + ([("commanded", rec.t_cmd, rec.u_cmd, {"color": "C0", "ls": ":", **line, **steps})]
+                        if rec.t_cmd is not None else []), v_max),
     }
-    paths = []
-    for name, (ylabel, series) in panels.items():
-        fig, axes = joint_figure()
-        for j, ax in enumerate(axes):
-            for label, t, y, style, lw in series:
-                ax.plot(t, y[:, j], style, lw=lw, label=label)
-            if name == "voltages":
-                for s in (-1, 1):
-                    ax.axhline(s * v_max, color="k", lw=0.5, ls=":")
-            ax.set_ylabel(f"link {j + 1} {ylabel}")
-        paths.append(save_joint_figure(fig, axes, f"{Path(rec.source).name}: {name}", out / f"{name}.png"))
-    return paths
+    err = tracking_error(rec)
+    if err is not None:
+        panels["tracking_error"] = ("error θd − θ [rad]", [("set point − measured", rec.t, err,
+                                                            {"color": "C2", **line})], None)
+    return [joint_panels(out / f"{key}.png", f"{name}: {key.replace('_', ' ')}", ylabel, series,
+                         subtitle, limit, t_end)
+            for key, (ylabel, series, limit) in panels.items()]
 
 
-def _markdown(summary: dict, config: dict, plots: list[Path]) -> str:
+def _configuration(rec: ArmRecord) -> list[str]:
+    """The configuration section of summary.md: the run's title, then each node's own
+    parameters (stack) or the run's record (offline)."""
+    cfg = rec.config
+    if not cfg:
+        return ["## Configuration", "", "The bag has no config records.", ""]
+    lines = ["## Configuration", "", f"{cfg.title()}.", ""]
+    for node, params in cfg.node_settings().items():
+        lines += [f"`{node}`: " + ", ".join(f"{k} = {_value(v)}" for k, v in params.items()) + ".", ""]
+    if cfg.offline:
+        record = {k: v for k, v in cfg.offline.items() if k not in ("arm_overrides",)}
+        lines += ["Run record: " + ", ".join(f"{k} = {_value(v)}" for k, v in record.items()) + ".", ""]
+        if cfg.offline.get("arm_overrides"):
+            lines += ["Arm parameters overridden for the arm only: "
+                      + ", ".join(f"{k} = {_value(v)}" for k, v in cfg.offline["arm_overrides"].items()) + ".", ""]
+    if cfg.nodes:
+        diff = cfg.arm_differences()
+        arm = cfg.arm_parameters() or next(iter(cfg.nodes.values()))
+        lines += [("The nodes' arm parameters disagree: "
+                   + "; ".join(f"{k}: " + ", ".join(f"{n.rsplit('/', 1)[-1]} {_value(v)}" for n, v in by.items())
+                               for k, by in diff.items()) + ".")
+                  if diff else f"Every node ran with the same arm parameters ({len(arm)} values).", ""]
+    for node, changed in cfg.changes.items():
+        lines += [f"Changed while running, `{node}`: "
+                  + ", ".join(f"{k} {_value(a)} → {_value(b)}" for k, (a, b) in changed.items()) + ".", ""]
+    return lines
+
+
+def _value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, (list, tuple)) and all(isinstance(x, (int, float)) for x in v):
+        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+    return json.dumps(v) if isinstance(v, (dict, list)) else str(v)
+
+
+def _markdown(summary: dict, rec: ArmRecord, files: list[Path]) -> str:
     t = summary["timing"]
     lines = [f"# Run report: {summary['source']}", "",
              f"{t['samples']} joint-state samples over {t['duration_s']:.3f} s at {t['rate_hz']:.1f} Hz "
              f"(intervals {t['dt_min_s'] * 1e3:.3f}-{t['dt_max_s'] * 1e3:.3f} ms, {t['gaps']} gap(s)).", ""]
-    if config:
-        c = config.get("controller")
-        name = c.get("controller") if isinstance(c, dict) else c
-        bits = [f"controller {name}" if name else None,
-                f"profile {config['profile']}" if "profile" in config else None,
-                f"feedback {config['feedback']}" if "feedback" in config else None]
-        lines += ["Configuration: " + ", ".join(b for b in bits if b) + ".", ""]
     rows = [("peak velocity [rad/s]", "peak_velocity", "{:.3f}"), ("peak voltage [V]", "peak_voltage", "{:.2f}"),
             ("RMS voltage [V]", "rms_voltage", "{:.2f}"), ("time at ±v_max", "saturated_fraction", "{:.1%}"),
             ("RMS tracking error [rad]", "rms_error", "{:.4f}"), ("max tracking error [rad]", "max_error", "{:.4f}"),
@@ -93,17 +135,22 @@ def _markdown(summary: dict, config: dict, plots: list[Path]) -> str:
         j1, j2 = summary["joints"]
         if key in j1:
             lines.append(f"| {label} | {fmt.format(j1[key])} | {fmt.format(j2[key])} |")
-    lines += [""] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
+    lines += [""] + _configuration(rec)
+    lines += [f"![{p.stem}]({p.name})" for p in files] + [""]
     return "\n".join(lines)
 
 
-def write_report(rec: ArmRecord, out_dir: str | Path, v_max: float, command=None) -> tuple[dict, list[Path]]:
-    """Write the plots and ``summary.md`` to ``out_dir``; ``command`` is (t, u) of
-    voltage_command when recorded. Returns the summary and the files written."""
+def write_report(rec: ArmRecord, out_dir: str | Path, v_max: float, animation: bool = False,
+                 link_lengths: tuple[float, float] | None = None) -> tuple[dict, list[Path]]:
+    """Write the plots (and with ``animation`` the arm's GIF, links ``link_lengths`` [m])
+    and ``summary.md`` to ``out_dir``. Returns the summary and the files written."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     summary = run_summary(rec, v_max)
-    plots = _plots(rec, out, v_max, command)
+    files = _plots(rec, out, v_max)
+    if animation:
+        from dd2lm_control.animation import animate_arm
+        files.append(animate_arm(rec, out / "arm.gif", link_lengths))
     md = out / "summary.md"
-    md.write_text(_markdown(summary, rec.config or {}, plots))
-    return summary, plots + [md]
+    md.write_text(_markdown(summary, rec, files))
+    return summary, files + [md]

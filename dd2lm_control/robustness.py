@@ -100,7 +100,7 @@ def table(nominal: Variant, variants: list[Variant]) -> list[dict]:
 
 def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_figure: int = 3) -> list[Path]:
     """Figures like 4.25-4.26: link positions for ×factor against nominal and the set point."""
-    from dd2lm_control.plotting import pyplot, save
+    from dd2lm_control.plotting import TIME_LABEL, pyplot, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -119,7 +119,7 @@ def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_fig
                 ax.grid(alpha=0.3)
                 ax.legend(loc="best", fontsize=7)
         for ax in axes[-1]:
-            ax.set_xlabel("time [s]")
+            ax.set_xlabel(TIME_LABEL)
         fig.suptitle("Robustness: closed loop with one arm parameter halved or doubled")
         paths.append(save(fig, out / f"robustness_{start // per_figure + 1}.png"))
     return paths

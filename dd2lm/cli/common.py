@@ -1,7 +1,11 @@
-"""Options shared by the subcommands: the parameter file and overrides."""
+"""Options shared by the subcommands: the parameter file and overrides, pole lists."""
 from __future__ import annotations
 
 import argparse
+import math
+import re
+
+from dd2lm_control import interface
 
 
 def add_param_args(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +22,69 @@ def params_from_args(args: argparse.Namespace):
     return load_params(args.params, args.overrides)
 
 
+def params_for_run(args: argparse.Namespace, config, node: str = interface.HW_NODE) -> tuple[object, str]:
+    """The parameters of a recorded run and where they came from: ``--params``/``--set`` when
+    given, else those node ``node`` recorded on the bag's ``config`` (default: the hardware
+    node's, the arm that ran), else config/dd2lm.yaml. ``config`` is a
+    :class:`dd2lm_control.run_config.RunConfig`."""
+    from dd2lm_sim.params import load_params
+    if args.params is not None or args.overrides:
+        return params_from_args(args), "--params/--set"
+    recorded = config.arm_parameters(node) if config else {}
+    if recorded:
+        return load_params(None, recorded), f"the bag's config ({node}'s parameters)"
+    return load_params(), "config/dd2lm.yaml"
+
+
 def add_model_arg(parser: argparse.ArgumentParser) -> None:
     """Add the optional positional MODEL: a bond-graph file (default: the shipped DD2lm)."""
     parser.add_argument("model", nargs="?", default=None, metavar="MODEL",
                         help="bond-graph model file (default: config/models/dd2lm.yaml)")
+
+
+#: what argparse reads as a value rather than an option: anything that starts like a negative
+#: number ("-10", "-.5", "-10,-10,-10,-10", "-5+2j,-5-2j"; no option of ours starts so)
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d")
+
+
+def pole_list(text: str) -> tuple[complex | float, ...]:
+    """argparse type of a pole list: comma-separated numbers [1/s] with negative real parts."""
+    try:
+        poles = tuple(complex(p.strip()) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}' must be comma-separated numbers [1/s], e.g. -10,-10,-10,-10") from None
+    bad = [p for p in poles if not (math.isfinite(p.real) and math.isfinite(p.imag) and p.real < 0)]
+    if bad:
+        raise argparse.ArgumentTypeError(
+            f"'{text}': pole {_pole_text(bad[0])} is out of range: each pole's real part must be "
+            "< 0 1/s (a stable observer)")
+    return tuple(p.real if p.imag == 0 else p for p in poles)
+
+
+def _pole_text(p: complex) -> str:
+    return f"{p.real:g}" if p.imag == 0 else f"{p.real:g}{p.imag:+g}j"
+
+
+def poles_text(poles) -> str:
+    """A pole list as the option takes it: '-10,-10,-10,-10'."""
+    return ",".join(_pole_text(complex(p)) for p in poles)
+
+
+def add_poles_arg(parser: argparse.ArgumentParser, default, repeat: bool = False,
+                  help: str = "observer poles [1/s], comma-separated") -> None:
+    """Add ``--poles P1,P2,...`` (:func:`pole_list`; ``repeat``: once per comparison). A list
+    that starts with '-' reads as the value: ``--poles -10,-10,-10,-10`` works as
+    ``--poles=-10,-10,-10,-10`` does."""
+    text = poles_text(default)
+    parser.add_argument("--poles", type=pole_list, action="append" if repeat else "store",
+                        default=None if repeat else pole_list(text), metavar="P1,P2,...",
+                        help=f"{help} (default: {text}" + ("; repeat to compare)" if repeat else ")"))
+    parser._negative_number_matcher = _NEGATIVE_VALUE  # argparse's own hook for negative values
+
+
+def default_of(factory, name: str):
+    """The default of parameter ``name`` of ``factory`` (a function or class): what a command
+    passes on when its option is not given, so its help cannot drift from the code."""
+    import inspect
+    return inspect.signature(factory).parameters[name].default

@@ -10,9 +10,11 @@ the run summary.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
+from dd2lm.cli.stack import add_domain_arg
 from dd2lm_control import interface
 from dd2lm_sim.params import DEFAULT_PARAMS_FILE
 
@@ -31,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="output directory for bag, plots and summary (default: runs/demo-<time>)")
     p.add_argument("--real-time", action="store_true",
                    help="run against the wall clock instead of in lockstep")
+    add_domain_arg(p)
     p.set_defaults(func=run)
 
 
@@ -51,7 +54,6 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from dd2lm.cli.stack import run_and_summarize
-    from dd2lm_control.bag import read_topics
     from dd2lm_control.report import write_report
     from dd2lm_control.validation.arm_record import arm_record_from_bag
 
@@ -63,14 +65,14 @@ def run(args: argparse.Namespace) -> int:
     mode = "real time" if args.real_time else "lockstep"
     print(f"dd2lm demo: {Path(args.config).name}, {duration:.2f} s, {mode}; output in {out}", flush=True)
     stack_args = argparse.Namespace(config=args.config, duration=duration, rate=args.rate,
-                                    bag=str(out / "bag"), lockstep=not args.real_time, domain_id=None)
-    summary, result = run_and_summarize(stack_args)
+                                    bag=str(out / "bag"), lockstep=not args.real_time,
+                                    domain_id=args.domain_id)
+    summary, result = run_and_summarize(stack_args, stream=sys.stdout)
     if (out / "bag").exists():
         try:
             from dd2lm_sim.params import load_params
-            cmd = read_topics(out / "bag", [interface.VOLTAGE_COMMAND])[interface.VOLTAGE_COMMAND]
-            _, files = write_report(arm_record_from_bag(out / "bag"), out,
-                                    load_params().amplifier.v_max, (cmd.t, cmd.values["data"]))
+            rec = arm_record_from_bag(out / "bag")
+            _, files = write_report(rec, out, load_params().amplifier.v_max, animation=True)
             summary["plots"] = [str(f) for f in files]
         except ValueError as exc:  # BagError: a run too short to plot
             summary["plots"] = f"not written: {exc}"

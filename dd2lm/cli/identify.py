@@ -4,14 +4,16 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, params_for_run
 from dd2lm_control import interface
 
 DESCRIPTION = """Least-squares identification of one joint's inertia I, viscous slope B and
 stiction levels f1 (w > 0), f2 (w < 0) of eq 4.3 from a bag with joint_states
 and applied_voltage topics. Methods: svf (state variable filter, eq 4.9), svd
 (integrated eq 4.10, pseudo-inverse), linear (svf without stiction). k2, k3 = k2
-and ra come from the parameters. Results in SI units."""
+and ra come from --params/--set, else from the parameters the bag's hardware node
+recorded, else config/dd2lm.yaml. Results in SI units; an estimate no joint can
+have (I <= 0, B < 0, f1 or f2 < 0) is flagged with the reason."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -54,10 +56,12 @@ def run(args: argparse.Namespace) -> int:
         record_from_bag,
     )
 
-    params = params_from_args(args)
+    from dd2lm_control.run_config import read_config
+
     if args.joint not in (1, 2):
         raise ValueError(f"--joint {args.joint} is out of range: must be 1 or 2")
     record = record_from_bag(args.bag, args.joint, args.motion_topic, args.voltage_topic)
+    params, source = params_for_run(args, read_config(args.bag))
     motor = motor_constants(params, args.joint)
     segments, prepared, thr = prepare_record(record, args.cutoff, args.rate, args.stationary_threshold,
                                                args.velocity)
@@ -71,19 +75,26 @@ def run(args: argparse.Namespace) -> int:
         plots = [str(p) for p in plot_identification(args.plot, segments, prepared, result, sim)]
     if args.json:
         out = result.as_dict()
-        out.update(bag=str(args.bag), k2=motor.k2, k3=motor.k3, ra=motor.ra, plots=plots)
+        out.update(bag=str(args.bag), k2=motor.k2, k3=motor.k3, ra=motor.ra, parameters_from=source,
+                   plots=plots)
         print(json.dumps(out, indent=2))
         return 0
     r = result
+    flagged = {f["parameter"]: f for f in r.nonphysical()}
+
+    def mark(name):
+        return "  NON-PHYSICAL" if name in flagged else ""
     print(f"joint {r.joint}, {r.method} ({NAMES[r.method]}): {r.samples} samples in {r.segments} "
           f"segment(s), {r.stationary_samples} held by stiction (|w| <= {r.stationary_threshold:.3g} rad/s)")
-    print(f"  I  = {r.I:.5g} kg*m^2")
-    print(f"  B  = {r.B:.5g} N*m*s/rad")
+    print(f"  I  = {r.I:.5g} kg*m^2{mark('I')}")
+    print(f"  B  = {r.B:.5g} N*m*s/rad{mark('B')}")
     if r.f1 is not None:
-        print(f"  f1 = {r.f1:.5g} N*m  (w > 0)")
-        print(f"  f2 = {r.f2:.5g} N*m  (w < 0)")
+        print(f"  f1 = {r.f1:.5g} N*m  (w > 0){mark('f1')}")
+        print(f"  f2 = {r.f2:.5g} N*m  (w < 0){mark('f2')}")
     print(f"  condition number {r.condition_number:.4g}, relative residual {r.residual:.4g}")
-    print(f"  (k2 = {motor.k2:g} N*m/A, k3 = {motor.k3:g} V*s/rad, ra = {motor.ra:g} ohm)")
+    print(f"  (k2 = {motor.k2:g} N*m/A, k3 = {motor.k3:g} V*s/rad, ra = {motor.ra:g} ohm, from {source})")
+    for f in flagged.values():
+        print(f"  non-physical {f['parameter']} = {f['value']:.3g}: {f['reason']}")
     for p in plots:
         print(f"  wrote {p}")
     return 0

@@ -23,6 +23,7 @@ SUBCOMMANDS = (
     "dd2lm.cli.identify",
     "dd2lm.cli.validate",
     "dd2lm.cli.report",
+    "dd2lm.cli.animate",
     "dd2lm.cli.stack",
     "dd2lm.cli.replay_observer",
     "dd2lm.cli.robustness",

@@ -3,26 +3,27 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, add_poles_arg, params_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from dd2lm_control.observer import DEFAULT_OUTPUTS, DEFAULT_POLES, FORMS
+
     p = sub.add_parser("observer-gains", help="observer gain T by pole placement (eq 5.26, getgains.m)",
                        description="Place the poles of E⁻¹A − L·C for the observer linearised at a state, "
                                    "print T = E·L and the achieved poles.")
-    p.add_argument("--poles", default="-10,-10,-10,-10", help="four poles [1/s] (default -10,-10,-10,-10)")
-    p.add_argument("--outputs", default="th1,th2,w1",
-                   help="fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default th1,th2,w1, §5.3.2)")
+    add_poles_arg(p, DEFAULT_POLES, help="four observer poles [1/s], comma-separated")
+    outputs = ",".join(DEFAULT_OUTPUTS)
+    p.add_argument("--outputs", default=outputs,
+                   help=f"fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default {outputs}, §5.3.2)")
     p.add_argument("--at", default="0,0,0,0", metavar="H1,H2,TH1,TH2",
                    help="state to linearise at: momenta [N·m·s], angles [rad] (default: at rest, 0)")
-    p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
-                   help="observer model (default: the generated bond-graph form)")
+    p.add_argument("--form", choices=FORMS, default=FORMS[0],
+                   help=f"observer model: {' or '.join(FORMS)} (default: {FORMS[0]}, the generated "
+                        "bond-graph form)")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_param_args(p)
-    # let "--poles -10,-10,-10,-10" read as a value, not as an option
-    p._negative_number_matcher = re.compile(r"^-[0-9.]")
     p.set_defaults(func=run)
 
 

@@ -15,31 +15,47 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="sample rate [Hz] (default: the file's, else 1000)")
     p.add_argument("--bag", default=None, metavar="DIR",
-                   help="keep the bag here (default: a temporary directory, removed after)")
+                   help="keep the bag here (default: a temporary directory, removed after the "
+                        "summary unless the run failed)")
     p.add_argument("--lockstep", action="store_true",
                    help="step the simulated arm only when each command has arrived (sim time, "
                         "deterministic)")
-    p.add_argument("--domain-id", type=int, default=None, metavar="N",
-                   help="ROS_DOMAIN_ID of the run (default: one in 100-230 that no "
-                        "DDS participant on this machine uses)")
+    add_domain_arg(p)
     p.set_defaults(func=run)
 
 
-def run_and_summarize(args: argparse.Namespace, during=None) -> tuple[dict, object]:
-    """Run the stack for ``args`` and return (summary dict, RunResult)."""
-    from dd2lm.stack.launcher import StackError, make_plan, run_stack
+def add_domain_arg(p: argparse.ArgumentParser) -> None:
+    """``--domain-id N``: the run's ROS domain (also dd2lm demo)."""
+    p.add_argument("--domain-id", type=int, default=None, metavar="N",
+                   help="ROS_DOMAIN_ID of the run, 0-232 (default: the environment's ROS_DOMAIN_ID "
+                        "if set, else one in 100-230 that no DDS participant on this machine "
+                        "uses); printed at the start, so other tools can watch the run")
+
+
+def announce(stack, source: str, stream=None) -> None:
+    """Say which ROS domain the run is on (to stderr: stdout is the JSON summary)."""
+    import sys
+    d = stack.domain
+    print(f"dd2lm: ROS_DOMAIN_ID={d} ({source}); watch with e.g. "
+          f"ROS_DOMAIN_ID={d} ros2 topic echo /dd2lm/joint_states", file=stream or sys.stderr, flush=True)
+
+
+def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tuple[dict, object]:
+    """Run the stack for ``args`` and return (summary dict, RunResult); the ROS domain in use
+    is printed to ``stream`` (default: stderr) once the nodes start."""
+    from dd2lm.stack.launcher import StackError, make_plan, requested_domain, run_stack
     from dd2lm.stack.summary import summarize
     from dd2lm_control.bag import BagError
 
     try:
-        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep,
-                         args.domain_id)
+        domain, source = requested_domain(args.domain_id)
+        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep, domain)
     except StackError as exc:
         raise ValueError(str(exc)) from exc
-    result = run_stack(plan, during)
+    result = run_stack(plan, during, started=lambda stack: announce(stack, source, stream))
     rate = plan.rate_hz
     summary = {"config": str(plan.config), "mode": "lockstep" if plan.lockstep else "real_time",
-               "nominal_rate_hz": float(rate), "nodes": plan.nodes}
+               "nominal_rate_hz": float(rate), "domain_id": result.domain_id, "nodes": plan.nodes}
     try:
         summary.update(summarize(result.bag, float(rate)))
     except BagError as exc:
@@ -60,7 +76,12 @@ def run(args: argparse.Namespace) -> int:
     import shutil
 
     summary, result = run_and_summarize(args)
+    if args.bag is None:
+        if result.ok:   # the temporary bag goes, and the summary says so rather than name it
+            shutil.rmtree(result.bag.parent, ignore_errors=True)
+            summary["bag"] = None
+            summary["bag_note"] = "removed after the summary; --bag DIR keeps it"
+        else:
+            summary["bag_note"] = "kept: the run failed"
     print(json.dumps(summary, indent=2))
-    if result.ok and args.bag is None:
-        shutil.rmtree(result.bag.parent, ignore_errors=True)
     return 0 if result.ok else 1

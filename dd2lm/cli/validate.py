@@ -4,12 +4,14 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, params_for_run
 
 DESCRIPTION = """Simulate a recorded run with the arm model and compare. open-loop feeds the
 recorded applied voltages to the model from the first measured state;
-closed-loop feeds the recorded reference through the controller named by the
-bag's config topic (or --controller) and the model. Prints the RMS error and
+closed-loop feeds the recorded reference through the controller the bag's
+config records name, with their gains (or --controller, --kp, --kv), and the
+model. The arm parameters are --params/--set, else those the run's hardware
+node recorded, else config/dd2lm.yaml. Prints the RMS error and
 the variance accounted for (VAF) of positions and velocities per joint for
 each friction model, and with --out writes plots like figures 4.16-4.24."""
 
@@ -39,16 +41,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def controller_for(args, rec, model):
-    """The closed-loop controller on the arm ``model``: --controller/--kp/--kv over the bag's
-    config topic."""
+    """The closed-loop controller on the arm ``model``: --controller/--kp/--kv over what the
+    bag's config records (the stack's controller node, or an offline run's record)."""
     from dd2lm_control.controllers import make_controller
 
-    cfg = (rec.config or {}).get("controller") or {}
-    cfg = cfg if isinstance(cfg, dict) else {"controller": cfg}
+    cfg = rec.config.controller()
     name = args.controller or cfg.get("controller")
     if not name:
-        raise ValueError(f"{rec.source}: the config topic names no controller; pass --controller NAME")
-    gains = {k: cfg[k] for k in ("kp", "kv", "v_max") if k in cfg and name == cfg.get("controller")}
+        raise ValueError(f"{rec.source}: the config topic names no controller (no controller node "
+                         "record, no run record with one); pass --controller NAME")
+    keys = ("kp", "kv", "v_max") + (("friction",) if name in ("feedforward", "computed_torque") else ())
+    gains = {k: cfg[k] for k in keys if k in cfg and name == cfg.get("controller")}
     for key in ("kp", "kv"):
         value = getattr(args, key)
         if value is not None:
@@ -65,14 +68,14 @@ def run(args: argparse.Namespace) -> int:
     from dd2lm_control.validation.plots import plot_validation
     from dd2lm_sim.arm_model import build_arm_model
 
-    params = params_from_args(args)
     if not args.max_step > 0:
         raise ValueError(f"--max-step {args.max_step!r} must be > 0 s")
     rec = arm_record_from_bag(args.bag)
+    params, source = params_for_run(args, rec.config)
     if args.mode == "closed-loop":
         rec.reference_at(rec.t[:1])          # names the missing reference topic before anything runs
     model = build_arm_model(params, backend=args.backend)
-    sims, report = {}, {"bag": str(args.bag), "mode": args.mode, "friction": {}}
+    sims, report = {}, {"bag": str(args.bag), "mode": args.mode, "parameters_from": source, "friction": {}}
     for friction in dict.fromkeys(args.friction):
         plant = validation_plant(model, friction, args.max_step)
         controller = controller_for(args, rec, model) if args.mode == "closed-loop" else None
@@ -84,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    print(f"{args.mode} validation of {args.bag} ({len(rec.t)} samples, {rec.t[-1] - rec.t[0]:.3g} s)")
+    print(f"{args.mode} validation of {args.bag} ({len(rec.t)} samples, {rec.t[-1] - rec.t[0]:.3g} s; "
+          f"parameters from {source})")
     print(f"{'friction':<10} {'joint':>5} {'rms q [rad]':>12} {'VAF q [%]':>10} {'rms v [rad/s]':>14} {'VAF v [%]':>10}")
     for friction, m in report["friction"].items():
         for j in range(2):

@@ -2,8 +2,10 @@
 
 This machine has no ``ros2 launch``; :func:`run_stack` does its job (and
 ``launch/dd2lm.launch.py`` does the same on a real ROS install). A run is
-isolated: its own ``ROS_DOMAIN_ID`` unless one is given, discovery limited
-to localhost unless the environment says otherwise. Every node reads
+isolated: its own ``ROS_DOMAIN_ID`` (a free one claimed in 100-230) unless
+one is given (:func:`requested_domain`: ``--domain-id``, else the
+environment's ``ROS_DOMAIN_ID``), discovery limited to localhost unless the
+environment says otherwise. Every node reads
 ``config/dd2lm.yaml``, the stack file, and a file of the launcher's own
 settings (rate, lockstep, bag, how many subscribers the hardware node waits
 for), in that order.
@@ -63,7 +65,7 @@ class Plan:
     rate_hz: float = 1000.0
     bag: Path | None = None
     lockstep: bool = False
-    domain_id: int | None = None
+    domain_id: int | None = None     # None: claim a free one (claim_domain)
     run_dir: Path | None = None
     nodes: list[str] = field(default_factory=list)
     velocity_source: str = "measured"
@@ -79,6 +81,7 @@ class RunResult:
     wall_s: float
     failures: list[str]
     logs: dict[str, Path]
+    domain_id: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -106,8 +109,8 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
         raise StackError(f"--rate = {rate_hz} must be in [1, 10000] Hz")
     if bag is not None and Path(bag).exists():
         raise StackError(f"--bag {bag} exists; a bag is never overwritten")
-    if domain_id is not None and not 0 <= domain_id <= 232:
-        raise StackError(f"--domain-id = {domain_id} must be in [0, 232]")
+    if domain_id is not None and not 0 <= domain_id <= DOMAIN_MAX:
+        raise StackError(f"--domain-id = {domain_id} is out of range [0, {DOMAIN_MAX}]")
     try:
         doc = yaml.safe_load(config.read_text())
     except yaml.YAMLError as exc:
@@ -121,6 +124,26 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
     nodes += [CONTROLLER_NODE, HW_NODE]
     return Plan(config, float(duration), rate_hz, Path(bag) if bag else None, lockstep,
                 domain_id, nodes=nodes, velocity_source=str(source))
+
+
+DOMAIN_MAX = 232  # the largest ROS_DOMAIN_ID Fast DDS's port mapping allows
+
+
+def requested_domain(option: int | None = None, environ=os.environ) -> tuple[int | None, str]:
+    """The ROS domain a run was asked for, and who asked: ``option`` (``--domain-id``), else
+    the environment's ``ROS_DOMAIN_ID``, else (None, ...): the launcher claims a free one."""
+    if option is not None:
+        return option, "--domain-id"
+    text = environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return None, "a free one claimed in 100-230"
+    try:
+        value = int(text)
+    except ValueError:
+        raise StackError(f"ROS_DOMAIN_ID = {text!r} is not an integer in [0, {DOMAIN_MAX}]") from None
+    if not 0 <= value <= DOMAIN_MAX:
+        raise StackError(f"ROS_DOMAIN_ID = {value} is out of range [0, {DOMAIN_MAX}]")
+    return value, "ROS_DOMAIN_ID"
 
 
 def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
@@ -223,10 +246,10 @@ class Stack:
         self.ready = self.run_dir / "ready.json"
         self.domain_lock = None
         if plan.domain_id is None:
-            domain, self.domain_lock = claim_domain()
+            self.domain, self.domain_lock = claim_domain()
         else:
-            domain = plan.domain_id
-        self.env = stack_env(domain)
+            self.domain = plan.domain_id
+        self.env = stack_env(self.domain)
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
         self.failures: list[str] = []
@@ -328,14 +351,18 @@ class Stack:
 
 
 def run_stack(plan: Plan, during: Callable[[Stack], None] | None = None,
-              timeout: float | None = None) -> RunResult:
-    """Start, run and stop the stack of ``plan``; ``during(stack)`` is polled while it runs."""
+              timeout: float | None = None, started: Callable[[Stack], None] | None = None) -> RunResult:
+    """Start, run and stop the stack of ``plan``; ``started(stack)`` is called once its
+    processes are up (``stack.domain`` is the run's ROS domain), ``during(stack)`` is polled
+    while it runs."""
     stack = Stack(plan)
-    started = time.monotonic()
+    t_start = time.monotonic()
     cpu0: dict = {}
-    t_ready = t_end = started
+    t_ready = t_end = t_start
     try:
         stack.start()
+        if started is not None:
+            started(stack)
         if stack.wait_ready():
             t_ready = time.monotonic()
             cpu0 = stack.cpu()
@@ -351,5 +378,6 @@ def run_stack(plan: Plan, during: Callable[[Stack], None] | None = None,
     span = max(t_end - t_ready, 1e-9)
     cpu = {n: round(100.0 * (cpu1[n] - cpu0[n]) / span, 1)
            for n in stack.procs if cpu0.get(n) is not None and cpu1.get(n) is not None}
-    return RunResult(plan, stack.bag, codes, cpu, t_end - t_ready, stack.failures, stack.logs)
+    return RunResult(plan, stack.bag, codes, cpu, t_end - t_ready, stack.failures, stack.logs,
+                     stack.domain)
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from dd2lm_control import bag, interface
-from dd2lm_control.plotting import joint_figure, pyplot, save, save_joint_figure
+from dd2lm_control.plotting import TIME_LABEL, joint_figure, pyplot, save, save_joint_figure
 
 
 def write_bag(result, path: Path, config: dict) -> Path:
@@ -30,28 +30,33 @@ def write_bag(result, path: Path, config: dict) -> Path:
 
 
 def plot_run(result, out_dir: Path, title: str) -> list[Path]:
-    """positions.png, velocities.png and voltages.png as in figures 5.14-5.16 / 6.6-6.7."""
+    """positions.png, velocities.png, voltages.png (applied and commanded) and
+    tracking_error.png, as in figures 5.14-5.16 / 6.6-6.7; the run's configuration
+    under each title."""
+    from dd2lm_control.plotting import joint_panels
+    from dd2lm_control.run_config import RunConfig
+
     out_dir = Path(out_dir)
-    files = []
+    subtitle = RunConfig.from_records([summary(result)]).title()
+    t, ref = result.t, {"color": "k", "ls": "--", "lw": 1.0}
+    line, steps = {"lw": 1.0}, {"drawstyle": "steps-post"}
+    observed = result.q_obs is not None
     panels = [
-        ("positions", "angle [rad]", [("set point", result.q_ref, "k--"), ("actual", result.q, "C0-")]
-         + ([("observed", result.q_obs, "C1-")] if result.q_obs is not None else [])),
-        ("velocities", "velocity [rad/s]", [("measured", result.v_meas, "C7-"), ("actual", result.v, "C0-"),
-                                             ("desired", result.v_ref, "k--")]
-         + ([("observed", result.v_obs, "C1-")] if result.v_obs is not None else [])),
-        ("voltages", "voltage [V]", [("applied", result.u_applied, "C3-")]),
+        ("positions", "angle [rad]", [("set point", t, result.q_ref, ref), ("actual", t, result.q, {"color": "C0", **line})]
+         + ([("observed", t, result.q_obs, {"color": "C1", **line})] if observed else []), None),
+        ("velocities", "velocity [rad/s]", [("measured", t, result.v_meas, {"color": "C7", "lw": 0.6}),
+                                             ("actual", t, result.v, {"color": "C0", **line}),
+                                             ("desired", t, result.v_ref, ref)]
+         + ([("observed", t, result.v_obs, {"color": "C1", **line})] if observed else []), None),
+        ("voltages", "voltage [V]", [("applied", t, result.u_applied, {"color": "C3", **line, **steps}),
+                                     ("commanded", t, result.u_cmd, {"color": "C0", "ls": ":", **line, **steps})],
+         result.v_max),
+        ("tracking_error", "error θd − θ [rad]", [("set point − actual", t, result.q_ref - result.q,
+                                                   {"color": "C2", **line})], None),
     ]
-    for name, ylabel, series in panels:
-        fig, axes = joint_figure()
-        for j, ax in enumerate(axes):
-            for label, data, style in series:
-                ax.plot(result.t, data[:, j], style, lw=0.6 if label == "measured" else 1.0, label=label)
-            if name == "voltages":
-                for s in (-1, 1):
-                    ax.axhline(s * result.v_max, color="k", lw=0.5, ls=":")
-            ax.set_ylabel(f"link {j + 1} {ylabel}")
-        files.append(save_joint_figure(fig, axes, f"{title}: {name}", out_dir / f"{name}.png"))
-    return files
+    return [joint_panels(out_dir / f"{name}.png", f"{title}: {name.replace('_', ' ')}", ylabel, series,
+                         subtitle, limit, float(t[-1]))
+            for name, ylabel, series, limit in panels]
 
 
 def plot_comparison(results, out_dir: Path, title: str) -> Path:
@@ -79,7 +84,7 @@ def plot_observer(results, out_dir: Path, title: str) -> Path:
         for ax in row:
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+        ax.set_xlabel(TIME_LABEL)
     return save(fig, Path(out_dir) / "observer.png")
 
 

@@ -13,7 +13,7 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
     ``segments``/``prepared`` are the raw and filtered segments, ``sim`` a list of
     (q, v) open-loop simulations, one per segment.
     """
-    from dd2lm_control.plotting import joint_figure, save
+    from dd2lm_control.plotting import TIME_LABEL, joint_figure, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -30,7 +30,7 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
     ax_u.set_ylabel("voltage [V]")
     ax_u.set_title(f"Joint {result.joint}: measured (grey) and filtered input, zero where stiction holds")
     ax_v.set_ylabel("velocity [rad/s]")
-    ax_v.set_xlabel("time [s]")
+    ax_v.set_xlabel(TIME_LABEL)
     ax_v.set_title("measured (grey) and filtered velocity; black: held by stiction")
     paths = [save(fig, out / f"{stem}_data.png")]
 
@@ -47,6 +47,6 @@ def plot_identification(out_dir: str | Path, segments, prepared, result, sim) ->
     ax_q.set_title(f"Joint {result.joint} open loop: I {result.I:.4g} kg·m², B {result.B:.3g} N·m·s/rad"
                    + friction)
     ax_v.set_ylabel("velocity [rad/s]")
-    ax_v.set_xlabel("time [s]")
+    ax_v.set_xlabel(TIME_LABEL)
     paths.append(save(fig, out / f"{stem}_simulation.png"))
     return paths

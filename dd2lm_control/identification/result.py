@@ -50,8 +50,28 @@ class IdentificationResult:
     stationary_threshold: float
     theta: tuple[float, ...]
 
+    def nonphysical(self) -> list[dict]:
+        """The estimates no real joint can have, each ``{"parameter", "value", "reason"}``:
+        an inertia ≤ 0, a viscous slope < 0 or a Coulomb level < 0 (friction only dissipates)."""
+        out = []
+        if not self.I > 0:
+            out.append({"parameter": "I", "value": self.I,
+                        "reason": "an inertia must be > 0 kg*m^2: the data do not determine it "
+                                  f"(condition number {self.condition_number:.3g})"})
+        if self.B < 0:
+            out.append({"parameter": "B", "value": self.B,
+                        "reason": "a viscous slope < 0 N*m*s/rad would feed energy into the joint: "
+                                  "its viscous friction is below what these data resolve (read it as 0)"})
+        for name, value, sense in (("f1", self.f1, "w > 0"), ("f2", self.f2, "w < 0")):
+            if value is not None and value < 0:
+                out.append({"parameter": name, "value": value,
+                            "reason": f"a Coulomb level must be >= 0 N*m (it opposes {sense}): "
+                                      "stiction in this direction is below what these data resolve"})
+        return out
+
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The fields, and ``nonphysical`` (:meth:`nonphysical`, [] when every estimate is physical)."""
+        return {**asdict(self), "nonphysical": self.nonphysical()}
 
 
 def least_squares(A: np.ndarray, b: np.ndarray, physical: int, solver: str = "lstsq"):

@@ -27,7 +27,6 @@ from operator import mul
 from typing import Sequence
 
 import numpy as np
-from scipy.signal import place_poles
 
 from dd2lm_sim.signals import JointState
 
@@ -132,6 +131,8 @@ def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=
     c = lin["C"][list(index), :]
     if np.linalg.matrix_rank(np.vstack([c @ np.linalg.matrix_power(a, k) for k in range(n)])) < n:
         raise ValueError(f"outputs {list(names)} do not make the linearised model observable")
+    from scipy.signal import place_poles   # here: the command line reads the defaults above fast
+
     placed = place_poles(a.T, c.T, _separate_repeats(poles, len(names)))
     L = placed.gain_matrix.T
     achieved = np.linalg.eigvals(a - L @ c)

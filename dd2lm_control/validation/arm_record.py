@@ -1,22 +1,23 @@
 """A recorded run of the whole arm, read from a bag for validation and reports."""
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from dd2lm_control import interface
 from dd2lm_control.bag import BagError, read_topics, topic_name
+from dd2lm_control.run_config import RunConfig, read_config
 
 
 @dataclass(frozen=True)
 class ArmRecord:
-    """Measured joint angles q (N, 2) [rad] and velocities v (N, 2) [rad/s] at times t [s];
-    applied voltages u (M, 2) [V] at times t_u, each held until the next; the
-    reference (θd, θ̇d, θ̈d) at t_ref if recorded; observed states if recorded; the
-    run's ``config`` (parsed JSON, or {})."""
+    """Measured joint angles q (N, 2) [rad] and velocities v (N, 2) [rad/s] at times t [s]
+    from the run's start (the samples' stamps); applied voltages u (M, 2) [V] at the
+    ticks t_u, each held until the next; the reference (θd, θ̇d, θ̈d) at t_ref, observed
+    states at t_obs and the commanded voltages u_cmd at t_cmd (the stamp of the state
+    each answered) if recorded; the run's configuration (its ``config`` records)."""
     t: np.ndarray
     q: np.ndarray
     v: np.ndarray
@@ -29,7 +30,9 @@ class ArmRecord:
     t_obs: np.ndarray | None = None
     q_obs: np.ndarray | None = None
     v_obs: np.ndarray | None = None
-    config: dict | None = None
+    t_cmd: np.ndarray | None = None
+    u_cmd: np.ndarray | None = None
+    config: RunConfig = field(default_factory=RunConfig)
     source: str = "bag"
 
     def reference_at(self, t: np.ndarray):
@@ -61,12 +64,14 @@ def _pairs(name: str, x: np.ndarray, path) -> np.ndarray:
 
 
 def arm_record_from_bag(path: str | Path) -> ArmRecord:
-    """Read joint_states and applied_voltage (required), reference, observed_joint_states and
-    config (when present) from a bag."""
+    """Read joint_states and applied_voltage (required), reference, observed_joint_states,
+    voltage_command and config (when present) from a bag; the start-up handshake of a
+    real-time run is left out (:func:`dd2lm_control.bag.read_topics`)."""
     path = Path(path)
     wanted = [interface.JOINT_STATES, interface.APPLIED_VOLTAGE]
     present = _topics(path) if path.exists() else set()
-    optional = [n for n in (interface.REFERENCE, interface.OBSERVED_JOINT_STATES) if topic_name(n) in present]
+    optional = [n for n in (interface.REFERENCE, interface.OBSERVED_JOINT_STATES, interface.VOLTAGE_COMMAND)
+                if topic_name(n) in present]
     data = read_topics(path, wanted + optional)
     js, av = data[interface.JOINT_STATES], data[interface.APPLIED_VOLTAGE]
     if js.values["velocity"].ndim != 2 or js.values["velocity"].shape[1] < 2:
@@ -83,23 +88,12 @@ def arm_record_from_bag(path: str | Path) -> ArmRecord:
         o = data[interface.OBSERVED_JOINT_STATES]
         rec.update(t_obs=o.t, q_obs=_pairs(interface.OBSERVED_JOINT_STATES, o.values["position"], path),
                    v_obs=_pairs(interface.OBSERVED_JOINT_STATES, o.values["velocity"], path))
-    rec["config"] = _config(path) if topic_name(interface.CONFIG) in present else {}
+    if interface.VOLTAGE_COMMAND in data:
+        c = data[interface.VOLTAGE_COMMAND]
+        rec.update(t_cmd=c.t, u_cmd=_pairs(interface.VOLTAGE_COMMAND, c.values["data"], path))
+    rec["config"] = read_config(path) if topic_name(interface.CONFIG) in present else RunConfig()
     if len(rec["t"]) < 2:
         raise BagError(f"bag {path}: too few samples: {topic_name('joint_states')} has {len(rec['t'])} "
                        "message(s), need at least 2")
     return ArmRecord(**rec)
 
-
-def _config(path: Path) -> dict:
-    from rosbags.highlevel import AnyReader
-
-    from dd2lm_control.bag import TYPESTORE
-    with AnyReader([path], default_typestore=TYPESTORE) as reader:
-        conns = [c for c in reader.connections if c.topic == topic_name(interface.CONFIG)]
-        for conn, _, raw in reader.messages(connections=conns):
-            try:
-                value = json.loads(reader.deserialize(raw, conn.msgtype).data)
-            except ValueError:
-                return {}
-            return value if isinstance(value, dict) else {}
-    return {}

@@ -10,13 +10,14 @@ sticking and sliding on. Measurements get Gaussian noise.
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from dd2lm_control import interface
-from dd2lm_control.bag import BagWriter, array_msg, joint_state_msg, reference_msg
+from dd2lm_control.bag import BagWriter, array_msg, joint_state_msg, reference_msg, string_msg
 
 
 @dataclass(frozen=True)
@@ -111,17 +112,20 @@ def simulate(j: Joint, duration: float = 12.0, rate: float = 100.0, q0: float = 
 
 
 def write_bag(path, run: Run, joint: int = 1, t0: float = 100.0, drop=None, voltage_delay: float = 0.0,
-              with_velocity: bool = True) -> None:
+              with_velocity: bool = True, config: list[dict] | None = None) -> None:
     """Write a run as the stack's topics; the other joint rests at 0 V.
 
     ``drop`` is a list of (start, stop) [s] with no messages (gaps);
-    ``voltage_delay`` [s] shifts the voltage topic's stamps (another clock).
+    ``voltage_delay`` [s] shifts the voltage topic's stamps (another clock);
+    ``config``: records for the ``config`` topic (e.g. the stack's per-node sets).
     """
     keep = np.ones(len(run.t), bool)
     for a, b in drop or []:
         keep &= ~((run.t >= a) & (run.t < b))
     j = joint - 1
     with BagWriter(path) as bag:
+        for record in config or []:
+            bag.write(interface.CONFIG, t0, string_msg(json.dumps(record)))
         for k in np.flatnonzero(keep):
             t = t0 + run.t[k]
             q, w, u = np.zeros(2), np.zeros(2), np.zeros(2)

@@ -201,3 +201,47 @@ def test_voltage_is_the_exact_interval_mean_at_any_rate():
         fine = np.linspace(t[k], t[k + 1], 20001)[:-1]
         held = u[np.searchsorted(t_u, fine, side="right") - 1]
         assert mean[k] == pytest.approx(held.mean(), abs=1e-4)
+
+
+def test_nonphysical_estimates_are_flagged_with_the_reason(bags, capsys):
+    """Joint 2 has no viscous friction (B_2 = 0): the fit's B comes out slightly negative,
+    which no joint can have; it is flagged, in the text and in the JSON, not passed silently."""
+    paths, _ = bags
+    code, out, err = run_cli(["identify", str(paths[2]), "--joint", "2", "--json"], capsys)
+    assert code == 0, err
+    result = json.loads(out)
+    assert -0.005 < result["B"] < 0                   # measured -0.0016: noise about B_2 = 0
+    assert [f["parameter"] for f in result["nonphysical"]] == ["B"]
+    assert "feed energy into the joint" in result["nonphysical"][0]["reason"]
+    code, out, _ = run_cli(["identify", str(paths[2]), "--joint", "2"], capsys)
+    assert "N*m*s/rad  NON-PHYSICAL" in out and "non-physical B = " in out
+    code, out, _ = run_cli(["identify", str(paths[1]), "--joint", "1", "--json"], capsys)
+    assert json.loads(out)["nonphysical"] == []       # joint 1: B_1 = 0.005, all physical
+
+
+def test_every_kind_of_nonphysical_estimate_is_named():
+    from dd2lm_control.identification import IdentificationResult
+    r = IdentificationResult("svf", 1, I=-1e-3, B=0.01, f1=-0.01, f2=0.02, condition_number=1e6,
+                             residual=0.1, residual_rms=0.1, samples=100, stationary_samples=0,
+                             segments=1, stationary_threshold=0.1, theta=())
+    flagged = {f["parameter"]: f["reason"] for f in r.nonphysical()}
+    assert set(flagged) == {"I", "f1"}
+    assert "inertia must be > 0" in flagged["I"] and "condition number 1e+06" in flagged["I"]
+    assert "opposes w > 0" in flagged["f1"]
+
+
+def test_motor_constants_are_those_the_run_recorded(tmp_path, capsys):
+    """A stack bag's hardware node records the arm it ran; identify takes its k2 and ra
+    (here those of config/dd2lm.yaml scaled) unless --params/--set are given."""
+    from stack_bag import node_records
+    records = node_records(True)
+    records[-1]["parameters"].update({"motor.k2_1": 0.25, "motor.ra_1": 3.5})
+    write_bag(tmp_path / "bag", simulate(JOINT1, seed=1), joint=1, config=records)
+    code, out, err = run_cli(["identify", str(tmp_path / "bag"), "--joint", "1", "--json"], capsys)
+    assert code == 0, err
+    result = json.loads(out)
+    assert (result["k2"], result["ra"]) == (0.25, 3.5)
+    assert result["parameters_from"] == "the bag's config (dd2lm_hw's parameters)"
+    code, out, _ = run_cli(["identify", str(tmp_path / "bag"), "--joint", "1", "--json", "--set", "ra_1=3.4"],
+                           capsys)
+    assert (json.loads(out)["k2"], json.loads(out)["ra"]) == (0.23, 3.4)

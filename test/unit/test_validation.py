@@ -26,7 +26,7 @@ def arm_bag(tmp_path_factory):
 
 def test_open_loop_reproduces_a_run_of_the_same_model(arm_bag, params):
     rec = arm_record_from_bag(arm_bag)
-    assert rec.config["controller"]["controller"] == "independent_joint"
+    assert rec.config.controller()["controller"] == "independent_joint"
     _, m = validate(rec, validation_plant(build_arm_model(params, "pinocchio"), "viscous"), "open-loop")
     assert max(m["position"]["rms"]) < 1e-8 and max(m["velocity"]["rms"]) < 1e-7
     assert min(m["position"]["vaf"]) > 99.9999
