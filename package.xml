@@ -27,6 +27,7 @@
   <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>graphviz</exec_depend>
+  <exec_depend>python3-graphviz</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
