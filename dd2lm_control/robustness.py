@@ -1,12 +1,14 @@
 """Robustness of the closed loop to parameter errors (§4.4, figures 4.25-4.26).
 
 Each of mm, m2, k2_1, k2_2 and the stiction levels (f1, f2) of each joint is
-halved and doubled in the simulated arm while the controller keeps the
-nominal parameters, as a real controller would keep its own; every variant
-runs the scenario's first run in its own process (concurrent.futures) with
-the same noise seed, and is compared with the nominal run. A worker builds
-its two arm models (nominal for the controller, the variant's for the arm
-and the observer) from the nominal model's parameters, backend and file.
+halved and doubled in the simulated arm while the controller and the
+observer keep the nominal parameters, as a real controller would keep its
+own; every variant runs the scenario's first run in its own process
+(concurrent.futures) with the same noise seed, and is compared with the
+nominal run. A worker rebuilds the nominal arm model from its parameters,
+backend and file (a bond-graph model does not pickle) and runs the variant
+through ``RunSpec.overrides``: the arm alone gets a model of the perturbed
+parameters (:func:`dd2lm_control.experiments.run`).
 """
 from __future__ import annotations
 
@@ -39,28 +41,34 @@ class Variant:
         return np.sqrt(np.mean((self.q_ref - self.q) ** 2, axis=0))
 
 
-def scaled(params, label: str, factor: float):
-    """``params`` with the parameters of variation ``label`` multiplied by ``factor``."""
+def overrides(params, label: str, factor: float) -> dict[str, float]:
+    """The parameters of variation ``label`` multiplied by ``factor``: ``{key: value}``."""
     values = {}
     for key in VARIATIONS[label]:
         group = "arm" if key in ("mm", "m2") else "motor" if key.startswith("k2") else "friction"
         values[key] = getattr(getattr(params, group), key) * factor
-    return params.replace(**values)
+    return values
+
+
+def scaled(params, label: str, factor: float):
+    """``params`` with the parameters of variation ``label`` multiplied by ``factor``."""
+    return params.replace(**overrides(params, label, factor))
 
 
 def _evaluate(task) -> Variant:
-    """Worker: run the scenario's first run on the arm of one variant."""
+    """Worker: run the scenario's first run with the arm of one variant; the controller and
+    the observer keep the nominal model."""
     from dd2lm_control.experiments import build_runs, run
     from dd2lm_sim.arm_model import build_arm_model
 
     scenario, options, (params, backend, model_file), label, factor, friction = task
     nominal = build_arm_model(params, backend, model_file)
-    spec = build_runs(scenario, nominal, options)[0]          # controller with nominal parameters
+    spec = build_runs(scenario, nominal, options)[0]          # controller on the nominal model
     if friction is not None:
         spec = replace(spec, arm=replace(spec.arm, friction=friction))
-    arm = nominal if factor is None else build_arm_model(scaled(params, label, factor), backend,
-                                                         model_file)
-    result = run(spec, arm)
+    if factor is not None:                                    # the arm alone is perturbed
+        spec = replace(spec, overrides={**(spec.overrides or {}), **overrides(params, label, factor)})
+    result = run(spec, nominal)
     return Variant(label, factor, result.t, result.q, result.q_ref)
 
 

@@ -17,7 +17,6 @@ def test_scaled_parameters(params):
 
 
 def test_sweep_in_parallel_matches_a_serial_run(params, tmp_path, capsys):
-    pytest.importorskip("dd2lm_control.experiments", reason="scenarios come from the control part (branch control)")
     from dd2lm_control.experiments import ScenarioOptions
     from dd2lm_control.robustness import _evaluate
     code = main(["robustness", "--scenario", "test2-smooth-measured", "--duration", "3",
@@ -35,3 +34,34 @@ def test_sweep_in_parallel_matches_a_serial_run(params, tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["robustness.json", "robustness_1.png"]
     assert main(["robustness", "--scenario", "no-such", "--form", "appendix-b"]) == 2
     assert "unknown scenario 'no-such'" in capsys.readouterr().err
+
+
+def test_only_the_arm_gets_the_perturbed_parameters(params, monkeypatch):
+    """The controller and the observer keep the nominal parameters (§4.4: a real controller
+    keeps its own); the arm alone runs the variant's. A spy on what each part received."""
+    from dd2lm_control import observer as observer_module
+    from dd2lm_control.experiments import ScenarioOptions, loop
+    from dd2lm_control.robustness import _evaluate
+    received = {}
+    build_arm, observer_form, run = loop.build_arm, observer_module.observer_form, loop.run
+
+    def arm_spy(spec, model, seed):
+        received["arm"] = model.params
+        return build_arm(spec, model, seed)
+
+    def observer_spy(p, *args, **kwargs):
+        received["observer"] = p
+        return observer_form(p, *args, **kwargs)
+
+    def run_spy(spec, model):
+        received["controller"] = spec.controller.model.params
+        return run(spec, model)
+    monkeypatch.setattr(loop, "build_arm", arm_spy)
+    monkeypatch.setattr(observer_module, "observer_form", observer_spy)
+    monkeypatch.setattr("dd2lm_control.experiments.run", run_spy)
+    options = ScenarioOptions(rate=100.0, duration=0.5)
+    # test1: PD on the observer's velocities, so the observer's model matters to the loop
+    _evaluate(("test1-smooth-observed", options, (params, "bondgraph", None), "k2_2", 2.0, None))
+    assert received["arm"].motor.k2_2 == 2 * params.motor.k2_2
+    assert received["arm"].replace(k2_2=params.motor.k2_2) == params      # nothing else changed
+    assert received["observer"] == params and received["controller"] == params
