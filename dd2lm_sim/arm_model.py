@@ -10,7 +10,10 @@ default everywhere) is the generated code of config/models/dd2lm.yaml;
 ``pinocchio`` (RNEA/ABA) is the independent cross-check. A backend whose
 ``friction`` attribute names the law in use and that offers
 ``inverse_torque_viscous``/``forward_voltage`` (the bond graph holds the
-motors and R:b) is used whole for that friction law.
+motors and R:b) is used whole for that friction law; one that offers
+``motor_voltage``/``motor_torque`` gives the motor law (the bond graph's,
+derived from its file's actuators), else it is eq 6.36 with the parameters'
+k2 and ra.
 """
 from __future__ import annotations
 
@@ -142,9 +145,22 @@ class ArmModel:
             return self.rigid.inverse_torque_viscous(q, v, a)
         return self.rigid.inverse(q, v, a) + friction_torque(friction, v, self.params)
 
+    def motor_voltage(self, v, tau) -> np.ndarray:
+        """Motor voltages [V] that give joint torques tau [N·m] at joint velocities v (eq 6.36,
+        or the backend's own motor law)."""
+        own = getattr(self.rigid, "motor_voltage", None)
+        return own(v, tau) if own is not None else voltage_from_torque(tau, v, self.k2, self.ra)
+
+    def motor_torque(self, v, u) -> np.ndarray:
+        """Joint torques [N·m] of the motors for voltages u [V] at joint velocities v."""
+        own = getattr(self.rigid, "motor_torque", None)
+        return own(v, u) if own is not None else torque_from_voltage(u, v, self.k2, self.ra)
+
     def inverse_voltage(self, q, v, a, friction: str = "viscous") -> np.ndarray:
-        """Motor voltages [V] that give accelerations a (eq 6.36)."""
-        return voltage_from_torque(self.inverse_torque(q, v, a, friction), v, self.k2, self.ra)
+        """Motor voltages [V] that give accelerations a (eq 6.34-6.36)."""
+        if self.whole(friction):
+            return self.rigid.inverse_voltage(q, v, a)
+        return self.motor_voltage(v, self.inverse_torque(q, v, a, friction))
 
     def forward_from_torque(self, q, v, tau, friction: str = "viscous") -> np.ndarray:
         """Accelerations [rad/s²] for motor torques tau [N·m], friction included."""
@@ -155,4 +171,4 @@ class ArmModel:
         """Accelerations [rad/s²] for motor voltages u [V]."""
         if self.whole(friction):
             return self.rigid.forward_voltage(q, v, u)
-        return self.forward_from_torque(q, v, torque_from_voltage(u, v, self.k2, self.ra), friction)
+        return self.forward_from_torque(q, v, self.motor_torque(v, u), friction)

@@ -40,7 +40,6 @@ def run(args: argparse.Namespace) -> int:
 
     from dd2lm_control.csv_table import read_table, write_columns
     from dd2lm_sim.arm_model import build_arm_model
-    from dd2lm_sim.motor import voltage_from_torque
 
     params = params_from_args(args)
     model = build_arm_model(params, backend=args.backend)
@@ -51,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         q, v, x = np.array([q1, q2]), np.array([v1, v2]), np.array([x1, x2])
         if args.mode == "inverse":
             tau = model.inverse_torque(q, v, x, args.friction)
-            out.append(np.concatenate([tau, voltage_from_torque(tau, v, model.k2, model.ra)]))
+            out.append(np.concatenate([tau, model.motor_voltage(v, tau)]))
         else:
             out.append(model.forward_from_voltage(q, v, x, args.friction))
     write_columns(sys.stdout, INVERSE_OUT if args.mode == "inverse" else FORWARD_OUT, np.array(out))

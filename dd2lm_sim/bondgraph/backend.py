@@ -5,8 +5,10 @@ from the graph), as every backend provides. Because the DD2lm file also
 holds the motors and the viscous friction R:b, the backend takes voltages
 directly too (``forward_voltage``, ``inverse_voltage``) and gives the
 torques of eq 6.34-6.35 with friction (``inverse_torque_viscous``);
-``ArmModel`` uses these when its friction law is ``viscous``. Everything is
-evaluated by the generated, cached modules (:mod:`numeric`).
+``ArmModel`` uses these when its friction law is ``viscous``. The motor law
+both ways (``motor_voltage``, ``motor_torque``; eq 6.36 for the DD2lm) is
+derived from the file's actuator sub-graphs, so another file gets its own.
+Everything is evaluated by the generated, cached modules (:mod:`numeric`).
 """
 from __future__ import annotations
 
@@ -34,11 +36,10 @@ class BondGraphArm:
         #: mass_bias((q1, q2, v1, v2)) -> (M11, M12, M22, c1, c2): the generated
         #: ∂y/∂a and y(a = 0) of the rigid inverse model, the plant's hot path
         self.state_mass_bias = self._rinv.fns.mass_bias
-        v = self._fwd.values
-        self.k2 = np.array([v["k2_1"], v["k2_2"]])
-        self.ra = np.array([v["ra_1"], v["ra_2"]])
+        self._joints = len(self._inv.state_names) // 2       # inverse states: angles, then velocities
         self._inv_y = self._inv.fns.y
-        self._volts = (v["ra_1"] / v["k2_1"], v["ra_2"] / v["k2_2"], v["k2_1"], v["k2_2"])
+        self._motor_voltages = self._inv.fns.motor_voltages
+        self._motor_torques = self._inv.fns.motor_torques
 
     def inverse(self, q, v, a) -> np.ndarray:
         """Rigid-body joint torques for accelerations a [N·m]."""
@@ -70,13 +71,21 @@ class BondGraphArm:
         return self._fwd.joint_acceleration(self._fwd_map.state(q, v), u)
 
     def inverse_voltage(self, q, v, a) -> np.ndarray:
-        """Motor voltages [V] for accelerations a: eq 6.36, V = ra/k2·τ + k2·θ̇, on the
-        derived torques of eq 6.34-6.35 (plain floats: the controllers' per-sample path)."""
-        q1, q2 = _plain(q)
-        v1, v2 = _plain(v)
-        t1, t2 = self._inv_y((q1, q2, v1, v2), a)
-        g1, g2, k1, k2 = self._volts
-        return np.array((g1 * t1 + k1 * v1, g2 * t2 + k2 * v2))
+        """Motor voltages [V] for accelerations a: the file's motor law (eq 6.36 for the
+        DD2lm, V = ra/k2·τ + k2·θ̇) on the derived torques of eq 6.34-6.35 (plain floats:
+        the controllers' per-sample path)."""
+        x = tuple(_plain(q)) + tuple(_plain(v))
+        return np.array(self._motor_voltages(x, self._inv_y(x, a)))
+
+    def motor_voltage(self, v, tau) -> np.ndarray:
+        """The motor voltages [V] that give joint torques tau [N·m] at joint velocities v (the
+        file's actuators, eq 6.36 for the DD2lm)."""
+        return np.array(self._motor_voltages((0.0,) * self._joints + tuple(_floats(v)), _floats(tau)))
+
+    def motor_torque(self, v, u) -> np.ndarray:
+        """The joint torques [N·m] of the file's actuators for motor voltages u [V] at joint
+        velocities v."""
+        return np.array(self._motor_torques((0.0,) * self._joints + tuple(_floats(v)), _floats(u)))
 
 
 def _plain(v):

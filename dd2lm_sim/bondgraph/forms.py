@@ -17,7 +17,7 @@ import sympy as sp
 
 from dd2lm_sim.bondgraph.equations import derive
 from dd2lm_sim.bondgraph.model import BondGraph, ModelError, load_model
-from dd2lm_sim.bondgraph.transform import add_observer_inputs, replace_actuators
+from dd2lm_sim.bondgraph.transform import add_observer_inputs, isolate_actuators, replace_actuators
 
 
 @dataclass(frozen=True)
@@ -116,6 +116,57 @@ def inverse_form(model: BondGraph, friction: bool = True) -> Form:
     return Form("inverse", tuple(X), tuple(acc), model.parameter_symbols(), dae.outputs,
                 sp.eye(len(X)), Xdot, y, dae.nonstates, dae.z, sp.zeros(len(X), len(dae.dz)),
                 G, Xdot, (), angles, sp.Matrix(wsyms))
+
+
+@dataclass(frozen=True)
+class MotorLaw:
+    """The joints' actuators of a model file, both ways, as derived from their sub-graphs.
+
+    For joint i: torque ``torques[i]`` (tau_i, the effort on the actuator's bond into the
+    joint's velocity junction) [N·m], joint velocity ``velocities[i]`` (w_i) [rad/s] and the
+    actuator's input ``inputs[i]`` (for the DD2lm the motor voltage v_i [V]).
+    ``torque`` (n, 1) is tau(w, input), ``input`` (n, 1) its inverse: the input that gives
+    torque tau at velocity w (for the DD2lm eq 6.36, v = ra/k2·τ + k2·θ̇).
+    """
+    torques: tuple[sp.Symbol, ...]
+    velocities: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    torque: sp.Matrix
+    input: sp.Matrix
+
+
+def motor_law(model: BondGraph) -> MotorLaw:
+    """Derive each joint's actuator law from its sub-graph (:func:`isolate_actuators`) and
+    invert it for the actuator's input.
+
+    The sub-graph must be algebraic (an inductance would make the voltage depend on
+    dτ/dt) with one input, and its torque must be invertible for that input uniquely.
+    """
+    nj = len(model.joints)
+    ws = tuple(sp.Symbol(f"w{i}") for i in range(1, nj + 1))
+    taus = tuple(sp.Symbol(f"tau{i}") for i in range(1, nj + 1))
+    alone, bonds = isolate_actuators(model, [w.name for w in ws])
+    dae = derive(alone, bond_outputs={t.name: ("e", b) for t, b in zip(taus, bonds)})
+    if dae.states or dae.nonstates:
+        stores = ", ".join(s.name for s in dae.states + dae.nonstates)
+        raise ModelError(f"{model.source}: the actuators hold storage ({stores}): their input would "
+                         "depend on the torque's derivative; no algebraic motor law")
+    inputs, torque, solved = [], [], []
+    for i, (tau, w, y) in enumerate(zip(taus, ws, dae.y)):
+        own = sorted((s for s in y.free_symbols if s in set(dae.inputs) - set(ws)), key=lambda s: s.name)
+        joint = model.joints[i]
+        if len(own) != 1:
+            raise ModelError(f"{model.source}: actuator '{joint.actuator}' of joint angle '{joint.angle}' "
+                             f"has {len(own)} inputs ({', '.join(s.name for s in own) or 'none'}); the "
+                             "motor law needs exactly one")
+        sols = sp.solve(sp.Eq(y, tau), own[0], dict=False)
+        if len(sols) != 1:
+            raise ModelError(f"{model.source}: the torque {y} of actuator '{joint.actuator}' has "
+                             f"{len(sols)} solutions for {own[0]}; the motor law needs one")
+        inputs.append(own[0])
+        torque.append(y)
+        solved.append(sp.expand(sols[0]))
+    return MotorLaw(taus, ws, tuple(inputs), sp.Matrix(torque), sp.Matrix(solved))
 
 
 def model_hash(model_path: str | Path | None) -> str:

@@ -5,8 +5,10 @@ with the parameters bound: numpy-friendly ``E``, ``rhs``, ``y``, ``xdot``,
 joint velocities and accelerations, and the generated plain-float functions
 themselves (``fns``, the hot loops' path). The module is the code
 generator's (:mod:`codegen_python`) for the form plus the Jacobian ∂v/∂x of
-the joint velocities, x(q, v), the rigid inverse model's ``mass_bias`` and
-the forward model's linearisation, cached like every generated module
+the joint velocities, x(q, v), the rigid inverse model's ``mass_bias``, the
+inverse model's motor law (``motor_voltages``, ``motor_torques``, derived
+from the file's actuator sub-graphs) and the forward model's linearisation,
+cached like every generated module
 (:mod:`cache`). The first call for a model file derives the form (sympy);
 later calls, in any process, only load the stored module.
 """
@@ -46,7 +48,8 @@ def parameter_values(module: types.ModuleType, params=None,
     return bind_values({name: module.PARAMETER_SOURCES.get(name) for name in module.PARAMETERS},
                        params, overrides)
 
-VARIANT = "numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias, forward jacobians"
+VARIANT = ("numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse mass_bias, "
+           "inverse motor_voltages/motor_torques, forward jacobians")
 
 
 def _source(form_name: str, path: Path, key: str) -> str:
@@ -72,6 +75,10 @@ def _source(form_name: str, path: Path, key: str) -> str:
                                   "states x for joint angles q [rad] and velocities v [rad/s]"))
         if form_name == "rigid_inverse":
             extra.append(_mass_bias(form))
+        if form_name == "inverse":
+            law_vectors, law_functions = _motor_law(model, form)
+            vectors.update(law_vectors)
+            extra += law_functions
         if form_name == "forward":
             extra += _jacobians(form)
         exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
@@ -89,6 +96,25 @@ def _jacobians(form):
              "C": (form.y, form.states), "D": (form.y, form.inputs)}
     return [Function(f"jacobian_{k}", ("x", "u"), _smooth_part(f.jacobian(v)),
                      f"linearisation matrix {k} (eq 5.16-5.20)") for k, (f, v) in parts.items()]
+
+
+def _motor_law(model, form):
+    """``motor_voltages(x, tau)``: the actuators' inputs (motor volts) for joint torques tau
+    at the inverse form's state x (its joint velocities w), and ``motor_torques(x, volts)``,
+    the other way, both from the file's actuator sub-graphs (:func:`forms.motor_law`)."""
+    from dd2lm_sim.bondgraph.exprset import Function
+    from dd2lm_sim.bondgraph.forms import motor_law
+
+    law = motor_law(model)
+    missing = set(law.velocities) - set(form.states)
+    if missing:
+        raise ValueError(f"{form.name}: joint velocities {sorted(map(str, missing))} are not states")
+    return ({"tau": law.torques, "volts": law.inputs},
+            [Function("motor_voltages", ("x", "tau"), law.input,
+                      "actuator inputs (motor voltages [V]) for joint torques tau [N*m]", labels=tuple(
+                          s.name for s in law.inputs)),
+             Function("motor_torques", ("x", "volts"), law.torque,
+                      "joint torques [N*m] of the actuators for their inputs (motor voltages [V])")])
 
 
 def _mass_bias(form):

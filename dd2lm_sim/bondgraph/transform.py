@@ -1,4 +1,4 @@
-"""Model transformations: cut actuators, add observer inputs (figure 5.2, 5.3, 6.2)."""
+"""Model transformations: cut actuators, isolate them, add observer inputs (figure 5.2, 5.3, 6.2)."""
 from __future__ import annotations
 
 from collections import deque
@@ -58,6 +58,36 @@ def replace_actuators(model: BondGraph, kind: str, names: list[str],
         bonds.append(len(pairs))
         pairs.append((element, j.velocity, False, None))
     return _rebuild(model, elements, pairs), bonds
+
+
+def isolate_actuators(model: BondGraph, velocities: list[str]) -> tuple[BondGraph, list[int]]:
+    """Each joint's actuator sub-graph alone, driving a flow source ``Sf_<velocities[i]>``
+    (input ``velocities[i]``: the joint velocity) in place of the joint's velocity junction.
+
+    The effort on that source's bond is the actuator's torque for its own inputs (the motor
+    voltage) at that joint velocity. Returns the new model (no outputs, no joints) and the
+    indices of the source bonds, one per joint.
+    """
+    if not model.joints or any(j.actuator is None for j in model.joints):
+        raise ModelError(f"{model.source}: every joint needs an 'actuator' for this form")
+    elements, pairs, bonds = {}, [], []
+    for j, name in zip(model.joints, velocities):
+        side = _side(model, j.actuator, j.velocity)
+        elements.update({n: e for n, e in model.elements.items() if n in side})
+        pairs += [p for p in _pairs(model) if p[0] in side and p[1] in side]
+        source = f"Sf_{name}"
+        if source in model.elements:
+            raise ModelError(f"{model.source}: element name '{source}' is taken")
+        elements[source] = Element(source, "Sf", input=name)
+        cross = [p for p in _pairs(model) if j.velocity in p[:2] and {p[0], p[1]} & side]
+        if len(cross) != 1:
+            raise ModelError(f"{model.source}: actuator '{j.actuator}' of joint angle '{j.angle}' meets "
+                             f"junction '{j.velocity}' by {len(cross)} bonds; it needs exactly one")
+        tail, head, active, _ = cross[0]
+        bonds.append(len(pairs))
+        pairs.append((source if tail == j.velocity else tail, source if head == j.velocity else head,
+                      active, None))
+    return _rebuild(model.replace(outputs={}, joints=()), elements, pairs), bonds
 
 
 def add_observer_inputs(model: BondGraph, prefix: str = "l_") -> tuple[BondGraph, list[str]]:
