@@ -51,6 +51,19 @@ def _held(times: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray:
     return values[k]
 
 
+def arm_frames(rec, lengths: tuple[float, float], fps: float):
+    """(frame times [s], measured arm (n, 3, 2) [m], set-point arm (n, 3, 2) or None): the
+    joint state held from the last sample at or before each frame time."""
+    l1, l2 = lengths
+    times = frame_times(float(rec.t[-1]), fps)
+    q = _held(rec.t, rec.q, times)
+    arm = np.array([arm_points(x, l1, l2) for x in q])
+    ghost = None
+    if rec.t_ref is not None:
+        ghost = np.array([arm_points(x, l1, l2) for x in _held(rec.t_ref, rec.q_ref, times)])
+    return times, arm, ghost
+
+
 def _blit_writer(fps: float):
     """matplotlib's Pillow writer, each frame taken from the canvas as it stands (the
     moving artists blitted over the background) instead of a whole new ``savefig``."""
@@ -73,11 +86,8 @@ def animate_arm(rec, path: str | Path, lengths: tuple[float, float] | None = Non
     from dd2lm_control.plotting import pyplot, wrap
 
     l1, l2 = lengths if lengths is not None else link_lengths(rec)
-    times = frame_times(float(rec.t[-1]), fps)
+    times, arm, ghost = arm_frames(rec, (l1, l2), fps)
     q = _held(rec.t, rec.q, times)
-    q_ref = _held(rec.t_ref, rec.q_ref, times) if rec.t_ref is not None else None
-    arm = np.array([arm_points(x, l1, l2) for x in q])
-    ghost = None if q_ref is None else np.array([arm_points(x, l1, l2) for x in q_ref])
     reach = 1.1 * (l1 + l2)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5.4), dpi=DPI)

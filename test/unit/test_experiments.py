@@ -12,6 +12,15 @@ from dd2lm_control.experiments import SCENARIOS, ScenarioOptions, metrics, run_s
 OPTS = ScenarioOptions()
 
 
+def _error_after_steps(result, settle: float) -> np.ndarray:
+    """Largest |θd − θ| per joint [rad] over the samples more than ``settle`` [s] after the
+    latest set-point step (a jump of the reference of more than 0.1 rad in one sample)."""
+    t = result.t
+    steps = np.flatnonzero(np.any(np.abs(np.diff(result.q_ref, axis=0)) > 0.1, axis=1)) + 1
+    since = t - np.concatenate([[-np.inf], t[steps]])[np.searchsorted(steps, np.arange(len(t)), side="right")]
+    return np.abs(result.q_ref - result.q)[since > settle].max(axis=0)
+
+
 def _reversals_per_second(result, joint):
     u = result.u_cmd[:, joint]
     big = np.abs(u) > 0.5 * result.v_max        # sign flips between large voltages: chatter
@@ -26,12 +35,16 @@ def test_pd_at_table_5_1_gains_needs_observed_velocities(model, observed, measur
     with measured ones the voltages swing between the amplifier limits."""
     (_, [obs]), (_, [meas]) = run_scenario(observed, model, OPTS), run_scenario(measured, model, OPTS)
     m_obs, m_meas = metrics(obs), metrics(meas)
-    # stable: the error stays within the set-point changes and the arm comes to rest near the
-    # last set point (off by the stiction-biased velocity estimate the thesis explains, fig 5.27)
-    assert max(m_obs["max_position_error_rad"]) < 1.05
+    # tracks and settles: the arm comes to rest near the last set point (off by the
+    # stiction-biased velocity estimate the thesis explains, fig 5.27)
+    smooth_profile = observed.startswith("test1")
+    if smooth_profile:      # ±1 rad sweeps; measured max error 0.37/0.30 rad: bound 1.35× that
+        assert max(m_obs["max_position_error_rad"]) < 0.5
+    else:                   # a 1 rad set-point step is a 1 rad error at once: judge the settling,
+        late = _error_after_steps(obs, 1.0)       # measured 0.027/0.092 rad 1 s on: bound 2× that
+        assert late[0] < 0.055 and late[1] < 0.19, late
     assert np.abs(obs.q_ref[-1] - obs.q[-1]).max() < 0.2
     assert np.abs(obs.v[-200:]).max() < 0.05
-    smooth_profile = observed.startswith("test1")
     assert max(m_obs["saturated_fraction"]) < (0.005 if smooth_profile else 0.15)
     assert m_meas["saturated_fraction"][1] > m_obs["saturated_fraction"][1] + 0.05
     assert _reversals_per_second(meas, 1) > 20
@@ -96,17 +109,6 @@ def test_observer_gains_cli(capsys):
     assert "observable" in capsys.readouterr().err
 
 
-def _have_sim():
-    try:
-        import dd2lm_hw.calibration  # noqa: F401
-        import dd2lm_sim.daq  # noqa: F401
-        import dd2lm_sim.plant  # noqa: F401
-        return True
-    except ImportError:
-        return False
-
-
-@pytest.mark.skipif(not _have_sim(), reason="the simulated arm (branch sim) has not landed")
 def test_chapter5_finding_holds_on_the_simulated_hardware_at_34hz(model):
     """Tests 1-2 as run on the arm: DAQ with quantised pots and tachometers, 34 Hz, Euler observer."""
     opts = ScenarioOptions(arm="daq", rate=34.0)

@@ -61,7 +61,7 @@ def _mutate(tree, path, how, value):
 
 def _name_in(message: str, path) -> bool:
     """Does the error name the field, the entry holding it, or the key added next to it?"""
-    names = [str(p) for p in path if not isinstance(p, int)] + ["zz_unknown_key", "bond"]
+    names = [str(p) for p in path if not isinstance(p, int)] + ["zz_unknown_key"]
     return any(n and n in message for n in names)
 
 
@@ -182,9 +182,15 @@ def test_broken_model_file_names_the_element_or_bond(path, how, value):
         assert "fuzz.yaml" in message and "\n" not in message.strip(), message
         named = _name_in(message, path) or any(
             str(v) in message for v in _entry(MODEL, path) if isinstance(v, str)) \
-            or (path[0] == "bonds" and "bond" in message) \
+            or (path[0] == "bonds" and f"bond {_bond_index(path, how)}" in message) \
             or (path[0] == "parameters" and "undefined parameter" in message)
         assert named, (path, how, value, message)
+
+
+def _bond_index(path, how) -> int:
+    """Which bond a mutation of ``path`` hits: that bond, or (added next to a bond of the
+    list) a new one after the last."""
+    return len(MODEL["bonds"]) if how == "add" and len(path) == 2 else path[1]
 
 
 def _entry(tree, path):

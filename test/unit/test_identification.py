@@ -62,7 +62,9 @@ def test_svf_and_svd_recover_inertia_and_stiction(bags, joint, true):
         assert r.I == pytest.approx(true.I, rel=0.05)
         assert r.f1 == pytest.approx(true.f1, rel=0.15)
         assert r.f2 == pytest.approx(true.f2, rel=0.15)
-        assert r.stationary_samples > 0 and r.condition_number > 1 and 0 < r.residual < 1
+        # held by stiction ~170/214 of ~1000 samples; well conditioned (measured 3.7-15) and
+        # fitting (relative residual measured 0.004-0.077): bounds with a 2-3× margin
+        assert r.stationary_samples > 50 and r.condition_number < 50 and 0 < r.residual < 0.15
     assert svf.I == pytest.approx(svd.I, rel=0.05)
     assert svf.f1 == pytest.approx(svd.f1, rel=0.15) and svf.f2 == pytest.approx(svd.f2, rel=0.15)
 

@@ -8,8 +8,6 @@ from arm_run import simulate_arm, write_arm_bag
 from dd2lm.cli.main import main
 from dd2lm_control import interface
 
-pytest.importorskip("dd2lm_control.observer", reason="the observer comes from the control part (branch control)")
-
 
 @pytest.fixture(scope="module")
 def noisy_run(tmp_path_factory):

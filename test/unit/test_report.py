@@ -150,10 +150,22 @@ def test_animate_writes_one_frame_per_tick_of_the_gif_clock(tmp_path, capsys):
     assert "9 frames at 20 fps, 0.40 s, links 0.34 m and 0.355 m" in capsys.readouterr().out
     gif = Image.open(tmp_path / "arm.gif")
     assert gif.n_frames == 9 and gif.info["duration"] == 50          # ms per frame: real time
-    first = np.asarray(gif.convert("RGB"))
-    gif.seek(8)
-    assert np.abs(np.asarray(gif.convert("RGB")).astype(int) - first).sum() > 0   # the arm moved
     with pytest.raises(SystemExit):
         main(["animate", str(tmp_path / "bag"), "--fps", "x"])
     assert main(["animate", str(tmp_path / "bag"), "--fps", "0"]) == 2
     assert "--fps 0.0 is out of range" in capsys.readouterr().err
+
+
+def test_animation_frames_are_the_recorded_arm(tmp_path):
+    """Frame k draws the joint state at k/fps s: link 1 at θ1, link 2 at θ1 + θ2; the ghost
+    is the set point."""
+    from dd2lm_control.animation import arm_frames
+    run = write_stack_bag(tmp_path / "bag", ticks=401)
+    times, arm, ghost = arm_frames(arm_record_from_bag(tmp_path / "bag"), (0.34, 0.355), fps=20)
+    np.testing.assert_allclose(times, np.arange(9) * 0.05)
+    k = np.rint(times / PERIOD).astype(int)                         # the sample at each frame
+    for q, points in ((run["q"][k], arm), (run["q_ref"][k], ghost)):
+        tip = np.column_stack([0.34 * np.cos(q[:, 0]) + 0.355 * np.cos(q.sum(axis=1)),
+                               0.34 * np.sin(q[:, 0]) + 0.355 * np.sin(q.sum(axis=1))])
+        np.testing.assert_allclose(points[:, 2], tip, atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(points[:, 1], axis=1), 0.34)

@@ -122,7 +122,6 @@ def test_cli_open_loop_json_and_plots(arm_bag, tmp_path, capsys):
 
 
 def test_cli_closed_loop_uses_the_bags_controller(arm_bag, capsys):
-    pytest.importorskip("dd2lm_control.controllers", reason="controllers come from the control part")
     code = main(["validate", str(arm_bag), "--mode", "closed-loop", "--friction", "viscous", "--json"])
     text = capsys.readouterr()
     assert code == 0, text.err
@@ -166,7 +165,8 @@ def test_thesis_findings_on_a_scenario_bag(params, tmp_path):
             ctrl = controller_for(Args, rec, model) if mode == "closed-loop" else None
             err[mode, friction] = max(validate(rec, validation_plant(model, friction), mode, ctrl)[1]
                                       ["position"]["rms"])
+    # measured: closed loop 0.017-0.018 rad whatever the friction; open loop with stiction 0.011
     assert all(err["closed-loop", f] < 0.03 for f in ("none", "viscous", "stiction"))
-    assert err["open-loop", "stiction"] < 0.05
+    assert err["open-loop", "stiction"] < 0.025
     assert err["open-loop", "none"] > 10 * err["open-loop", "stiction"]
     assert err["open-loop", "viscous"] > 5 * err["open-loop", "stiction"]
