@@ -7,7 +7,6 @@ at solve_ivp events.
 """
 from __future__ import annotations
 
-from scipy.integrate import solve_ivp
 
 
 def euler_step(rhs, x: list, h: float, m) -> list:
@@ -74,6 +73,8 @@ def ivp_segment(rhs, x: list, t0: float, t1: float, m, events: list, options: di
         ev.terminal = True
         ev.direction = g.direction
         wrapped.append(ev)
+    from scipy.integrate import solve_ivp   # here: the fixed-step paths (and imports) stay light
+
     sol = solve_ivp(lambda t, y: rhs(y, m), (t0, t1), x, events=wrapped or None, **options)
     if sol.status < 0:
         raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]:.6g} s: {sol.message}")

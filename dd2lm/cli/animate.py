@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory with joint_states (and reference)")
     p.add_argument("--out", metavar="F", default=None, help="GIF to write (default: BAG-arm.gif)")
     p.add_argument("--fps", type=float, default=25.0, metavar="N",
-                   help="frames per second of run time, in (0, 100] (default: 25)")
+                   help="frames per second of run time, in (0, 100] (default: %(default)g)")
     add_param_args(p)
     p.set_defaults(func=run)
 

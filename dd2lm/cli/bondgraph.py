@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "(with --ra and --b: voltage-driven motors; default: torque inputs)")
     n.add_argument("--ra", default="", metavar="R1,..", help="armature resistances [ohm]")
     n.add_argument("--b", default="", metavar="B1,..", help="viscous joint friction [N*m*s/rad]")
-    n.add_argument("--out", default="-", metavar="F.yaml", help="output file (default: stdout)")
+    n.add_argument("--out", default="-", metavar="F.yaml", help="output file, '-' for stdout (default: %(default)s)")
     n.set_defaults(func=run_nlink)
 
 

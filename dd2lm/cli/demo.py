@@ -25,10 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the main job (make demo): the stack, a bag, plots, a summary",
                        description=__doc__.split("\n\n")[1].replace("\n", " "))
     p.add_argument("--config", default=str(CONFIG), metavar="FILE",
-                   help="stack file (default: config/stack/computed_torque.yaml)")
+                   help="stack file (default: %(default)s)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="run length [s] (default: the whole profile)")
-    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="sample rate [Hz]")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="sample rate [Hz] (default: the stack file's, else 1000)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output directory for bag, plots and summary (default: runs/demo-<time>)")
     p.add_argument("--real-time", action="store_true",

@@ -18,8 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_model_arg(p)
     p.add_argument("--form", default="forward",
                    help="forward (volts in), observer (plus one input per state), inverse "
-                        "(accelerations in, torques out); also torque, rigid_inverse (default: forward)")
-    p.add_argument("--emit", default="python", choices=EMITTERS, help="output language (default: python)")
+                        "(accelerations in, torques out); also torque, rigid_inverse (default: %(default)s)")
+    p.add_argument("--emit", default="python", choices=EMITTERS, help="output language (default: %(default)s)")
     p.add_argument("--out", metavar="F", default=None, help="output file (default: standard output)")
     p.add_argument("--no-simplify", dest="simplify", action="store_false",
                    help="emit the expressions as derived, without the exact trigonometric reduction")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, default_of, params_from_args
 
 INVERSE_IN = ("q1", "q2", "v1", "v2", "a1", "a2")
 INVERSE_OUT = ("tau1", "tau2", "u1", "u2")
@@ -13,7 +13,7 @@ FORWARD_OUT = ("a1", "a2")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from dd2lm_sim.arm_model import BACKENDS
+    from dd2lm_sim.arm_model import BACKENDS, ArmModel, build_arm_model
     from dd2lm_sim.friction import FRICTION_MODELS
 
     parser = sub.add_parser("dynamics", help="inverse or forward dynamics over a CSV of states",
@@ -27,10 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     for mode, doc in docs.items():
         p = modes.add_parser(mode, help=doc, description=doc)
         p.add_argument("csv", metavar="IN.csv", help="input CSV with a header ('-' for stdin)")
-        p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS),
-                       help="rigid-body model (default: pinocchio)")
-        p.add_argument("--friction", default="viscous", choices=FRICTION_MODELS,
-                       help="joint friction law (default: viscous, as eq 6.34-6.35)")
+        p.add_argument("--backend", default=default_of(build_arm_model, "backend"), choices=sorted(BACKENDS),
+                       help="rigid-body model (default: %(default)s)")
+        p.add_argument("--friction", default=default_of(ArmModel.inverse_torque, "friction"),
+                       choices=FRICTION_MODELS, help="joint friction law (default: %(default)s, as eq 6.34-6.35)")
         add_param_args(p)
         p.set_defaults(func=run)
 

@@ -22,23 +22,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory (MCAP)")
     p.add_argument("--joint", type=int, required=True, metavar="N", help="joint number, 1 or 2")
     p.add_argument("--method", choices=("svf", "svd", "linear"), default="svf",
-                   help="identification method (default: svf)")
+                   help="identification method (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="DIR", help="write plots of the data and of the identified model")
     p.add_argument("--cutoff", type=float, default=20.0, metavar="HZ",
-                   help="zero-phase first-order Butterworth pre-filter cutoff (default: 20 Hz)")
+                   help="zero-phase first-order Butterworth pre-filter cutoff (default: %(default)g Hz)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="resampling rate (default: the joint_states median rate)")
-    p.add_argument("--svf-pole", type=float, default=None, metavar="RAD_S",
-                   help="state variable filter pole λ, C(s) = (s+λ)² (default: 10 rad/s)")
+    p.add_argument("--svf-pole", type=float, default=10.0, metavar="RAD_S",
+                   help="state variable filter pole λ, C(s) = (s+λ)² (default: %(default)g rad/s)")
     p.add_argument("--stationary-threshold", type=float, default=None, metavar="RAD_S",
                    help="speed below which stiction holds the link (default: from the noise level)")
     p.add_argument("--velocity", choices=("measured", "angle"), default="measured",
                    help="velocity signal: the measured one (tachometer) or the differentiated angle "
-                        "(for a noisy tachometer, as the thesis did for joint 2; default: measured)")
-    p.add_argument("--motion-topic", default=interface.JOINT_STATES, help="JointState topic (default: joint_states)")
+                        "(for a noisy tachometer, as the thesis did for joint 2; default: %(default)s)")
+    p.add_argument("--motion-topic", default=interface.JOINT_STATES, help="JointState topic (default: %(default)s)")
     p.add_argument("--voltage-topic", default=interface.APPLIED_VOLTAGE,
-                   help="Float64MultiArray voltage topic (default: applied_voltage)")
+                   help="Float64MultiArray voltage topic (default: %(default)s)")
     add_param_args(p)
     p.set_defaults(func=run)
 
@@ -49,7 +49,6 @@ NAMES = {"svf": "state variable filter, eq 4.9", "svd": "SVD on the integrated e
 
 def run(args: argparse.Namespace) -> int:
     from dd2lm_control.identification import (
-        DEFAULT_POLE,
         fit,
         motor_constants,
         prepare_record,
@@ -66,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     segments, prepared, thr = prepare_record(record, args.cutoff, args.rate, args.stationary_threshold,
                                                args.velocity)
     result = fit(prepared, motor, args.method, args.joint, thr,
-                 args.svf_pole if args.svf_pole is not None else DEFAULT_POLE)
+                 args.svf_pole)
     plots = []
     if args.plot:
         from dd2lm_control.identification.plots import plot_identification

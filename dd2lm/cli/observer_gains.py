@@ -4,11 +4,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, add_poles_arg, params_from_args
+from dd2lm.cli.common import add_param_args, add_poles_arg, default_of, params_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from dd2lm_control.observer import DEFAULT_OUTPUTS, DEFAULT_POLES, FORMS
+    from dd2lm_control.observer import DEFAULT_OUTPUTS, DEFAULT_POLES, FORMS, observer_form
 
     p = sub.add_parser("observer-gains", help="observer gain T by pole placement (eq 5.26, getgains.m)",
                        description="Place the poles of E⁻¹A − L·C for the observer linearised at a state, "
@@ -16,12 +16,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_poles_arg(p, DEFAULT_POLES, help="four observer poles [1/s], comma-separated")
     outputs = ",".join(DEFAULT_OUTPUTS)
     p.add_argument("--outputs", default=outputs,
-                   help=f"fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default {outputs}, §5.3.2)")
+                   help="fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default: %(default)s, §5.3.2)")
     p.add_argument("--at", default="0,0,0,0", metavar="H1,H2,TH1,TH2",
-                   help="state to linearise at: momenta [N·m·s], angles [rad] (default: at rest, 0)")
-    p.add_argument("--form", choices=FORMS, default=FORMS[0],
-                   help=f"observer model: {' or '.join(FORMS)} (default: {FORMS[0]}, the generated "
-                        "bond-graph form)")
+                   help="state to linearise at: momenta [N·m·s], angles [rad] (default: %(default)s, at rest)")
+    p.add_argument("--form", choices=FORMS, default=default_of(observer_form, "form"),
+                   help="observer model (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_param_args(p)
     p.set_defaults(func=run)

@@ -32,9 +32,10 @@ def _friction(text: str):
 
 
 def register(sub) -> None:
-    from dd2lm.cli.common import add_param_args
-    from dd2lm_sim.arm_model import BACKENDS
+    from dd2lm.cli.common import add_param_args, default_of
+    from dd2lm_sim.arm_model import BACKENDS, build_arm_model
     from dd2lm_sim.integrators import INTEGRATORS
+    from dd2lm_sim.plant import Plant
 
     doc = __doc__.split("\n\n", 1)[1].strip()
     p = sub.add_parser("plant", help="run the simulated arm open loop from a CSV t,u1,u2",
@@ -42,17 +43,20 @@ def register(sub) -> None:
     p.add_argument("csv", metavar="IN.csv", help="columns t [s], u1, u2 [V] ('-' for stdin)")
     p.add_argument("--friction", default="stiction", type=_friction,
                    help="none|viscous|stiction, or one per joint 'stiction,viscous' "
-                        "(default: stiction)")
-    p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS))
-    p.add_argument("--integrator", default="rk4", choices=INTEGRATORS)
-    p.add_argument("--substeps", type=int, default=1, help="fixed steps per row (default 1)")
+                        "(default: %(default)s, the arm's own friction)")
+    p.add_argument("--backend", default=default_of(build_arm_model, "backend"), choices=sorted(BACKENDS),
+                   help="rigid-body model (default: %(default)s)")
+    p.add_argument("--integrator", default=default_of(Plant, "integrator"), choices=INTEGRATORS,
+                   help="fixed-step or adaptive integration (default: %(default)s)")
+    p.add_argument("--substeps", type=int, default=default_of(Plant, "substeps"),
+                   help="fixed steps per row (default: %(default)s)")
     p.add_argument("--q0", type=lambda s: _pair(s, "--q0"), default=(0.0, 0.0),
-                   help="initial angles 'q1,q2' [rad]")
+                   help="initial angles 'q1,q2' [rad] (default: 0,0)")
     p.add_argument("--v0", type=lambda s: _pair(s, "--v0"), default=(0.0, 0.0),
-                   help="initial velocities 'v1,v2' [rad/s]")
+                   help="initial velocities 'v1,v2' [rad/s] (default: 0,0)")
     p.add_argument("--sensors", action="store_true",
                    help="run through the simulated DAQ and add its input volts")
-    p.add_argument("--seed", type=int, default=0, help="noise seed for --sensors")
+    p.add_argument("--seed", type=int, default=0, help="noise seed for --sensors (default: %(default)s)")
     p.add_argument("--no-noise", action="store_true", help="--sensors without noise or ripple")
     p.add_argument("--aa-filter", action="store_true",
                    help="--sensors with appendix C's anti-aliasing filters (needs uniform t)")

@@ -4,11 +4,13 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, default_of, params_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from dd2lm_control.robustness import VARIATIONS
+    from dd2lm_control.observer import FORMS, observer_form
+    from dd2lm_control.robustness import FACTORS, VARIATIONS
+    from dd2lm_sim.friction import FRICTION_MODELS
 
     p = sub.add_parser("robustness", help="halve and double arm parameters in a closed-loop scenario",
                        description="Halve and double each of mm, m2, k2_1, k2_2 and each joint's "
@@ -18,15 +20,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "change from nominal (§4.4, figures 4.25-4.26).")
     p.add_argument("--scenario", required=True, help="a `dd2lm simulate` scenario, e.g. test2-smooth-measured")
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
-                   help="control rate (default: 100 Hz, the rate of the thesis's tests, §4.3.1)")
+                   help="control rate (default: %(default)g Hz, the rate of the thesis's tests, §4.3.1)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="default: the profile's")
-    p.add_argument("--friction", choices=("none", "viscous", "stiction"), default=None,
+    p.add_argument("--friction", choices=FRICTION_MODELS, default=None,
                    help="arm friction model (default: the scenario's)")
-    p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
-                   help="observer form for scenarios with an observer")
+    p.add_argument("--form", choices=FORMS, default=default_of(observer_form, "form"),
+                   help="observer form for scenarios with an observer (default: %(default)s)")
     p.add_argument("--parameters", nargs="+", choices=list(VARIATIONS), default=list(VARIATIONS),
                    metavar="P", help=f"parameters to vary (default: all of {', '.join(VARIATIONS)})")
-    p.add_argument("--factors", type=float, nargs="+", default=[0.5, 2.0], help="default: 0.5 2")
+    p.add_argument("--factors", type=float, nargs="+", default=list(FACTORS),
+                   help=f"factors on each parameter (default: {' '.join(f'{f:g}' for f in FACTORS)})")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per core)")
     p.add_argument("--out", metavar="DIR", help="write robustness.json and the plots here")
     p.add_argument("--json", action="store_true", help="print the table as JSON")

@@ -8,10 +8,13 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, default_of, params_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from dd2lm_control.observer import FORMS, observer_form
+    from dd2lm_sim.arm_model import BACKENDS, build_arm_model
+
     p = sub.add_parser("simulate", help="run a thesis experiment offline (controller + observer + arm)",
                        description="Run a scenario: controller + observer + simulated arm in one process. "
                                    "Writes OUT/SCENARIO/RUN/{bag,positions.png,velocities.png,voltages.png} "
@@ -25,15 +28,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--arm", choices=("model", "daq"), default=None,
                    help="model: the forward model (SIMULAB configuration); daq: the simulated "
                         "hardware behind its DAQ (default: the scenario's choice)")
-    p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
+    p.add_argument("--form", choices=FORMS, default=default_of(observer_form, "form"),
                    help="observer model: the generated bond-graph form or appendix B by hand "
-                        "(default: bondgraph)")
-    p.add_argument("--backend", default="bondgraph",
-                   help="inverse-model backend of the controllers: bondgraph (generated) or pinocchio")
+                        "(default: %(default)s)")
+    p.add_argument("--backend", default=default_of(build_arm_model, "backend"), choices=sorted(BACKENDS),
+                   help="inverse-model backend of the controllers (default: %(default)s)")
     p.add_argument("--rate", type=float, default=None,
                    help="sample rate [Hz] (default: the scenario's, 1000 unless it says)")
     p.add_argument("--duration", type=float, default=None, help="seconds to run (default: the profile's)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (default: %(default)s)")
     p.add_argument("--differentiate", type=int, action="append", default=[], choices=(1, 2), metavar="J",
                    help="measure joint J's velocity as the difference of its position, as the thesis "
                         "did for link 2 (repeatable)")

@@ -11,7 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--config", required=True, metavar="FILE",
                    help="stack parameter file, e.g. config/stack/computed_torque.yaml")
     p.add_argument("--duration", type=float, default=5.0, metavar="S",
-                   help="run length [s] (sim time in lockstep; default 5)")
+                   help="run length [s] (sim time in lockstep; default: %(default)g)")
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="sample rate [Hz] (default: the file's, else 1000)")
     p.add_argument("--bag", default=None, metavar="DIR",

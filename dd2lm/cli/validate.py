@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, params_for_run
+from dd2lm.cli.common import add_param_args, default_of, params_for_run
 
 DESCRIPTION = """Simulate a recorded run with the arm model and compare. open-loop feeds the
 recorded applied voltages to the model from the first measured state;
@@ -15,22 +15,23 @@ node recorded, else config/dd2lm.yaml. Prints the RMS error and
 the variance accounted for (VAF) of positions and velocities per joint for
 each friction model, and with --out writes plots like figures 4.16-4.24."""
 
-FRICTIONS = ("none", "viscous", "stiction")
-
-
 def register(sub: argparse._SubParsersAction) -> None:
-    from dd2lm_sim.arm_model import BACKENDS
+    from dd2lm_control.validation import validate, validation_plant
+    from dd2lm_sim.arm_model import BACKENDS, build_arm_model
+    from dd2lm_sim.friction import FRICTION_MODELS
 
     p = sub.add_parser("validate", help="compare the arm model with a recorded run",
                        description=DESCRIPTION)
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory with joint_states and applied_voltage")
-    p.add_argument("--mode", choices=("open-loop", "closed-loop"), default="open-loop",
-                   help="simulation mode (default: open-loop)")
-    p.add_argument("--friction", nargs="+", choices=FRICTIONS, default=["stiction"], metavar="MODEL",
-                   help="friction model(s) to simulate: none, viscous, stiction (default: stiction)")
-    p.add_argument("--backend", default="bondgraph", choices=sorted(BACKENDS), help="rigid-body model")
-    p.add_argument("--max-step", type=float, default=1e-3, metavar="S",
-                   help="largest integration step (default: 0.001 s)")
+    p.add_argument("--mode", choices=("open-loop", "closed-loop"), default=default_of(validate, "mode"),
+                   help="simulation mode (default: %(default)s)")
+    friction = default_of(validation_plant, "friction")
+    p.add_argument("--friction", nargs="+", choices=FRICTION_MODELS, default=[friction], metavar="MODEL",
+                   help=f"friction model(s) to simulate: {', '.join(FRICTION_MODELS)} (default: {friction})")
+    p.add_argument("--backend", default=default_of(build_arm_model, "backend"), choices=sorted(BACKENDS),
+                   help="rigid-body model (default: %(default)s)")
+    p.add_argument("--max-step", type=float, default=default_of(validation_plant, "max_step"), metavar="S",
+                   help="largest integration step [s] (default: %(default)g)")
     p.add_argument("--controller", default=None, help="closed loop: controller name (default: the bag's)")
     p.add_argument("--kp", type=float, nargs="+", default=None, help="closed loop: kp, one or per joint")
     p.add_argument("--kv", type=float, nargs="+", default=None, help="closed loop: kv, one or per joint")

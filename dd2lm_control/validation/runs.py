@@ -7,12 +7,15 @@ the armature voltages themselves: :func:`validation_plant` builds it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from dd2lm_control.validation.arm_record import ArmRecord
 from dd2lm_sim.plant import Plant
 from dd2lm_sim.signals import JointState, Reference
+
+if TYPE_CHECKING:
+    from dd2lm_control.validation.arm_record import ArmRecord
 
 
 @dataclass(frozen=True)
@@ -88,3 +91,21 @@ def agreement(measured: np.ndarray, simulated: np.ndarray) -> dict:
     var = np.var(measured, axis=0)
     vaf = np.where(var > 0, 100.0 * (1.0 - np.var(err, axis=0) / np.where(var > 0, var, 1.0)), np.nan)
     return {"rms": rms.tolist(), "vaf": vaf.tolist()}
+
+
+def validate(rec: ArmRecord, plant, mode: str = "open-loop", controller=None):
+    """Simulate ``rec`` on ``plant`` (a :class:`dd2lm_sim.plant.Plant`, normally
+    :func:`validation_plant`) open or closed loop; returns (Simulation, metrics dict).
+
+    Metrics: ``position`` and ``velocity``, each with per-joint ``rms``
+    (rad, rad/s) and ``vaf`` (%).
+    """
+    if mode == "open-loop":
+        s = open_loop(rec, plant)
+    elif mode == "closed-loop":
+        if controller is None:
+            raise ValueError("closed-loop validation needs a controller")
+        s = closed_loop(rec, plant, controller)
+    else:
+        raise ValueError(f"mode '{mode}' is not one of open-loop, closed-loop")
+    return s, {"position": agreement(rec.q, s.q), "velocity": agreement(rec.v, s.v)}

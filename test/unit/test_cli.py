@@ -75,3 +75,76 @@ def test_every_subcommand_has_help():
         proc = subprocess.run([sys.executable, "-m", "dd2lm.cli.main", name, "--help"],
                               capture_output=True, text=True)
         assert proc.returncode == 0 and "usage: dd2lm" in proc.stdout
+
+
+def _parsers(parser, prefix=()):
+    """(command words, parser) of every subcommand, nested ones (dynamics inverse) too."""
+    import argparse
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield prefix + (name,), sub
+                yield from _parsers(sub, prefix + (name,))
+
+
+def _renderings(value) -> set[str]:
+    if isinstance(value, (list, tuple)):
+        parts = [_renderings(v) for v in value]
+        return {sep.join(sorted(p, key=len)[0] for p in parts) for sep in (",", ", ", " ")} | \
+               {sep.join(max(p, key=len) for p in parts) for sep in (",", ", ", " ")}
+    out = {str(value)}
+    if isinstance(value, float):
+        out.add(f"{value:g}")
+    return out
+
+
+def test_every_help_default_is_the_value_used():
+    """A help text that names a default names the option's real default (it is formatted from
+    it: `dd2lm dynamics --help` once said pinocchio while the default was bondgraph)."""
+    import argparse
+
+    from dd2lm.cli.main import build_parser
+    checked = 0
+    for words, parser in _parsers(build_parser()):
+        formatter = parser._get_formatter()
+        for action in parser._actions:
+            if not action.help or "default" not in action.help or action.default in (None, False, [],
+                                                                                      argparse.SUPPRESS):
+                continue
+            text = " ".join(formatter._expand_help(action).split())
+            assert any(r in text for r in _renderings(action.default)), (words, action.dest, action.default, text)
+            checked += 1
+    assert checked > 30
+
+
+def test_model_choices_default_to_the_factories():
+    """--backend of every command is build_arm_model's default; --form observer_form's."""
+    from dd2lm.cli.common import default_of
+    from dd2lm.cli.main import build_parser
+    from dd2lm_control.observer import observer_form
+    from dd2lm_sim.arm_model import build_arm_model
+    assert default_of(build_arm_model, "backend") == "bondgraph"
+    seen = set()
+    for words, parser in _parsers(build_parser()):
+        for action in parser._actions:
+            if action.dest == "backend":
+                assert action.default == default_of(build_arm_model, "backend"), words
+                seen.add(words[0])
+            if action.dest == "form" and words[0] != "derive":
+                assert action.default == default_of(observer_form, "form"), words
+    assert seen >= {"dynamics", "plant", "validate", "simulate"}
+    out = subprocess.run([sys.executable, "-m", "dd2lm.cli.main", "dynamics", "inverse", "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    assert "(default: bondgraph)" in " ".join(out.split())
+
+
+def test_identify_defaults_are_the_library_s():
+    """identify's options are read without importing the identification (scipy.signal): its
+    defaults are literals, held to the library's here."""
+    from dd2lm.cli.common import default_of
+    from dd2lm.cli.main import build_parser
+    from dd2lm_control.identification import identify
+    args = build_parser().parse_args(["identify", "BAG", "--joint", "1"])
+    for option, name in (("method", "method"), ("cutoff", "cutoff"), ("svf_pole", "svf_pole"),
+                         ("velocity", "velocity"), ("rate", "rate"), ("stationary_threshold", "threshold")):
+        assert getattr(args, option) == default_of(identify, name), option
