@@ -9,7 +9,9 @@ Run: ``python -m bench.codegen_inverse``. Prints
   against ``pinocchio.rnea`` per call from Python, and the ratio (target <= 2);
 - the generated forward ``xdot(x, u)`` against solving E(x)·ẋ = rhs with
   ``numpy.linalg.solve`` on the generated E and rhs, and the generated
-  observer ``xdot`` (plain floats) against ``ObserverForm.xdot`` (numpy in and out).
+  observer ``xdot`` (plain floats) against the same form evaluated by
+  ``sympy.lambdify`` (numpy, E⁻¹·rhs by ``numpy.linalg.solve``: the tests'
+  oracle, test/support/lambdified.py), after checking they agree.
 """
 from __future__ import annotations
 
@@ -86,16 +88,22 @@ def main() -> None:
     print(f"generated forward xdot(x, u) per call:      {t_xdot * 1e6:.3f} us  "
           f"(E, rhs + numpy.linalg.solve: {t_solve * 1e6:.3f} us, ratio {t_xdot / t_solve:.2f})")
 
-    from dd2lm_control.observer import observer_form
-    wrapped = observer_form(params, "bondgraph")
-    u_obs, l_obs = np.array(u), np.array([0.1, -0.2, 0.3, -0.4])
-    ul = tuple(u) + tuple(l_obs.tolist())
-    np.testing.assert_allclose(observer.xdot(x, ul), wrapped.xdot(np.array(x), u_obs, l_obs), rtol=1e-9)
-    t_gen = per_call(lambda: observer.xdot(x, ul))
-    t_np = per_call(lambda: wrapped.xdot(np.array(x), u_obs, l_obs), number=2000)
-    print(f"generated observer xdot per call:           {t_gen * 1e6:.3f} us  "
-          f"(ObserverForm.xdot, numpy in/out: {t_np * 1e6:.1f} us, ratio {t_gen / t_np:.3f})")
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "test" / "support"))
+    from lambdified import lambdify
 
+    from dd2lm_sim.bondgraph import bind_parameters, load_model
+    from dd2lm_sim.bondgraph.forms import model_form
+    form = model_form("observer")
+    compiled = lambdify(form)
+    oracle = compiled.bind(compiled.params(bind_parameters(load_model(), params)))
+    l_obs = (0.1, -0.2, 0.3, -0.4)
+    ul = tuple(u) + l_obs
+    x_np, ul_np = np.array(x), np.array(ul)
+    np.testing.assert_allclose(observer.xdot(x, ul), oracle.xdot(x_np, ul_np), rtol=1e-9)
+    t_gen = per_call(lambda: observer.xdot(x, ul))
+    t_lam = per_call(lambda: oracle.xdot(x_np, ul_np), number=2000)
+    print(f"generated observer xdot per call:           {t_gen * 1e6:.3f} us  "
+          f"(sympy.lambdify, numpy E and rhs + solve: {t_lam * 1e6:.1f} us, ratio {t_gen / t_lam:.3f})")
 
 if __name__ == "__main__":
     main()
