@@ -94,10 +94,11 @@ def write_replay_bag(path: str | Path, r: Replay, rec: ArmRecord, records: list[
     return path
 
 
-def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
+def plot_replays(out_dir: str | Path, replays: dict, subtitle: str = "") -> list[Path]:
     """Observed against measured and differentiated velocities (figures 5.9-5.11): one
-    figure per pole set, and one of joint 2's observed velocity for all pole sets."""
-    from dd2lm_control.plotting import TIME_LABEL, joint_figure, pyplot, save, save_joint_figure
+    figure per pole set, and one of joint 2's observed velocity for all pole sets;
+    ``subtitle`` names the recorded run (its configuration)."""
+    from dd2lm_control.plotting import TIME_LABEL, joint_figure, pyplot, save, save_joint_figure, wrap
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -110,7 +111,7 @@ def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
             ax.plot(r.t, r.v_obs[:, j], color="C1", lw=1.0, label="observed")
             ax.set_ylabel(f"link {j + 1} velocity [rad/s]")
         paths.append(save_joint_figure(fig, axes, f"observer replay, {label}",
-                                       out / f"observer_{slug(label)}.png"))
+                                       out / f"observer_{slug(label)}.png", subtitle))
     if len(replays) > 1:
         fig, ax = pyplot().subplots(figsize=(8, 4))
         first = next(iter(replays.values()))
@@ -119,7 +120,8 @@ def plot_replays(out_dir: str | Path, replays: dict) -> list[Path]:
             ax.plot(r.t, r.v_obs[:, 1], lw=1.0, label=label)
         ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel("link 2 velocity [rad/s]")
-        ax.set_title("effect of pole placement on the observed second link velocity (figure 5.11)")
+        ax.set_title("effect of pole placement on the observed second link velocity (figure 5.11)"
+                     + (f"\n{wrap(subtitle)}" if subtitle else ""), fontsize=9 if subtitle else 12)
         ax.legend(loc="best", fontsize=8)
         ax.grid(alpha=0.3)
         paths.append(save(fig, out / "observer_poles.png"))

@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
                                                 recorded + [replay]))
         report["replays"].append(entry)
     if out is not None:
-        report["plots"] = [str(p) for p in plot_replays(out, replays)]
+        report["plots"] = [str(p) for p in plot_replays(out, replays, f"recorded run: {rec.config.title()}")]
         (out / "metrics.json").write_text(json.dumps(report, indent=2))
     if args.json:
         print(json.dumps(report, indent=2))

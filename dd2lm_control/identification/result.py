@@ -74,6 +74,10 @@ class IdentificationResult:
         return {**asdict(self), "nonphysical": self.nonphysical()}
 
 
+#: a regressor worse conditioned than this determines no parameter (float64 has 16 digits)
+MAX_CONDITION = 1e10
+
+
 def least_squares(A: np.ndarray, b: np.ndarray, physical: int, solver: str = "lstsq"):
     """Solve min ‖Ax − b‖ with ``lstsq`` or the SVD pseudo-inverse (``pinv``).
 
@@ -83,8 +87,13 @@ def least_squares(A: np.ndarray, b: np.ndarray, physical: int, solver: str = "ls
     if A.shape[0] < 3 * A.shape[1]:
         raise IdentificationError(f"too few samples: {A.shape[0]} usable samples for "
                                   f"{A.shape[1]} unknowns, need at least {3 * A.shape[1]}")
+    cond = float(np.linalg.cond(A[:, :physical]))
+    if not cond < MAX_CONDITION:
+        raise IdentificationError(
+            f"identification failed: the regressor is singular (condition number {cond:.3g}, limit "
+            f"{MAX_CONDITION:.0e}): these data cannot tell the joint's inertia and friction apart "
+            "(does its velocity change, both ways, in this record?)")
     x = np.linalg.pinv(A) @ b if solver == "pinv" else np.linalg.lstsq(A, b, rcond=None)[0]
     e = A @ x - b
-    cond = float(np.linalg.cond(A[:, :physical]))
     norm = float(np.linalg.norm(b))
     return x, cond, float(np.linalg.norm(e) / norm) if norm > 0 else float("inf"), float(np.sqrt(np.mean(e ** 2)))

@@ -24,5 +24,5 @@ def plot_validation(out_dir: str | Path, rec, sims: dict, mode: str) -> list[Pat
                 ax.plot(sim.t, y[:, j], color=f"C{k}", lw=1, label=f"{friction} friction")
             ax.set_ylabel(f"link {j + 1} [{unit}]")
         paths.append(save_joint_figure(fig, axes, f"{mode} simulation: actual and simulated link {quantity}",
-                                       out / f"{mode}_{quantity}.png"))
+                                       out / f"{mode}_{quantity}.png", rec.config.title()))
     return paths

@@ -247,3 +247,12 @@ def test_motor_constants_are_those_the_run_recorded(tmp_path, capsys):
     code, out, _ = run_cli(["identify", str(tmp_path / "bag"), "--joint", "1", "--json", "--set", "ra_1=3.4"],
                            capsys)
     assert (json.loads(out)["k2"], json.loads(out)["ra"]) == (0.23, 3.4)
+
+
+def test_a_record_that_cannot_determine_the_joint_is_refused():
+    """Constant speed: no acceleration, so the inertia column of the regressor is zero and any
+    I fits (the fit once answered I = 3e12 kg·m²); refused, naming the condition number."""
+    t = np.arange(300) * 1e-3
+    rec = make_record(1, t, 0.5 * t, np.full_like(t, 0.5), t, np.full_like(t, 1.0))
+    with pytest.raises(IdentificationError, match=r"regressor is singular \(condition number"):
+        identify(rec, motor(JOINT1), "svd")
