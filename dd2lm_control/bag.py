@@ -198,8 +198,8 @@ def read_topics(path: str | Path, names: Iterable[str], namespace: str = NAMESPA
                     continue
                 if "tick_ns" in _label(msg):
                     ticks.append(t)
-            elif conn.topic == states and first_state is None:
-                first_state = t
+            elif conn.topic == states:
+                first_state = t if first_state is None else min(first_state, t)
             if conn.topic in wanted:
                 rows[wanted[conn.topic]].append((t, _values(conn.msgtype, msg)))
     finally:
