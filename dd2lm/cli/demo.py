@@ -10,9 +10,11 @@ the run summary.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
+from dd2lm.cli.stack import add_domain_arg
 from dd2lm_control import interface
 from dd2lm_sim.params import DEFAULT_PARAMS_FILE
 
@@ -23,14 +25,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the main job (make demo): the stack, a bag, plots, a summary",
                        description=__doc__.split("\n\n")[1].replace("\n", " "))
     p.add_argument("--config", default=str(CONFIG), metavar="FILE",
-                   help="stack file (default: config/stack/computed_torque.yaml)")
+                   help="stack file (default: %(default)s)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="run length [s] (default: the whole profile)")
-    p.add_argument("--rate", type=float, default=None, metavar="HZ", help="sample rate [Hz]")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="sample rate [Hz] (default: the stack file's, else 1000)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output directory for bag, plots and summary (default: runs/demo-<time>)")
     p.add_argument("--real-time", action="store_true",
                    help="run against the wall clock instead of in lockstep")
+    add_domain_arg(p)
     p.set_defaults(func=run)
 
 
@@ -51,7 +55,6 @@ def run(args: argparse.Namespace) -> int:
     import json
 
     from dd2lm.cli.stack import run_and_summarize
-    from dd2lm_control.bag import read_topics
     from dd2lm_control.report import write_report
     from dd2lm_control.validation.arm_record import arm_record_from_bag
 
@@ -63,14 +66,14 @@ def run(args: argparse.Namespace) -> int:
     mode = "real time" if args.real_time else "lockstep"
     print(f"dd2lm demo: {Path(args.config).name}, {duration:.2f} s, {mode}; output in {out}", flush=True)
     stack_args = argparse.Namespace(config=args.config, duration=duration, rate=args.rate,
-                                    bag=str(out / "bag"), lockstep=not args.real_time, domain_id=None)
-    summary, result = run_and_summarize(stack_args)
+                                    bag=str(out / "bag"), lockstep=not args.real_time,
+                                    domain_id=args.domain_id)
+    summary, result = run_and_summarize(stack_args, stream=sys.stdout)
     if (out / "bag").exists():
         try:
             from dd2lm_sim.params import load_params
-            cmd = read_topics(out / "bag", [interface.VOLTAGE_COMMAND])[interface.VOLTAGE_COMMAND]
-            _, files = write_report(arm_record_from_bag(out / "bag"), out,
-                                    load_params().amplifier.v_max, (cmd.t, cmd.values["data"]))
+            rec = arm_record_from_bag(out / "bag")
+            _, files = write_report(rec, out, load_params().amplifier.v_max, animation=True)
             summary["plots"] = [str(f) for f in files]
         except ValueError as exc:  # BagError: a run too short to plot
             summary["plots"] = f"not written: {exc}"

@@ -19,8 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--form", default="forward",
                    help="forward (volts in), observer (plus one input per state), inverse "
                         "(accelerations in, torques out); also torque, rigid_inverse, forward_frictionless, "
-                        "observer_frictionless (default: forward)")
-    p.add_argument("--emit", default="python", choices=EMITTERS, help="output language (default: python)")
+                        "observer_frictionless (default: %(default)s)")
+    p.add_argument("--emit", default="python", choices=EMITTERS, help="output language (default: %(default)s)")
     p.add_argument("--out", metavar="F", default=None, help="output file (default: standard output)")
     p.add_argument("--no-simplify", dest="simplify", action="store_false",
                    help="emit the expressions as derived, without the exact trigonometric reduction")

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 
-from dd2lm.cli.common import add_param_args, params_from_args
+from dd2lm.cli.common import add_param_args, add_poles_arg, default_of, params_from_args
 
 #: friction laws an observer form holds, and the one getgains.m designed T on (appendix E)
 DESIGN_FRICTIONS = ("none", "viscous")
@@ -13,24 +12,25 @@ THESIS_DESIGN_FRICTION = "none"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from dd2lm_control.observer import DEFAULT_OUTPUTS, DEFAULT_POLES, FORMS, observer_form
+
     p = sub.add_parser("observer-gains", help="observer gain T by pole placement (eq 5.26, getgains.m)",
                        description="Place the poles of E⁻¹A − L·C for the observer linearised at a state, "
                                    "print T = E·L and the achieved poles.")
-    p.add_argument("--poles", default="-10,-10,-10,-10", help="four poles [1/s] (default -10,-10,-10,-10)")
-    p.add_argument("--outputs", default="th1,th2,w1",
-                   help="fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default th1,th2,w1, §5.3.2)")
+    add_poles_arg(p, DEFAULT_POLES, help="four observer poles [1/s], comma-separated")
+    outputs = ",".join(DEFAULT_OUTPUTS)
+    p.add_argument("--outputs", default=outputs,
+                   help="fed-back outputs from th1,th2,w1,w2,wa1,wa2 (default: %(default)s, §5.3.2)")
     p.add_argument("--at", default="0,0,0,0", metavar="H1,H2,TH1,TH2",
-                   help="state to linearise at: momenta [N·m·s], angles [rad] (default: at rest, 0)")
-    p.add_argument("--form", choices=("bondgraph", "appendix-b"), default="bondgraph",
-                   help="observer model (default: the generated bond-graph form)")
+                   help="state to linearise at: momenta [N·m·s], angles [rad] (default: %(default)s, at rest)")
+    p.add_argument("--form", choices=FORMS, default=default_of(observer_form, "form"),
+                   help="observer model (default: %(default)s)")
     p.add_argument("--friction", choices=DESIGN_FRICTIONS, default=THESIS_DESIGN_FRICTION,
                    help="friction in the model T is designed on: none (the thesis's design "
                         "model: getgains.m linearises the frictionless otwolm.m, appendix E) or "
-                        f"viscous (the file's R:b) (default: {THESIS_DESIGN_FRICTION})")
+                        "viscous (the file's R:b) (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_param_args(p)
-    # let "--poles -10,-10,-10,-10" read as a value, not as an option
-    p._negative_number_matcher = re.compile(r"^-[0-9.]")
     p.set_defaults(func=run)
 
 

@@ -50,8 +50,32 @@ class IdentificationResult:
     stationary_threshold: float
     theta: tuple[float, ...]
 
+    def nonphysical(self) -> list[dict]:
+        """The estimates no real joint can have, each ``{"parameter", "value", "reason"}``:
+        an inertia ≤ 0, a viscous slope < 0 or a Coulomb level < 0 (friction only dissipates)."""
+        out = []
+        if not self.I > 0:
+            out.append({"parameter": "I", "value": self.I,
+                        "reason": "an inertia must be > 0 kg*m^2: the data do not determine it "
+                                  f"(condition number {self.condition_number:.3g})"})
+        if self.B < 0:
+            out.append({"parameter": "B", "value": self.B,
+                        "reason": "a viscous slope < 0 N*m*s/rad would feed energy into the joint: "
+                                  "its viscous friction is below what these data resolve (read it as 0)"})
+        for name, value, sense in (("f1", self.f1, "w > 0"), ("f2", self.f2, "w < 0")):
+            if value is not None and value < 0:
+                out.append({"parameter": name, "value": value,
+                            "reason": f"a Coulomb level must be >= 0 N*m (it opposes {sense}): "
+                                      "stiction in this direction is below what these data resolve"})
+        return out
+
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The fields, and ``nonphysical`` (:meth:`nonphysical`, [] when every estimate is physical)."""
+        return {**asdict(self), "nonphysical": self.nonphysical()}
+
+
+#: a regressor worse conditioned than this determines no parameter (float64 has 16 digits)
+MAX_CONDITION = 1e10
 
 
 def least_squares(A: np.ndarray, b: np.ndarray, physical: int, solver: str = "lstsq"):
@@ -63,8 +87,13 @@ def least_squares(A: np.ndarray, b: np.ndarray, physical: int, solver: str = "ls
     if A.shape[0] < 3 * A.shape[1]:
         raise IdentificationError(f"too few samples: {A.shape[0]} usable samples for "
                                   f"{A.shape[1]} unknowns, need at least {3 * A.shape[1]}")
+    cond = float(np.linalg.cond(A[:, :physical]))
+    if not cond < MAX_CONDITION:
+        raise IdentificationError(
+            f"identification failed: the regressor is singular (condition number {cond:.3g}, limit "
+            f"{MAX_CONDITION:.0e}): these data cannot tell the joint's inertia and friction apart "
+            "(does its velocity change, both ways, in this record?)")
     x = np.linalg.pinv(A) @ b if solver == "pinv" else np.linalg.lstsq(A, b, rcond=None)[0]
     e = A @ x - b
-    cond = float(np.linalg.cond(A[:, :physical]))
     norm = float(np.linalg.norm(b))
     return x, cond, float(np.linalg.norm(e) / norm) if norm > 0 else float("inf"), float(np.sqrt(np.mean(e ** 2)))
