@@ -43,8 +43,11 @@ REFERENCE = "reference"
 VOLTAGE_COMMAND = "voltage_command"
 APPLIED_VOLTAGE = "applied_voltage"
 CONFIG = "config"
+ROBOT_DESCRIPTION = "robot_description"
 DIAGNOSTICS = "/diagnostics"
 CLOCK = "/clock"
+TF = "/tf"
+TF_STATIC = "/tf_static"
 
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 TRAJECTORY_TYPE = "trajectory_msgs/msg/JointTrajectory"
@@ -52,6 +55,7 @@ ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 STRING_TYPE = "std_msgs/msg/String"
 DIAGNOSTICS_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
 
 #: The stack's recorded topics (relative to the namespace) and their message types.
 TOPICS = {
@@ -62,8 +66,9 @@ TOPICS = {
     APPLIED_VOLTAGE: ARRAY_TYPE,
     CONFIG: STRING_TYPE,
 }
-#: What the recorder writes: the stack's topics and /diagnostics.
-RECORDED = {**TOPICS, DIAGNOSTICS: DIAGNOSTICS_TYPE}
+#: What the recorder takes from the graph: the stack's topics, the URDF and /diagnostics
+#: (it adds /tf and /tf_static, computed from the URDF and joint_states).
+RECORDED = {**TOPICS, ROBOT_DESCRIPTION: STRING_TYPE, DIAGNOSTICS: DIAGNOSTICS_TYPE}
 
 JOINT_NAMES = ("joint1", "joint2")
 
@@ -118,6 +123,12 @@ def control_qos(lockstep: bool, newest_only: bool = False, depth: int = CONTROL_
 def recorder_qos() -> Qos:
     """The recorder's readers: reliable, depth RECORDER_DEPTH (it polls)."""
     return Qos(RECORDER_DEPTH)
+
+
+def description_qos() -> Qos:
+    """``robot_description`` (the URDF): reliable, transient local, depth 1, as
+    robot_state_publisher offers it, so a late reader (the recorder, RViz) gets it."""
+    return Qos(1, latched=True)
 
 
 def diagnostics_qos() -> Qos:

@@ -70,3 +70,30 @@ class Calibration:
     def dac_to_motor(self, ao) -> np.ndarray:
         """Demanded motor volts [V] for DAC volts ao."""
         return np.asarray(ao, float) * self.gain
+
+
+#: The link (0, 1) whose instruments each input channel carries.
+CHANNEL_LINK = {"pot1": 0, "tach1": 0, "vmon1": 0, "pot2": 1, "tach2": 1, "vmon2": 1}
+
+
+def input_ranges(params: Params, channels=INPUT_CHANNELS) -> tuple[float, ...]:
+    """The ADC input range ±[V] of each channel: link 1's ±``daq.adc_range_1`` (10 V), link 2's
+    ±``daq.adc_range_2`` (2.5 V: its tachometer gives a quarter of the volts, table 3.1)."""
+    return tuple(params.daq.adc_range[CHANNEL_LINK[c]] for c in channels)
+
+
+def check_daq(params: Params, daq) -> Calibration:
+    """The calibration of ``daq``'s input channels; raises ValueError when the DAQ lacks a
+    channel, has not two outputs, or reports input ranges (``daq.input_ranges`` ±[V]) other
+    than the arm's (:func:`input_ranges`), whose volts the calibration assumes."""
+    calibration = Calibration(params, channels=tuple(daq.input_channels))
+    if len(daq.output_channels) != 2:
+        raise ValueError(f"DAQ output channels {tuple(daq.output_channels)}: expected 2 (ao1, ao2)")
+    reported = getattr(daq, "input_ranges", None)
+    if reported is not None:
+        for name, have, want in zip(daq.input_channels, reported, input_ranges(params, daq.input_channels)):
+            if abs(have - want) > 1e-6 * want:
+                link = CHANNEL_LINK[name] + 1
+                raise ValueError(f"DAQ input {name}: range ±{have:g} V, the calibration expects "
+                                 f"±{want:g} V (daq.adc_range_{link})")
+    return calibration

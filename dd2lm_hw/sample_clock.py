@@ -25,6 +25,13 @@ skipped slots, deadline misses and lateness for /diagnostics.
   (:data:`REPUBLISH`: it may have gone out before every reader matched);
   after that, a step is taken without a command after ``lockstep_wait``,
   so the fail-safes act in sim time.
+- Lifecycle (the node's managed states): while not :attr:`SampleClock.active`
+  (the node is inactive) every output is 0 V with mode ``inactive``, no
+  command is applied (:meth:`~SampleClock.command` ignores them), the ticks
+  are not counted, and before the run has started the simulated arm is held
+  (as in the handshake); :meth:`~SampleClock.activate` and
+  :meth:`~SampleClock.deactivate` switch, :meth:`~SampleClock.fault` puts
+  0 V out after a DAQ error.
 - ``duration`` > 0 ends the run (``finished``) at the tick at ``duration``
   after the first counted tick (real time) or after sim time 0 (lockstep).
 """
@@ -37,13 +44,15 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from dd2lm_hw.calibration import Calibration
-from dd2lm_hw.failsafe import CommandGuard
+from dd2lm_hw.failsafe import CommandGuard, Decision
 from dd2lm_sim.signals import JointState
 
 #: lockstep: wall time before the first sample is published again while no command came [s]
 START_REPUBLISH = 0.1
 #: What a command or a look at the lockstep wait asks the node to do.
 STEP, ANSWERED, REPUBLISH = "step", "answered", "republish"
+#: The output mode of an inactive node's ticks (0 V, no command applied).
+INACTIVE = "inactive"
 
 
 class TickStats:
@@ -84,6 +93,10 @@ class TickStats:
         return rate, late
 
 
+def _inactive() -> Decision:
+    return Decision(np.zeros(2), INACTIVE, None)
+
+
 def next_tick(scheduled_ns: int, now_ns: int, period_ns: int) -> int:
     """Real time: when the tick after the one ``scheduled_ns`` is due, given the time
     ``now_ns`` after it ran; a tick that came more than a period late skips to the next
@@ -99,7 +112,7 @@ class Sample(NamedTuple):
     state: JointState          # the measured state [rad, rad/s]
     applied: np.ndarray        # the volts the DAQ outputs [V] (after its resolution)
     state_stamp: int | None    # the state the applied command answered
-    mode: str                  # why (:data:`dd2lm_hw.failsafe.MODES`, or ``handshake``)
+    mode: str                  # why (:data:`dd2lm_hw.failsafe.MODES`, ``handshake`` or ``inactive``)
     start: int | None          # the run's first counted tick [ns]
 
 
@@ -137,6 +150,9 @@ class SampleClock:
         self._plant: int | None = None    # real time: how far the arm has moved [ns]
         self._held = False                # real time: the last tick was a handshake
         self._waiting_since = monotonic()
+        self.active = True                # lifecycle: False while the node is inactive
+        self.ignored = 0                  # commands that came while inactive
+        self._first: JointState | None = None  # lockstep: the sample at sim time 0
 
     # --- both ---------------------------------------------------------------------------------
     def read(self) -> JointState:
@@ -144,24 +160,27 @@ class SampleClock:
 
     def output(self, now: int, state: JointState, handshake: bool = False) -> Sample:
         """Choose and write the output for ``state`` sampled at ``now`` [ns]."""
-        decision = self.guard.decide(now * 1e-9, state.q)
+        decision = self.guard.decide(now * 1e-9, state.q) if self.active else _inactive()
         ao = self.calibration.motor_to_dac(decision.volts)
         self.daq.write_outputs(ao)
         on_time = (decision.state_stamp_ns is not None
                    and decision.state_stamp_ns == self._last_state_stamp)
-        if not handshake:
+        if not handshake and self.active:
             self.stats.tick(now, on_time or self._last_state_stamp is None)
         self.mode, self.saturated = decision.mode, decision.saturated
         self.now = now
         self._last_state_stamp = now
         self._waiting_since = self.monotonic()
         return Sample(now, state, self.calibration.dac_to_motor(ao), decision.state_stamp_ns,
-                      "handshake" if handshake else decision.mode, self.stats.t0)
+                      "handshake" if handshake and self.active else decision.mode, self.stats.t0)
 
     def command(self, values, stamp: int | None, received: int | None = None) -> str | None:
         """A command for the state stamped ``stamp``, received at ``received`` [ns] (real
         time; None: now). STEP (lockstep) or ANSWERED (the handshake is over) when it
-        answers the last published state, else None."""
+        answers the last published state, else None; ignored while inactive."""
+        if not self.active:
+            self.ignored += 1
+            return None
         if self.lockstep:
             now = self._sim
         else:
@@ -191,8 +210,9 @@ class SampleClock:
     def tick(self) -> Sample:
         """Real time: the tick now (the arm first catches up with a late tick)."""
         now = self.clock()
-        self._held = handshake = not self.answered
-        if not handshake and self._plant is not None and now > self._plant:
+        handshake = not self.answered
+        self._held = handshake or (not self.active and self.stats.t0 is None)
+        if not self._held and self._plant is not None and now > self._plant:
             self.advance((now - self._plant) * 1e-9)  # a late tick: the arm moved on meanwhile
         return self.output(now, self.read(), handshake)
 
@@ -211,7 +231,8 @@ class SampleClock:
     def first(self) -> Sample:
         """Lockstep: the sample at sim time 0."""
         self.started = True
-        return self.output(0, self.read())
+        self._first = self.read()
+        return self.output(0, self._first)
 
     def read_ahead(self) -> tuple[int, JointState]:
         """Lockstep: the arm moves one period; the next sample (stamp [ns], state), read now."""
@@ -239,6 +260,29 @@ class SampleClock:
         if self.guard.stats.accepted and waited > self.lockstep_wait:
             return STEP
         return None
+
+    # --- lifecycle ----------------------------------------------------------------------------
+    def activate(self) -> Sample | None:
+        """Commands apply from now on. Lockstep, if the clock started while inactive and has
+        not stepped: the first sample again, output and counted now (the same reading: the
+        run is the one an active start gives)."""
+        self.active = True
+        if self.lockstep and self.started and self._sim == 0 and self.stats.t0 is None:
+            return self.output(0, self._first)
+        return None
+
+    def deactivate(self) -> None:
+        """0 V from the next output on (within one period), commands ignored."""
+        self.active = False
+
+    def fault(self) -> None:
+        """After a DAQ error: inactive, and 0 V written if the DAQ still takes it."""
+        self.active = False
+        self.mode = INACTIVE
+        try:
+            self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))
+        except Exception:  # noqa: BLE001 (the board failed already; the node reports that error)
+            pass
 
     # --- reporting and shutdown ---------------------------------------------------------------
     def report(self) -> dict:

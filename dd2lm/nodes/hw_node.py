@@ -20,6 +20,20 @@ deterministic. As the arm does not move while the node waits, the next
 sample is read and serialised right after the arm's step, and goes out first
 when the command comes (the output, ``applied_voltage``, ``/clock`` and the
 next step follow).
+
+A managed (lifecycle) node: unconfigured it has nothing open and outputs
+nothing; ``configure`` opens the DAQ backend (builds the simulated arm or
+opens the board), checks the calibration, writes 0 V, publishes the URDF on
+``robot_description`` and starts the clock (once its readers matched, with
+the launcher's settings): inactive, it publishes joint states and outputs
+0 V whatever commands come; ``activate`` applies them (the guard's watchdog
+and clamps as always); ``deactivate`` gives 0 V from the next tick;
+``cleanup`` and ``shutdown`` stop the clock, write 0 V and close the
+backend. An error in a transition callback, or a DAQ error while running,
+puts 0 V out and goes through error processing (a DAQ error ends the node:
+finalized, exit status 1). With ``autostart`` the node configures and
+activates itself; otherwise a lifecycle manager does (the stack launcher's
+:mod:`dd2lm.stack.lifecycle`, ``launch/dd2lm.launch.py``, ``ros2 lifecycle set``).
 """
 from __future__ import annotations
 
@@ -34,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from dd2lm.ros.parameters import Lockstep, SampleRate, arm_group, declare, on_set
-from dd2lm.ros.runtime import NodeExit, run, stack_node_base
+from dd2lm.ros.runtime import NodeExit, lifecycle_node_base, run
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.wire import joint_state_bytes, read_volts, volts_bytes
 from dd2lm_control import interface
@@ -94,6 +108,8 @@ class HwParameters(Scheduling, SampleRate, Lockstep):
     comedi_ai_subdevice: int = integer("comedi: analogue-input subdevice", "", 0, 64, default=0)
     comedi_ao_subdevice: int = integer("comedi: analogue-output subdevice", "", 0, 64, default=1)
     comedi_aref: str = choice("comedi: analogue reference", AREF, default="ground")
+    autostart: bool = flag("configure and activate at start-up; without it the node waits "
+                           "unconfigured for a lifecycle manager", default=False)
     arm: Params = arm_group()
 
 
@@ -123,34 +139,87 @@ def joint_range(p: HwParameters) -> tuple:
     return (p.joint_min, p.joint_max) if p.joint_limits else (None, None)
 
 
-class HwNode(stack_node_base()):
+def _transition(callback):
+    """A lifecycle callback that logs and returns ERROR on an exception (then on_error runs)."""
+    from rclpy.lifecycle import TransitionCallbackReturn
+
+    def wrapped(self, state):
+        try:
+            return callback(self, state)
+        except Exception as exc:  # noqa: BLE001 (reported, then the error-processing path)
+            self._error = f"{callback.__name__}: {exc!r}"
+            self.get_logger().error(self._error)
+            return TransitionCallbackReturn.ERROR
+    wrapped.__name__ = callback.__name__
+    return wrapped
+
+
+class HwNode(lifecycle_node_base()):
     """The hardware-interface node; see the module docstring."""
 
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64MultiArray
-
-        from dd2lm.ros import qos
-        from dd2lm_hw.calibration import Calibration
-
         self.params = p = declare(self, HwParameters, argv)
-        joint_min, joint_max = joint_range(p)
-        guard = CommandGuard(command_timeout(p), v_max=p.arm.amplifier.v_max,
-                             reject_above=p.reject_above, joint_min=joint_min, joint_max=joint_max)
         on_set(self, self._set)
         self.lockstep = p.lockstep
         if self.lockstep and p.backend != "sim":
             raise NodeExit("lockstep needs the sim backend: a real arm cannot wait for commands")
-        self.clock = SampleClock(open_backend(p), Calibration(p.arm), guard, p.rate_hz,
-                                 lockstep=p.lockstep, duration=p.duration, lockstep_wait=p.lockstep_wait,
-                                 clock=lambda: self.get_clock().now().nanoseconds)
-        self.pub_state = self.create_publisher(JointState, interface.JOINT_STATES, qos.profile(interface.publisher_qos()))
-        self.pub_applied = self.create_publisher(Float64MultiArray, interface.APPLIED_VOLTAGE, qos.profile(interface.publisher_qos()))
+        self.clock: SampleClock | None = None  # configured: the core, over the open DAQ
+        self._error = ""  # the last transition error or DAQ fault, reported on /diagnostics
+        self._fault: BaseException | None = None  # a DAQ error while running
+        # (the EventsExecutor has no guard conditions: a cancelled timer the clock thread resets)
+        self._fault_signal = self.create_timer(0.001, self._on_fault, clock=self._steady())
+        self._fault_signal.cancel()
+        if p.autostart:
+            from rclpy.lifecycle import TransitionCallbackReturn as R
+            if self.trigger_configure() != R.SUCCESS:
+                raise NodeExit(f"autostart: configure failed: {self._error}")
+            if self.trigger_activate() != R.SUCCESS:
+                raise NodeExit(f"autostart: activate failed: {self._error}")
+
+    # --- lifecycle ----------------------------------------------------------------------------
+    @_transition
+    def on_configure(self, state):
+        """Open the backend, check the calibration, 0 V out, publishers, the clock's gate."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.lifecycle import TransitionCallbackReturn
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray, String
+
+        from dd2lm.ros import qos
+        from dd2lm_hw.calibration import check_daq
+        from dd2lm_sim.rigid_body import urdf
+
+        p = self.params
+        try:
+            daq = open_backend(p)
+        except NodeExit as exc:  # the backend is not there: configure fails, nothing is open
+            self._error = str(exc)
+            self.get_logger().error(f"configure failed: {exc}")
+            return TransitionCallbackReturn.FAILURE
+        joint_min, joint_max = joint_range(p)
+        guard = CommandGuard(command_timeout(p), v_max=p.arm.amplifier.v_max,
+                             reject_above=p.reject_above, joint_min=joint_min, joint_max=joint_max)
+        try:
+            calibration = check_daq(p.arm, daq)
+            self.clock = SampleClock(daq, calibration, guard, p.rate_hz, lockstep=p.lockstep,
+                                     duration=p.duration, lockstep_wait=p.lockstep_wait,
+                                     clock=lambda: self.get_clock().now().nanoseconds)
+            self.clock.deactivate()
+            daq.write_outputs(calibration.motor_to_dac(np.zeros(2)))
+        except Exception:
+            daq.close()
+            self.clock = None
+            raise
+        profile = qos.profile(interface.publisher_qos())
+        self.pub_state = self.create_publisher(JointState, interface.JOINT_STATES, profile)
+        self.pub_applied = self.create_publisher(Float64MultiArray, interface.APPLIED_VOLTAGE, profile)
         self.pub_diag = self.create_publisher(DiagnosticArray, interface.DIAGNOSTICS, qos.profile(interface.diagnostics_qos()))
-        self.pub_clock = self.create_publisher(Clock, interface.CLOCK, qos.profile(interface.publisher_qos())) if self.lockstep else None
+        self.pub_clock = self.create_publisher(Clock, interface.CLOCK, profile) if self.lockstep else None
+        self.pub_description = self.create_publisher(String, interface.ROBOT_DESCRIPTION,
+                                                     qos.profile(interface.description_qos()))
+        self.pub_description.publish(String(data=urdf(p.arm)))
         self.publish_config()
         command_qos = qos.profile(interface.control_qos(self.lockstep, newest_only=True))
         if self.lockstep:  # a command makes the next step: it must wake the node
@@ -163,8 +232,132 @@ class HwNode(stack_node_base()):
         self._ahead_msg = None  # lockstep: the joint_states message of the sample read ahead
         self._clock_thread: threading.Thread | None = None  # real time: the sample clock
         self._clock_stop = threading.Event()
+        self._timers = []
         self._matched_at = None
-        self._start_watch = self.create_timer(0.02, self._maybe_start, clock=self._steady())
+        self._announced = False
+        self._start_watch = self._timer(0.02, self._maybe_start)
+        return TransitionCallbackReturn.SUCCESS
+
+    @_transition
+    def on_activate(self, state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        sample = self.clock.activate()
+        if sample is not None:  # lockstep: the first sample, now for the run
+            self._publish(sample)
+        self._maybe_announce()
+        return TransitionCallbackReturn.SUCCESS
+
+    @_transition
+    def on_deactivate(self, state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self.clock.deactivate()
+        if self._fault is not None:  # a DAQ error: on to error processing
+            return TransitionCallbackReturn.ERROR
+        return TransitionCallbackReturn.SUCCESS
+
+    @_transition
+    def on_cleanup(self, state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._release()
+        self._unconfigure()
+        return TransitionCallbackReturn.SUCCESS
+
+    @_transition
+    def on_shutdown(self, state):
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        self._release()  # (the publishers stay: the runtime waits for their last samples' acks)
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state):
+        """0 V out, the error on /diagnostics, the backend closed; unconfigured again after a
+        callback's error, finalized (the node ends, exit status 1) after a DAQ error."""
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        fault = self._fault is not None
+        try:
+            self._release(error=self._error or "error")
+            if not fault:
+                self._unconfigure()
+        except Exception as exc:  # noqa: BLE001 (nothing more to close)
+            self.get_logger().error(f"on_error: {exc!r}")
+        if fault:
+            self.exit_code = 1
+            self.finished = True
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def _fail(self, exc: BaseException) -> None:
+        """A DAQ or plant error while running: 0 V now, then deactivate -> error processing
+        (on the executor's thread: the clock thread only signals)."""
+        if self._fault is None:
+            self._fault = exc
+            self._error = f"DAQ error: {exc}"
+            self.get_logger().error(f"sample clock stopped: {exc!r}")
+            self.clock.fault()
+            self._fault_signal.reset()
+
+    def _on_fault(self):
+        self._fault_signal.cancel()
+        if self._fault is None:
+            return
+        if self.lifecycle_state == "active":
+            self.trigger_deactivate()  # -> ERROR -> on_error
+        elif self.lifecycle_state == "inactive":  # (no transition into error processing from here)
+            self._release(error=self._error)
+            self.exit_code, self.finished = 1, True
+
+    def _timer(self, period: float, callback):
+        timer = self.create_timer(period, callback, clock=self._steady())
+        self._timers.append(timer)
+        return timer
+
+    def _release(self, error: str = ""):
+        """Stop the clock, 0 V out and say so, close the DAQ (idempotent)."""
+        if self.clock is None or getattr(self, "_released", False):
+            return
+        self._released = True
+        self._clock_stop.set()
+        if self._clock_thread is not None and self._clock_thread is not threading.current_thread():
+            self._clock_thread.join(timeout=1.0)  # no tick after the shutdown sample
+        for timer in self._timers:
+            timer.cancel()
+        try:
+            now = self.clock.shutdown()
+        except Exception as exc:  # noqa: BLE001 (a broken board: the fault is reported below)
+            self.get_logger().error(f"0 V not written: {exc!r}")
+            now = self.clock.now if self.clock.started else None
+        if now is not None:
+            label = format_label(tick_ns=now, state_stamp_ns=None, mode="shutdown")
+            self.pub_applied.publish(volts_bytes(np.zeros(2), label))
+        if now is not None or error:
+            self._publish_diagnostics(final=True, error=error)
+        try:
+            self.clock.daq.close()
+        except Exception as exc:  # noqa: BLE001
+            self.get_logger().error(f"closing the DAQ: {exc!r}")
+
+    def _unconfigure(self):
+        """Back to unconfigured: timers, publishers and the command subscription go."""
+        from rclpy.duration import Duration
+
+        for timer in self._timers:
+            self.destroy_timer(timer)
+        self._timers = []
+        pubs = [self.pub_state, self.pub_applied, self.pub_diag, self.pub_description, self.pub_clock]
+        for pub in pubs:
+            if pub is not None:
+                pub.wait_for_all_acked(Duration(seconds=0.5))
+                self.destroy_publisher(pub)
+        if self.lockstep:
+            self.destroy_subscription(self.sub_cmd)
+        else:
+            self.inbox().unsubscribe(self.sub_cmd)
+        self.clock = None
+        self._released = False
 
     # --- set-up -------------------------------------------------------------------------------
     def _steady(self):
@@ -172,6 +365,8 @@ class HwNode(stack_node_base()):
         return Clock(clock_type=ClockType.STEADY_TIME)
 
     def _set(self, new: HwParameters, changed: set[str]) -> None:
+        if self.clock is None:  # unconfigured: configure reads the parameters
+            return
         guard = self.clock.guard
         guard.command_timeout = command_timeout(new)
         guard.reject_above = new.reject_above
@@ -194,24 +389,28 @@ class HwNode(stack_node_base()):
     def _start_clock(self):
         p = self.params
         self._start_watch.cancel()
-        self.destroy_timer(self._start_watch)
         self.republish_config_once()
-        self.create_timer(p.diagnostics_period, self._publish_diagnostics, clock=self._steady())
+        self._timer(p.diagnostics_period, self._publish_diagnostics)
         if self.lockstep:
             self._publish_clock(0)
             self._publish(self.clock.first())
             self._read_ahead()
-            self.create_timer(0.01, self._lockstep_watch, clock=self._steady())
+            self._timer(0.01, self._lockstep_watch)
         else:
             # Under the launcher, the first samples are a handshake until a command answers one.
             self.clock.start(handshake=bool(p.wait_for_subscribers))
             self._clock_thread = threading.Thread(target=self._run_clock, name="dd2lm_hw_clock",
                                                   daemon=True)
             self._clock_thread.start()
-        if self.clock.answered:
-            self._announce()
+        self._maybe_announce()
 
-    def _announce(self):
+    def _maybe_announce(self):
+        """Once the run proper starts (clock started, active, handshake answered): the ready
+        file and a log line."""
+        c = self.clock
+        if self._announced or not (c.started and c.active and c.answered):
+            return
+        self._announced = True
         p = self.params
         if p.ready_file:
             Path(p.ready_file).write_text(json.dumps({"started": time.time()}))
@@ -227,19 +426,18 @@ class HwNode(stack_node_base()):
         from dd2lm.ros.runtime import collect_when_due
 
         clock, T = self.get_clock(), self.clock.period_ns
+        stop = self._clock_stop
         next_ns = clock.now().nanoseconds + T
         try:
-            while not self._clock_stop.is_set() and not self.finished:
+            while not stop.is_set() and not self.finished:
                 wait = next_ns - clock.now().nanoseconds
                 if wait > 0:
                     time.sleep(wait * 1e-9)
                 self._tick()
                 collect_when_due()  # (the collector waits for the tick, not inside it)
                 next_ns = next_tick(next_ns, clock.now().nanoseconds, T)
-        except Exception as exc:  # a DAQ or plant failure ends the run, loudly
-            self.get_logger().error(f"sample clock stopped: {exc!r}")
-            self.exit_code = 1
-            self.finished = True
+        except Exception as exc:  # a DAQ or plant failure: 0 V, reported, the node leaves active
+            self._fail(exc)
 
     def _tick(self):
         for data, received in self.sub_cmd.take():
@@ -271,9 +469,16 @@ class HwNode(stack_node_base()):
         label, values = parsed
         action = self.clock.command(values, stamp_field(parse_label(label)), received_ns)
         if action is STEP:
-            self._step()
+            self._lockstep_safely(self._step)
         elif action is ANSWERED:
-            self._announce()
+            self._maybe_announce()
+
+    def _lockstep_safely(self, step):
+        """Lockstep: a step on the executor's thread; a DAQ or plant error leaves active."""
+        try:
+            step()
+        except Exception as exc:  # noqa: BLE001
+            self._fail(exc)
 
     def _step(self):
         """Lockstep: the sample read ahead goes out at once; then the output for it, /clock,
@@ -301,7 +506,7 @@ class HwNode(stack_node_base()):
             self.pub_state.publish(state)  # in the tick's order: the observer wakes for the volts
             self.pub_applied.publish(applied)
         elif action is STEP:
-            self._step()
+            self._lockstep_safely(self._step)
 
     def _publish_clock(self, stamp: int):
         from rosgraph_msgs.msg import Clock
@@ -310,31 +515,32 @@ class HwNode(stack_node_base()):
         self.pub_clock.publish(Clock(clock=time_msg(stamp)))
 
     # --- reporting and shutdown ---------------------------------------------------------------
-    def _publish_diagnostics(self, final: bool = False):
+    def _publish_diagnostics(self, final: bool = False, error: str = ""):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
         from dd2lm.ros.wire import time_msg
         mode = self.clock.mode
         level = DiagnosticStatus.OK if mode == "command" else DiagnosticStatus.WARN
-        values = dict(self.clock.report(), final=final)
+        if error:
+            level = DiagnosticStatus.ERROR
+        values = dict(self.clock.report(), final=final, ignored_commands=self.clock.ignored,
+                      lifecycle_state=self.lifecycle_state)
+        if error:
+            values["error"] = error
         status = DiagnosticStatus(level=level, name=f"{NAME}: sample clock", hardware_id=self.params.backend,
-                                  message=f"output: {mode}",
+                                  message=error or f"output: {mode}",
                                   values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = time_msg(self.clock.now)
         self.pub_diag.publish(arr)
 
     def close(self):
-        """0 V out, say so, close the DAQ (on shutdown, SIGINT and SIGTERM)."""
-        self._clock_stop.set()
-        if self._clock_thread is not None:
-            self._clock_thread.join(timeout=1.0)  # no tick after the shutdown sample
-        now = self.clock.shutdown()
-        if now is not None:
-            label = format_label(tick_ns=now, state_stamp_ns=None, mode="shutdown")
-            self.pub_applied.publish(volts_bytes(np.zeros(2), label))
-            self._publish_diagnostics(final=True)  # (the runtime waits for the recorder's acks)
-        self.clock.daq.close()
+        """The end of the process (its duration, SIGINT, SIGTERM): deactivate (0 V) if active,
+        then shut down (0 V said on applied_voltage and /diagnostics, the DAQ closed)."""
+        if self.lifecycle_state == "active":
+            self.trigger_deactivate()
+        if self.lifecycle_state in ("unconfigured", "inactive", "active"):
+            self.trigger_shutdown()
 
 
 def main() -> int:

@@ -40,6 +40,16 @@ class RecorderParameters(Scheduling, Lockstep):
                                  default=2.0)
 
 
+def _reader_qos(name: str):
+    """The recorder's reader of topic ``name``: the latched ones (``config``, the URDF) transient
+    local, the others reliable with a second of history at 1 kHz."""
+    if name == interface.CONFIG:
+        return interface.config_qos(interface.RECORDER_DEPTH)
+    if name == interface.ROBOT_DESCRIPTION:
+        return interface.description_qos()
+    return interface.recorder_qos()
+
+
 def _ros_type(msgtype: str):
     """The rclpy message class for 'pkg/msg/Name'."""
     import importlib
@@ -71,7 +81,7 @@ class RecorderNode(stack_node_base()):
         self._open = True
         self.boxes = []
         for name, msgtype in interface.RECORDED.items():
-            profile = qos.profile(interface.config_qos(interface.RECORDER_DEPTH)) if name == interface.CONFIG else qos.profile(interface.recorder_qos())
+            profile = qos.profile(_reader_qos(name))
             box = self.inbox().subscribe(_ros_type(msgtype), interface.topic_name(name, ns), profile)
             self.boxes.append((name, msgtype, box))
         self.create_timer(p.poll_period, self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -70,6 +70,10 @@ class Inbox:
         sub = self._node.create_subscription(msg_type, topic, _never_called, qos, raw=True)
         return Mailbox(msg_type, sub)
 
+    def unsubscribe(self, mailbox: Mailbox) -> None:
+        """Remove one subscription (a managed node's cleanup)."""
+        self._node.destroy_subscription(mailbox._sub)
+
     def close(self) -> None:
         self._node.destroy_node()
 

@@ -85,6 +85,29 @@ def stack_node_base():
     return StackNode
 
 
+def lifecycle_node_base():
+    """The managed (ROS 2 lifecycle) variant of :func:`stack_node_base`: rclpy's
+    ``LifecycleNodeMixin`` over a stack node, so the node has the standard
+    ``<node>/get_state``, ``change_state``, ... services and ``transition_event``, and its
+    ``on_configure`` ... ``on_error`` callbacks."""
+    from rclpy.lifecycle import LifecycleNodeMixin
+
+    base = stack_node_base()
+
+    class LifecycleStackNode(LifecycleNodeMixin, base):
+        def __init__(self, node_name, **kwargs):
+            base.__init__(self, node_name, **kwargs)
+            LifecycleNodeMixin.__init__(self, enable_communication_interface=True)
+
+        @property
+        def lifecycle_state(self) -> str:
+            """The current state's label: unconfigured, inactive, active, finalized, or a
+            transition state (configuring, ..., errorprocessing)."""
+            return self._state_machine.current_state[1]
+
+    return LifecycleStackNode
+
+
 def run(make_node: Callable[[Sequence[str]], object], name: str,
         argv: Sequence[str] | None = None) -> int:
     """Create the node with ``make_node(argv)``, spin it until stopped, return the exit code."""

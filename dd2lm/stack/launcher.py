@@ -8,10 +8,13 @@ to localhost unless the environment says otherwise. Every node reads
 settings (rate, lockstep, bag, how many subscribers the hardware node waits
 for), in that order.
 
-The hardware node holds its clock until its endpoints have matched the
-others', writes a ready file, runs for the duration and exits; the launcher
-then stops the other nodes with SIGINT, the recorder last, and summarises the
-bag. A node that exits during the run, or does not stop when asked, fails
+The hardware node is a managed (lifecycle) node: a lifecycle manager
+(:mod:`dd2lm.stack.lifecycle`, a process beside the nodes) configures and
+activates it once the other nodes are on the graph. It then holds its clock
+until its endpoints have matched the others', writes a ready file, runs for
+the duration, deactivates and exits; the launcher then stops the manager
+(which deactivates the hardware node first if it still runs) and the other
+nodes with SIGINT, the recorder last, and summarises the bag. A node that exits during the run, or does not stop when asked, fails
 the run with its name and exit code.
 """
 from __future__ import annotations
@@ -47,6 +50,8 @@ MODULES = {
     CONTROLLER_NODE: "dd2lm.nodes.controller_node",
     HW_NODE: "dd2lm.nodes.hw_node",
 }
+#: The lifecycle manager's process (not a stack node: it only drives the hardware node's states).
+MANAGER = "lifecycle_manager"
 STOP_TIMEOUT = 15.0  # s a node gets to exit after SIGINT
 READY_TIMEOUT = 90.0  # s for the graph to connect
 
@@ -239,6 +244,19 @@ class Stack:
         settings.write_text(yaml.safe_dump(launcher_settings(self.plan, self.bag, self.ready)))
         for name in self.plan.nodes:
             self.launch(name)
+        self.launch_manager()
+
+    def launch_manager(self) -> None:
+        """The lifecycle manager of the hardware node (:mod:`dd2lm.stack.lifecycle`), behind
+        the hardware node's prefix (its network namespace)."""
+        others = ",".join(f"{NAMESPACE}/{n}" for n in self.plan.nodes if n != HW_NODE)
+        cmd = list(self.prefixes.get(HW_NODE, [])) + [
+            sys.executable, "-m", "dd2lm.stack.lifecycle", "--node", f"{NAMESPACE}/{HW_NODE}",
+            "--wait-for", others, "--timeout", str(READY_TIMEOUT)]
+        log = self.logs[MANAGER] = self.run_dir / f"{MANAGER}.log"
+        with open(log, "wb") as out:
+            self.procs[MANAGER] = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                                   env=self.env, start_new_session=True)
 
     def launch(self, name: str, log_name: str | None = None) -> None:
         """Start node ``name`` as its own process (again, after a kill) with the run's
@@ -247,6 +265,9 @@ class Stack:
         cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", MODULES[name], "--ros-args"]
         for f in files:
             cmd += ["--params-file", str(f)]
+        if name == HW_NODE and name in self.procs:
+            # A restarted hardware node: no manager watches it; it configures and activates itself.
+            cmd += ["-p", "autostart:=true"]
         log_name = log_name or name
         log = self.logs[log_name] = self.run_dir / f"{log_name}.log"
         with open(log, "wb") as out:
@@ -303,8 +324,9 @@ class Stack:
             time.sleep(0.02)
 
     def stop(self) -> dict[str, int | None]:
-        """SIGINT every node still running (the hardware node first, the recorder last)."""
-        order = [n for n in (HW_NODE, CONTROLLER_NODE, OBSERVER_NODE, TRAJECTORY_NODE)
+        """SIGINT every node still running: the lifecycle manager first (it deactivates the
+        hardware node), then the hardware node, the recorder last."""
+        order = [n for n in (MANAGER, HW_NODE, CONTROLLER_NODE, OBSERVER_NODE, TRAJECTORY_NODE)
                  if n in self.procs] + [RECORDER_NODE]
         for name in order:
             proc = self.procs[name]

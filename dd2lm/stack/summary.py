@@ -5,7 +5,8 @@ Per tick the hardware node records ``joint_states`` (stamped at sampling) and
 and the output mode; see :mod:`dd2lm_control.interface`), so:
 
 - achieved rate: ticks over the span of the sampling stamps [Hz] (the
-  real-time start-up handshake's samples, mode ``handshake``, are left out);
+  real-time start-up handshake's samples, mode ``handshake``, and an inactive
+  node's, mode ``inactive``, are left out);
 - tick jitter: |Δt − T| between consecutive sampling stamps [µs];
 - command age: tick − stamp of the state the applied command was computed
   from [ms]; ``on_time_fraction`` is the share of ticks (after the first)
@@ -29,6 +30,11 @@ from rosbags.highlevel import AnyReader
 from dd2lm_control import interface
 from dd2lm_control.bag import TYPESTORE, BagError
 from dd2lm_control.interface import NAMESPACE, RECORDED, ns, parse_label, stamp_field, topic_name
+
+
+#: Output modes of ticks outside the run proper: the real-time start-up handshake and an
+#: inactive (lifecycle) hardware node's 0 V ticks.
+NOT_RUN = ("handshake", "inactive")
 
 
 def _percentiles(x, scale: float) -> dict:
@@ -60,7 +66,7 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
     for _, m in msgs[interface.APPLIED_VOLTAGE]:
         f = parse_label(m.layout.dim[0].label if m.layout.dim else "")
         tick, mode = stamp_field(f, "tick_ns"), f.get("mode", "?")
-        if mode == "handshake":
+        if mode in NOT_RUN:
             handshake.add(tick)
         elif mode != "shutdown" and tick not in seen:
             seen.add(tick)
