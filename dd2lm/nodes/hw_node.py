@@ -270,6 +270,7 @@ class HwNode(lifecycle_node_base()):
         from rclpy.lifecycle import TransitionCallbackReturn
 
         self._release()  # (the publishers stay: the runtime waits for their last samples' acks)
+        self.finished = True  # finalized: the process ends
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state):

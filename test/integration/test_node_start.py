@@ -32,7 +32,9 @@ def run_node(module, *files, timeout=60):
      "/dd2lm/dd2lm_hw: parameter 'rate_hz' = -5.0 is invalid (out of range): must be a number in "
      "[1, 10000] Hz (sample rate of the hardware node's clock)"),
     ("dd2lm.nodes.hw_node", interface.HW_NODE, "command_timout: 0.01", "unknown parameter 'command_timout'"),
-    ("dd2lm.nodes.hw_node", interface.HW_NODE, "backend: comedi\n    comedi_device: /dev/nonexistent_comedi",
+    # (the backend opens at configure: with autostart a node that cannot configure exits)
+    ("dd2lm.nodes.hw_node", interface.HW_NODE,
+     "backend: comedi\n    autostart: true\n    comedi_device: /dev/nonexistent_comedi",
      "comedi device /dev/nonexistent_comedi does not exist"),
 ])
 def test_bad_parameter_file_fails_at_start_naming_the_parameter(tmp_path, module, block, text, expected):

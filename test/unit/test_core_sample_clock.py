@@ -258,3 +258,71 @@ def test_report_has_the_diagnostics_fields(params):
     assert r["nominal_rate_hz"] == "1000" and r["last_rejection"].startswith("not a")
     assert list(r)[:2] == ["rate_hz", "nominal_rate_hz"]
     assert np.isfinite(float(r["rate_hz"]))
+
+
+# --- lifecycle: inactive, activate, deactivate, fault ------------------------------------------
+def test_inactive_outputs_zero_ignores_commands_holds_the_arm_and_counts_no_tick(params):
+    sc, daq, clock = make(params)
+    sc.deactivate()
+    sc.start(handshake=False)
+    for k in range(3):
+        clock.now = k * T
+        assert sc.command([5.0, -5.0], (k - 1) * T if k else None, received=k * T - 10) is None
+        s = sc.tick()
+        sc.move_on()
+        assert (s.mode, s.start, s.state_stamp) == ("inactive", None, None)
+        assert s.applied.tolist() == [0.0, 0.0]
+    assert [e for e in daq.log if e[0] == "write"] == [("write", (0.0, 0.0))] * 3
+    assert not any(e[0] == "advance" for e in daq.log)  # held: the run has not started
+    assert sc.ignored == 3 and sc.guard.stats.accepted == 0 and sc.stats.ticks == 0
+    # active: the next command answering the last state applies at the next tick, counted
+    assert sc.activate() is None  # (real time: nothing to publish now)
+    sc.command([2.4, -1.2], 2 * T, received=3 * T - 10)
+    clock.now = 3 * T
+    s = sc.tick()
+    assert (s.mode, s.state_stamp, s.start) == ("command", 2 * T, 3 * T)
+    assert s.applied == pytest.approx([2.4, -1.2]) and sc.stats.ticks == 1
+
+
+def test_deactivate_gives_zero_volts_at_the_next_tick_and_the_arm_moves_on(params):
+    sc, daq, clock = make(params, timeout=1.0)
+    sc.start(handshake=False)
+    sc.tick()
+    sc.move_on()
+    sc.command([2.4, 2.4], 0, received=T - 10)
+    clock.now = T
+    assert sc.tick().mode == "command"
+    sc.move_on()
+    sc.deactivate()  # between two ticks: the next one is 0 V although the command is fresh
+    sc.command([2.4, 2.4], T, received=2 * T - 10)
+    clock.now = 2 * T
+    s = sc.tick()
+    assert (s.mode, s.applied.tolist()) == ("inactive", [0.0, 0.0])
+    assert daq.log[-1] == ("write", (0.0, 0.0))
+    sc.move_on()
+    assert daq.log[-1] == ("advance", 1.0)  # (after the start the arm coasts under 0 V)
+    assert sc.stats.ticks == 2 and sc.ignored == 1
+
+
+def test_lockstep_activated_late_outputs_the_first_sample_again_from_the_same_reading(params):
+    sc, daq, clock = make(params, lockstep=True)
+    sc.deactivate()
+    first = sc.first()
+    assert (first.mode, first.start) == ("inactive", None)
+    sc.read_ahead()
+    assert sc.command([1.0, 1.0], 0) is None  # inactive: no step
+    reads = sum(1 for e in daq.log if e[0] == "read")
+    again = sc.activate()
+    assert (again.stamp, again.mode, again.start) == (0, "no_command", 0)
+    assert again.state is first.state  # the same reading: no extra noise drawn
+    assert sum(1 for e in daq.log if e[0] == "read") == reads
+    assert sc.command([1.0, 1.0], 0) == STEP
+    assert sc.step()[0] == T
+
+
+def test_fault_writes_zero_volts_and_leaves_active(params):
+    sc, daq, clock = make(params)
+    sc.start(handshake=False)
+    sc.tick()
+    sc.fault()
+    assert not sc.active and sc.mode == "inactive" and daq.log[-1] == ("write", (0.0, 0.0))
