@@ -14,6 +14,13 @@ lockstep too; header stamps and labels carry the sampling times. The bag is clos
 SIGINT/SIGTERM. It is written in closed splits of ``split_period`` seconds
 (:class:`dd2lm_control.split_bag.SplitBagWriter`), so a recorder killed with
 SIGKILL leaves a bag ``rosbags`` reads up to the last closed split.
+
+The arm for Foxglove and RViz: the bag holds the hardware node's URDF
+(``robot_description``) and, computed here from it (:class:`FrameRecorder`,
+:mod:`dd2lm_control.tf_frames`), ``/tf`` (each link's transform at every
+joint-state sample, stamped with the sample, at the sample's bag time) and
+``/tf_static`` (the fixed joints, once). They go into the split of their
+joint states, so a killed recorder's closed splits have them too.
 """
 from __future__ import annotations
 
@@ -57,6 +64,49 @@ def _ros_type(msgtype: str):
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
+class FrameRecorder:
+    """``/tf`` and ``/tf_static`` for the bag from ``robot_description`` and ``joint_states``
+    (raw CDR); joint states that came before the URDF wait for it (up to ``PENDING``)."""
+    PENDING = 100_000
+
+    def __init__(self, writer):
+        self.writer = writer
+        self.frames = None
+        self.pending: list[tuple[int, bytes]] = []
+        self.last_stamp: int | None = None
+        self.written = 0
+
+    def description(self, t_ns: int, data: bytes) -> None:
+        from dd2lm.ros.wire import CdrReader
+        from dd2lm_control.tf_frames import ArmFrames, tf_message_bytes
+
+        if self.frames is not None:
+            return
+        try:
+            self.frames = ArmFrames(CdrReader(data).string().decode())
+        except Exception:  # noqa: BLE001 (a URDF we cannot read: the bag just has no /tf)
+            return
+        self.writer.write_raw(interface.TF_STATIC, t_ns * 1e-9, interface.TF_TYPE,
+                              tf_message_bytes(t_ns, self.frames.static))
+        pending, self.pending = self.pending, []
+        for t, raw in pending:
+            self.state(t, raw)
+
+    def state(self, t_ns: int, data: bytes) -> None:
+        from dd2lm.ros.wire import joint_state_angles
+
+        if self.frames is None:
+            if len(self.pending) < self.PENDING:
+                self.pending.append((t_ns, data))
+            return
+        parsed = joint_state_angles(data)
+        if parsed is None or parsed[0] == self.last_stamp:  # (a lockstep start repeats sample 0)
+            return
+        self.last_stamp, q = parsed
+        self.writer.write_raw(interface.TF, t_ns * 1e-9, interface.TF_TYPE, self.frames.tf_bytes(self.last_stamp, q))
+        self.written += 1
+
+
 class RecorderNode(stack_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
@@ -78,6 +128,7 @@ class RecorderNode(stack_node_base()):
         self.create_timer(min(0.25, p.split_period), self.writer.roll_if_due,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.counts: dict[str, int] = {}
+        self.tf = FrameRecorder(self.writer)
         self._open = True
         self.boxes = []
         for name, msgtype in interface.RECORDED.items():
@@ -96,6 +147,10 @@ class RecorderNode(stack_node_base()):
             for t, name, msgtype, data in batch:
                 self.writer.write_raw(name, t * 1e-9, msgtype, data)
                 self.counts[name] = self.counts.get(name, 0) + 1
+                if name == interface.JOINT_STATES:
+                    self.tf.state(t, data)
+                elif name == interface.ROBOT_DESCRIPTION:
+                    self.tf.description(t, data)
         return len(batch)
 
     def drain(self, executor, quiet: float = 0.25, limit: float = 10.0):
@@ -114,7 +169,7 @@ class RecorderNode(stack_node_base()):
             self._open = False
             self.writer.close()
             self.get_logger().info("bag closed: " + ", ".join(
-                f"{k} {v}" for k, v in sorted(self.counts.items())))
+                f"{k} {v}" for k, v in sorted(self.counts.items())) + f", /tf {self.tf.written}")
 
 
 def main() -> int:

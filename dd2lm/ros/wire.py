@@ -135,6 +135,18 @@ def read_joint_state(data: bytes) -> tuple[int, JointState] | None:
     return stamp, JointState(q, v)
 
 
+def joint_state_angles(data: bytes) -> tuple[int, tuple[float, float]] | None:
+    """(stamp [ns], (q1, q2) [rad]) of a valid sensor_msgs/JointState, without arrays (the
+    recorder's ``/tf`` path); None if it is not valid."""
+    if len(data) == _JOINT_STATE.size:
+        enc, sec, nanosec, mid, q0, q1, two, v0, v1, effort = _JOINT_STATE.unpack(data)
+        if (enc[:2] == CDR_LE and mid == _JS_MID and two == _TWO and effort == 0
+                and -MAX_ANGLE <= q0 <= MAX_ANGLE and -MAX_ANGLE <= q1 <= MAX_ANGLE):
+            return ns(sec, nanosec), (q0, q1)
+    parsed = read_joint_state(data)
+    return None if parsed is None else (parsed[0], (float(parsed[1].q[0]), float(parsed[1].q[1])))
+
+
 def joint_state_bytes(stamp: int, q, v) -> bytes:
     """sensor_msgs/JointState: ``joint1, joint2``, angles [rad], velocities [rad/s], no effort."""
     sec, nanosec = divmod(stamp, 1_000_000_000)

@@ -285,3 +285,44 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
     configs = [json.loads(m.data) for _, m in msgs[interface.topic_name(interface.CONFIG)]]
     assert any(c["node"] == "/dd2lm/dd2lm_controller" and c["parameters"]["controller"] ==
                "computed_torque" for c in configs)  # the switch is on record
+
+
+def test_the_bag_opens_with_foxglove_decoders_with_the_arm_and_its_frames(tmp_path_factory, params):
+    """Foxglove's own readers (PyPI mcap, mcap-ros2-support) decode every message of every
+    topic; robot_description is the URDF; /tf (every sample) and /tf_static give every link."""
+    import xml.etree.ElementTree as ET
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from dd2lm_sim.rigid_body import urdf
+
+    result, _, msgs = lockstep_run("computed_torque", tmp_path_factory)
+    decoded: dict[str, list] = {}
+    for split in sorted(result.bag.glob("*.mcap")):
+        with open(split, "rb") as f:
+            for _, channel, _, message in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+                decoded.setdefault(channel.topic, []).append(message)
+    assert {t: len(v) for t, v in decoded.items()} == {t: len(v) for t, v in msgs.items()}
+    [description] = decoded[interface.topic_name(interface.ROBOT_DESCRIPTION)]
+    assert description.data == urdf(params)
+    links = {link.get("name") for link in ET.fromstring(description.data).findall("link")}
+    # /tf: one message per joint-state sample, stamped with it, with each moving link's frame
+    states = {ns(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in msgs[interface.topic_name(interface.JOINT_STATES)]}
+    tf = decoded[interface.TF]
+    assert len(tf) == len(states)
+    children = set()
+    for m in tf:
+        stamps = {ns(t.header.stamp.sec, t.header.stamp.nanosec) for t in m.transforms}
+        [stamp] = stamps
+        q = states[stamp].position
+        frames = {(t.header.frame_id, t.child_frame_id): t.transform for t in m.transforms}
+        assert set(frames) == {("base", "link1"), ("link1", "link2")}
+        for (parent, child), angle in zip(sorted(frames), q):  # a rotation about z by the joint angle
+            r = frames[(parent, child)].rotation
+            assert 2 * np.arctan2(r.z, r.w) == pytest.approx(np.arctan2(np.sin(angle), np.cos(angle)), abs=1e-9)
+        assert frames[("link1", "link2")].translation.x == pytest.approx(params.arm.l1)
+        children |= {c for _, c in frames}
+    [static] = decoded[interface.TF_STATIC]
+    children |= {t.child_frame_id for t in static.transforms}
+    assert children | {"base"} == links
