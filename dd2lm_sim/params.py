@@ -17,12 +17,13 @@ import yaml
 
 from dd2lm_sim import schema
 from dd2lm_sim.schema import ParamError, flag, group, integer, number
+from dd2lm_sim.paths import config_dir
 
 __all__ = ["DEFAULT_PARAMS_FILE", "GROUPS", "ParamError", "Params", "apply_overrides", "bind_values",
            "load_params", "params_from_mapping", "parse_overrides", "read_yaml", "resolve_key",
            "ros_parameters"]
 
-DEFAULT_PARAMS_FILE = Path(__file__).resolve().parent.parent / "config" / "dd2lm.yaml"
+DEFAULT_PARAMS_FILE = config_dir() / "dd2lm.yaml"
 
 
 def _positive(unit: str, doc: str, hi: float | None = None) -> Any:

@@ -6,16 +6,31 @@ Arguments: ``config`` (a stack file, default config/stack/computed_torque.yaml),
 nodes and parameters as ``dd2lm stack`` (which this machine uses, having no
 ``ros2 launch``), from the same planning code; the run lasts until Ctrl-C,
 and the stack shuts down when the hardware node exits.
+
+The hardware node is a managed node (``LifecycleNode``): configured once its
+process has started (it then waits for its readers to match before its
+clock starts, as under ``dd2lm stack``), activated once configured, and
+deactivated (0 V) when the launch shuts down, before the others stop.
 """
 import time
 from pathlib import Path
 
 import yaml
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, Shutdown
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler, Shutdown
+from launch.event_handlers import OnProcessStart, OnShutdown
+from launch.events import matches_action
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
+from launch_ros.actions import LifecycleNode, Node
+from launch_ros.event_handlers import OnStateTransition
+from launch_ros.events.lifecycle import ChangeState
 from launch_ros.substitutions import FindPackageShare
+from lifecycle_msgs.msg import Transition
+
+
+def _transition(node, transition_id):
+    return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node),
+                                       transition_id=transition_id))
 
 
 def _nodes(context):
@@ -31,13 +46,24 @@ def _nodes(context):
     plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true")
     settings = launcher_settings(plan, bag, Path())
     hw = settings[f"{NAMESPACE}/{HW_NODE}"]["ros__parameters"]
-    hw.update(duration=0.0, ready_file="")  # run until stopped
+    hw.update(duration=0.0, ready_file="", autostart=False)  # run until stopped; managed here
     settings_file = Path(f"/tmp/dd2lm-launch-{time.time_ns()}.yaml")
     settings_file.write_text(yaml.safe_dump(settings))
-    return [Node(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
-                 parameters=[str(arm), str(config), str(settings_file)], output="screen",
-                 on_exit=Shutdown() if name == HW_NODE else None)
-            for name in plan.nodes]
+    actions = []
+    for name in plan.nodes:
+        kind = LifecycleNode if name == HW_NODE else Node
+        actions.append(kind(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
+                            parameters=[str(arm), str(config), str(settings_file)], output="screen",
+                            on_exit=Shutdown() if name == HW_NODE else None))
+    hw_node = actions[-1]
+    return actions + [
+        RegisterEventHandler(OnProcessStart(target_action=hw_node,
+                                            on_start=[_transition(hw_node, Transition.TRANSITION_CONFIGURE)])),
+        RegisterEventHandler(OnStateTransition(target_lifecycle_node=hw_node, start_state="configuring",
+                                               goal_state="inactive",
+                                               entities=[_transition(hw_node, Transition.TRANSITION_ACTIVATE)])),
+        RegisterEventHandler(OnShutdown(on_shutdown=[_transition(hw_node, Transition.TRANSITION_DEACTIVATE)])),
+    ]
 
 
 def generate_launch_description():

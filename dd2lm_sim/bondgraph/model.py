@@ -21,8 +21,9 @@ import yaml
 from sympy.parsing.sympy_parser import convert_xor, standard_transformations
 
 from dd2lm_sim.params import ParamError, bind_values
+from dd2lm_sim.paths import config_dir
 
-DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
+DEFAULT_MODEL_FILE = config_dir() / "models" / "dd2lm.yaml"
 
 ONE_PORTS = ("Se", "Sf", "SS", "C", "I", "R")
 TWO_PORTS = ("TF", "MTF", "GY", "MGY")

@@ -21,9 +21,10 @@ import numpy as np
 
 from dd2lm_sim.bondgraph import cache
 from dd2lm_sim.params import bind_values
+from dd2lm_sim.paths import config_dir
 
 #: same file as model.DEFAULT_MODEL_FILE (not imported from there: model.py needs sympy)
-DEFAULT_MODEL_FILE = Path(__file__).resolve().parents[2] / "config" / "models" / "dd2lm.yaml"
+DEFAULT_MODEL_FILE = config_dir() / "models" / "dd2lm.yaml"
 
 
 def model_bytes(model: str | Path | None) -> tuple[Path, bytes]:
