@@ -46,10 +46,14 @@ class SimOptions:
 
 @dataclass(frozen=True)
 class ComediOptions:
+    """A Comedi board: device file, subdevices, analogue reference, and each input's and the
+    outputs' range ±[V] (:func:`dd2lm_hw.calibration.input_ranges`, ``daq.dac_range``)."""
     device: str = "/dev/comedi0"
     ai_subdevice: int = 0
     ao_subdevice: int = 1
     aref: str = "ground"
+    ai_ranges: Sequence[float] = (10.0, 10.0, 2.5, 2.5, 10.0, 2.5)
+    ao_range: float = 10.0
 
 
 def open_sim(model, options: SimOptions) -> Daq:
@@ -70,6 +74,6 @@ def open_comedi(options: ComediOptions) -> Daq:
 
     try:
         return ComediDaq(options.device, options.ai_subdevice, options.ao_subdevice,
-                         aref=options.aref)
+                         ai_ranges=options.ai_ranges, ao_range=options.ao_range, aref=options.aref)
     except ComediError as exc:
         raise BackendError(str(exc)) from exc

@@ -6,6 +6,16 @@ returns the six input channels in volts (pot1, tach1, pot2, tach2, vmon1,
 vmon2 wired to channels ``ai_channels``), ``write_outputs(volts)`` drives the
 two amplifier inputs (``ao_channels``). ``advance`` does nothing: the real arm
 moves on its own.
+
+Ranges are chosen per channel by voltage, as the thesis's boards were set
+(table 3.1): ``ai_ranges`` gives each input's ±V (link 1's channels ±10 V,
+link 2's ±2.5 V, whose tachometer gives a quarter of the volts; from
+:func:`dd2lm_hw.calibration.input_ranges`), ``ao_range`` the outputs' ±V;
+``comedi_find_range`` picks the board's smallest range that holds it, and
+:attr:`ComediDaq.input_ranges` reports what was picked (the hardware node
+refuses a board whose ranges are not the calibration's). The analogue
+reference (``aref``: ground, common, diff) applies to every read and write.
+A failed read or write raises :class:`ComediError` naming the channel.
 """
 from __future__ import annotations
 
@@ -15,6 +25,7 @@ from pathlib import Path
 from typing import Sequence
 
 AREF = {"ground": 0, "common": 1, "diff": 2}
+UNIT_VOLT = 0  # comedi's UNIT_volt
 
 
 class ComediError(RuntimeError):
@@ -46,6 +57,9 @@ def _library():
     lib.comedi_to_phys.argtypes = [ctypes.c_uint, ctypes.POINTER(_Range), ctypes.c_uint]
     lib.comedi_from_phys.restype = ctypes.c_uint
     lib.comedi_from_phys.argtypes = [ctypes.c_double, ctypes.POINTER(_Range), ctypes.c_uint]
+    lib.comedi_find_range.restype = ctypes.c_int
+    lib.comedi_find_range.argtypes = [ctypes.c_void_p, ctypes.c_uint, ctypes.c_uint, ctypes.c_uint,
+                                      ctypes.c_double, ctypes.c_double]
     return lib
 
 
@@ -56,7 +70,12 @@ class ComediDaq:
 
     def __init__(self, device: str = "/dev/comedi0", ai_subdevice: int = 0, ao_subdevice: int = 1,
                  ai_channels: Sequence[int] = (0, 1, 2, 3, 4, 5), ao_channels: Sequence[int] = (0, 1),
-                 ai_range: int = 0, ao_range: int = 0, aref: str = "ground"):
+                 ai_ranges: Sequence[float] = (10.0, 10.0, 2.5, 2.5, 10.0, 2.5), ao_range: float = 10.0,
+                 aref: str = "ground"):
+        if len(ai_ranges) != len(ai_channels):
+            raise ComediError(f"{len(ai_ranges)} input ranges for {len(ai_channels)} input channels")
+        if aref not in AREF:
+            raise ComediError(f"aref = {aref!r}: must be one of {', '.join(AREF)}")
         if not Path(device).exists():
             raise ComediError(f"comedi device {device} does not exist (is the board's driver "
                               "loaded? set the hardware node's comedi_device parameter)")
@@ -65,17 +84,28 @@ class ComediDaq:
         if not self._dev:
             raise ComediError(f"comedi_open({device}) failed")
         self._aref = AREF[aref]
-        self._ai = [(ai_subdevice, c, ai_range, self._range(ai_subdevice, c, ai_range),
-                     self._lib.comedi_get_maxdata(self._dev, ai_subdevice, c)) for c in ai_channels]
-        self._ao = [(ao_subdevice, c, ao_range, self._range(ao_subdevice, c, ao_range),
-                     self._lib.comedi_get_maxdata(self._dev, ao_subdevice, c)) for c in ao_channels]
+        try:
+            self._ai = [self._channel(ai_subdevice, c, v) for c, v in zip(ai_channels, ai_ranges)]
+            self._ao = [self._channel(ao_subdevice, c, ao_range) for c in ao_channels]
+        except ComediError:
+            self.close()
+            raise
         self._raw = ctypes.c_uint(0)
 
-    def _range(self, sub: int, chan: int, rng: int):
+    def _channel(self, sub: int, chan: int, volts: float):
+        """(subdevice, channel, range index, range, maxdata) of the smallest range holding ±volts."""
+        rng = self._lib.comedi_find_range(self._dev, sub, chan, UNIT_VOLT, -float(volts), float(volts))
+        if rng < 0:
+            raise ComediError(f"comedi: no range of subdevice {sub} channel {chan} holds ±{volts:g} V")
         r = self._lib.comedi_get_range(self._dev, sub, chan, rng)
         if not r:
             raise ComediError(f"comedi: no range {rng} on subdevice {sub} channel {chan}")
-        return r
+        return sub, chan, rng, r, self._lib.comedi_get_maxdata(self._dev, sub, chan)
+
+    @property
+    def input_ranges(self) -> tuple[float, ...]:
+        """The ±V of the range each input channel reads with (the board's choice)."""
+        return tuple(float(r.contents.max) for _, _, _, r, _ in self._ai)
 
     def read_inputs(self) -> list[float]:
         out = []

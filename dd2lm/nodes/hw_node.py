@@ -65,6 +65,7 @@ from dd2lm_sim.schema import choice, flag, integer, number, numbers, text
 
 NAME = interface.HW_NODE
 SETTLE = 0.5  # s between our endpoints matching and the clock starting
+FAULT_WATCH = 0.05  # s: real time, how often the executor looks for a fault of the clock thread
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,8 +120,10 @@ def open_backend(p: HwParameters):
 
     try:
         if p.backend == "comedi":
+            from dd2lm_hw.calibration import input_ranges
             return open_comedi(ComediOptions(p.comedi_device, p.comedi_ai_subdevice,
-                                             p.comedi_ao_subdevice, p.comedi_aref))
+                                             p.comedi_ao_subdevice, p.comedi_aref,
+                                             ai_ranges=input_ranges(p.arm), ao_range=p.arm.daq.dac_range))
         from dd2lm_sim.arm_model import build_arm_model
         return open_sim(build_arm_model(p.arm, backend=p.sim_backend), SimOptions(
             p.initial_position, p.initial_velocity, p.sim_seed, p.sim_noise, p.sim_friction,
@@ -167,9 +170,6 @@ class HwNode(lifecycle_node_base()):
         self.clock: SampleClock | None = None  # configured: the core, over the open DAQ
         self._error = ""  # the last transition error or DAQ fault, reported on /diagnostics
         self._fault: BaseException | None = None  # a DAQ error while running
-        # (the EventsExecutor has no guard conditions: a cancelled timer the clock thread resets)
-        self._fault_signal = self.create_timer(0.001, self._on_fault, clock=self._steady())
-        self._fault_signal.cancel()
         if p.autostart:
             from rclpy.lifecycle import TransitionCallbackReturn as R
             if self.trigger_configure() != R.SUCCESS:
@@ -292,17 +292,19 @@ class HwNode(lifecycle_node_base()):
         return TransitionCallbackReturn.SUCCESS
 
     def _fail(self, exc: BaseException) -> None:
-        """A DAQ or plant error while running: 0 V now, then deactivate -> error processing
-        (on the executor's thread: the clock thread only signals)."""
+        """A DAQ or plant error while running: 0 V now, then deactivate -> error processing,
+        on the executor's thread (lockstep: now; real time: the clock thread stops and
+        :meth:`_on_fault`'s watch, every FAULT_WATCH s, takes it up; the EventsExecutor has
+        no guard conditions, and a timer reset from another thread does not wake it)."""
         if self._fault is None:
             self._fault = exc
             self._error = f"DAQ error: {exc}"
             self.get_logger().error(f"sample clock stopped: {exc!r}")
             self.clock.fault()
-            self._fault_signal.reset()
+            if self.lockstep:
+                self._on_fault()
 
     def _on_fault(self):
-        self._fault_signal.cancel()
         if self._fault is None:
             return
         if self.lifecycle_state == "active":
@@ -403,6 +405,7 @@ class HwNode(lifecycle_node_base()):
             self._clock_thread = threading.Thread(target=self._run_clock, name="dd2lm_hw_clock",
                                                   daemon=True)
             self._clock_thread.start()
+            self._timer(FAULT_WATCH, self._on_fault)
         self._maybe_announce()
 
     def _maybe_announce(self):
