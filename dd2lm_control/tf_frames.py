@@ -6,14 +6,16 @@ fixed ones once on ``/tf_static``. The kinematics are the URDF's as Pinocchio
 parses it (``pinocchio.buildModelFromXML``): for a joint j moving link c on
 link p, T(p->c) = F_p⁻¹ · M_j · R(axis_j, q_j) · F_c, with F the links' frame
 placements on their joints and M_j the joint's placement, all taken from the
-Pinocchio model once; per sample only the rotation by q_j is composed, in
-plain floats (a Pinocchio forward-kinematics call per sample cost more than
-the recorder's whole poll; the two are tested equal).
+Pinocchio model once. With (s, c) = (sin q_j/2, cos q_j/2) the rotation
+of T is linear and its translation quadratic in (s, c), so per sample each
+joint is two small constant maps of (s, c) and (s², sc, c²), in plain
+floats (a Pinocchio forward-kinematics call per sample cost more than the
+recorder's whole poll; the two are tested equal).
 
 :func:`tf_message_bytes` writes a tf2_msgs/msg/TFMessage as CDR bytes
 (the layout rosbags' typestore serialises, tested byte for byte against
 it): the recorder writes ``/tf`` next to ``joint_states`` without
-deserialising anything, at a few µs a sample.
+deserialising anything.
 """
 from __future__ import annotations
 
@@ -74,6 +76,24 @@ class _Moving:
     post_q: Quat
 
 
+def _pose(m: _Moving, s: float, c: float) -> tuple[Vec, Quat]:
+    """T(p->c) of joint ``m`` for the rotation (axis·s, c), composed in full."""
+    turn = _mul(m.pre_q, (m.axis[0] * s, m.axis[1] * s, m.axis[2] * s, c))
+    t = _rotate(turn, m.post_t)
+    return (m.pre_t[0] + t[0], m.pre_t[1] + t[1], m.pre_t[2] + t[2]), _mul(turn, m.post_q)
+
+
+def _quadratic_form(m: _Moving):
+    """(rs, rc, tss, tsc, tcc): rotation = rs·s + rc·c, translation = tss·s² + tsc·sc +
+    tcc·c² on the unit circle s² + c² = 1, from :func:`_pose` at (s, c) = (0, 0), (1, 0),
+    (0, 1), (1, 1) (exact: the rotation is linear in (s, c), the translation a constant
+    plus a quadratic form, and the constant is its value at (0, 0) times s² + c²)."""
+    (t00, _), (t10, r10), (t01, r01), (t11, _) = (_pose(m, s, c) for s, c in ((0.0, 0.0), (1.0, 0.0),
+                                                                               (0.0, 1.0), (1.0, 1.0)))
+    tsc = tuple(a - b - x + y for a, b, x, y in zip(t11, t10, t01, t00))
+    return r10, r01, t10, tsc, t01
+
+
 class ArmFrames:
     """The frames of the robot described by ``urdf_text`` (revolute and fixed joints)."""
 
@@ -102,12 +122,13 @@ class ArmFrames:
             pre = fp.placement.inverse() * model.jointPlacements[j]
             axis = np.array([float(a) for a in joint.find("axis").get("xyz", "1 0 0").split()])
             axis = tuple(map(float, axis / np.linalg.norm(axis)))
-            moving.append(_Moving(parent, child, model.joints[j].idx_q, tuple(map(float, pre.translation)),
+            moving.append(_Moving(parent, child, model.joints[j].idx_v, tuple(map(float, pre.translation)),
                                   _quat(pre.rotation), axis, tuple(map(float, fc.placement.translation)),
                                   _quat(fc.placement.rotation)))
         self._moving = tuple(moving)
         self.static = tuple(static)
         self._packer = _Packer(self.moving)
+        self._forms = tuple((m.index, *_quadratic_form(m)) for m in moving)
 
     @property
     def moving(self) -> tuple[tuple[str, str], ...]:
@@ -116,14 +137,16 @@ class ArmFrames:
 
     def poses(self, q: Sequence[float]) -> list[tuple[Vec, Quat]]:
         """(translation, rotation) of each revolute joint's child in its parent at ``q`` [rad]."""
-        q = [float(x) for x in q]
         out = []
-        for m in self._moving:
-            half = 0.5 * q[m.index]
-            s = math.sin(half)
-            turn = _mul(m.pre_q, (m.axis[0] * s, m.axis[1] * s, m.axis[2] * s, math.cos(half)))
-            t = _rotate(turn, m.post_t)
-            out.append(((m.pre_t[0] + t[0], m.pre_t[1] + t[1], m.pre_t[2] + t[2]), _mul(turn, m.post_q)))
+        for index, rs, rc, tss, tsc, tcc in self._forms:
+            half = 0.5 * float(q[index])
+            s, c = math.sin(half), math.cos(half)
+            ss, sc, cc = s * s, s * c, c * c
+            out.append(((tss[0] * ss + tsc[0] * sc + tcc[0] * cc,
+                         tss[1] * ss + tsc[1] * sc + tcc[1] * cc,
+                         tss[2] * ss + tsc[2] * sc + tcc[2] * cc),
+                        (rs[0] * s + rc[0] * c, rs[1] * s + rc[1] * c, rs[2] * s + rc[2] * c,
+                         rs[3] * s + rc[3] * c)))
         return out
 
     def transforms(self, q: Sequence[float]) -> list[Transform]:

@@ -22,7 +22,24 @@ def test_each_link_has_a_frame_moving_on_tf_or_fixed_on_tf_static(frames):
     assert children | {"base"} == set(frames.links)
 
 
-def test_transforms_equal_pinocchio_forward_kinematics(frames, rng):
+SKEW = """<?xml version="1.0"?>
+<robot name="skew">
+  <link name="a"/>
+  <link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="c"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0.1 -0.2 0.3" rpy="0.4 -0.5 0.6"/><axis xyz="1 2 -2"/>
+    <limit lower="-9" upper="9" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="b"/><child link="c"/>
+    <origin xyz="-0.7 0.05 0.2" rpy="-1.0 0.2 2.5"/><axis xyz="0 1 0"/>
+    <limit lower="-9" upper="9" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("urdf_of", [lambda p: urdf(p), lambda p: SKEW], ids=["dd2lm", "skewed_axes"])
+def test_transforms_equal_pinocchio_forward_kinematics(urdf_of, params, rng):
+    frames = ArmFrames(urdf_of(params))
     model, data = frames.model, frames.model.createData()
     for q in rng.uniform(-4, 4, size=(50, 2)):
         pin.framesForwardKinematics(model, data, q)
