@@ -168,6 +168,9 @@ class HwNode(lifecycle_node_base()):
         if self.lockstep and p.backend != "sim":
             raise NodeExit("lockstep needs the sim backend: a real arm cannot wait for commands")
         self.clock: SampleClock | None = None  # configured: the core, over the open DAQ
+        self.pub_state = self.pub_applied = self.pub_diag = self.pub_clock = self.pub_description = None
+        self.sub_cmd = None
+        self._timers = []
         self._error = ""  # the last transition error or DAQ fault, reported on /diagnostics
         self._fault: BaseException | None = None  # a DAQ error while running
         if p.autostart:
@@ -232,7 +235,6 @@ class HwNode(lifecycle_node_base()):
         self._ahead_msg = None  # lockstep: the joint_states message of the sample read ahead
         self._clock_thread: threading.Thread | None = None  # real time: the sample clock
         self._clock_stop = threading.Event()
-        self._timers = []
         self._matched_at = None
         self._announced = False
         self._start_watch = self._timer(0.02, self._maybe_start)
@@ -350,15 +352,18 @@ class HwNode(lifecycle_node_base()):
         for timer in self._timers:
             self.destroy_timer(timer)
         self._timers = []
-        pubs = [self.pub_state, self.pub_applied, self.pub_diag, self.pub_description, self.pub_clock]
-        for pub in pubs:
+        for name in ("pub_state", "pub_applied", "pub_diag", "pub_description", "pub_clock"):
+            pub = getattr(self, name)
             if pub is not None:
                 pub.wait_for_all_acked(Duration(seconds=0.5))
                 self.destroy_publisher(pub)
-        if self.lockstep:
-            self.destroy_subscription(self.sub_cmd)
-        else:
-            self.inbox().unsubscribe(self.sub_cmd)
+                setattr(self, name, None)
+        if self.sub_cmd is not None:
+            if self.lockstep:
+                self.destroy_subscription(self.sub_cmd)
+            else:
+                self.inbox().unsubscribe(self.sub_cmd)
+            self.sub_cmd = None
         self.clock = None
         self._released = False
 

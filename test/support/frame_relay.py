@@ -7,9 +7,12 @@ Run inside the middle namespace of :class:`impaired_link.ImpairedLink`, with
 one veth end towards each host. Two AF_PACKET sockets read every frame (not
 the ones the relay itself sent); each frame is held in a FIFO until it is
 due, so a constant delay keeps the order. Standard input takes commands, one
-per line: ``delay SECONDS`` (0 forwards at once). It runs at normal
-priority (at SCHED_FIFO above the nodes it starved the recorder, which lost
-half the ticks) and exits when its standard input closes.
+per line: ``delay SECONDS`` (0 forwards at once). It runs at SCHED_FIFO 1
+when it may: above every normal process (on a loaded machine a relay at
+normal priority fell behind, holding frames for up to a second), below
+the stack's real-time nodes (40-60; at 70, above them, it starved the
+recorder, which lost half the ticks). It exits when its standard input
+closes.
 """
 from __future__ import annotations
 
@@ -34,6 +37,10 @@ def _socket(dev: str) -> socket.socket:
 def main(argv: list[str]) -> int:
     a, b = _socket(argv[0]), _socket(argv[1])
     other = {a: b, b: a}
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except (PermissionError, OSError):
+        pass
     delay = 0.0
     queue: collections.deque = collections.deque()  # (due [s monotonic], socket out, frame)
     stdin = sys.stdin.fileno()
