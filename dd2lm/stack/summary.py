@@ -5,7 +5,8 @@ Per tick the hardware node records ``joint_states`` (stamped at sampling) and
 and the output mode; see :mod:`dd2lm_control.interface`), so:
 
 - achieved rate: ticks over the span of the sampling stamps [Hz] (the
-  real-time start-up handshake's samples, mode ``handshake``, are left out);
+  real-time start-up handshake's samples, mode ``handshake``, and an inactive
+  node's, mode ``inactive``, are left out);
 - tick jitter: |Δt − T| between consecutive sampling stamps [µs];
 - command age: tick − stamp of the state the applied command was computed
   from [ms];
@@ -40,6 +41,11 @@ from dd2lm_control.tick_counts import tick_records
 from dd2lm_hw.sample_clock import count_ticks
 
 
+#: Output modes of ticks outside the run proper: the real-time start-up handshake and an
+#: inactive (lifecycle) hardware node's 0 V ticks.
+NOT_RUN = ("handshake", "inactive")
+
+
 def _percentiles(x, scale: float) -> dict:
     if len(x) == 0:
         return {"p50": None, "p99": None, "max": None}
@@ -69,7 +75,7 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
     for _, m in msgs[interface.APPLIED_VOLTAGE]:
         f = parse_label(m.layout.dim[0].label if m.layout.dim else "")
         tick, mode = stamp_field(f, "tick_ns"), f.get("mode", "?")
-        if mode == "handshake":
+        if mode in NOT_RUN:
             handshake.add(tick)
         elif mode != "shutdown" and tick not in seen:
             seen.add(tick)
