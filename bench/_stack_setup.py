@@ -13,15 +13,18 @@ STACK_FILE = ROOT / "config" / "stack" / "computed_torque.yaml"
 
 
 def node_parameters(node: str, path: Path = STACK_FILE) -> dict:
-    """Node ``node``'s parameters as the stack runs it from ``path``: the node's declared
-    defaults (its parameter specs), overridden by the file's block."""
+    """Node ``node``'s parameters as the stack runs it from ``path``: the file's block validated
+    by the node's parameter schema (its declared default for every parameter the file leaves
+    out), as ``{dotted name: value}``."""
+    from dd2lm.ros.parameters import _flatten
     from dd2lm.stack.launcher import node_block
+    from dd2lm_sim import schema
 
     module = importlib.import_module(f"dd2lm.nodes.{node.removeprefix('dd2lm_')}_node")
-    specs = module.specs() if hasattr(module, "specs") else module.SPECS
-    values = {s.name: s.default for s in specs}
-    values.update(node_block(yaml.safe_load(Path(path).read_text()), node))
-    return values
+    parameters = next(v.PARAMETERS for v in vars(module).values()
+                      if isinstance(v, type) and getattr(v, "PARAMETERS", None) is not None)
+    block = _flatten(node_block(yaml.safe_load(Path(path).read_text()), node))
+    return schema.values(schema.build(parameters, block, f"{path}: {node}"))
 
 
 def stack_setup(path: Path = STACK_FILE) -> dict:
