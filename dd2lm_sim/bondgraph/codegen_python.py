@@ -9,6 +9,14 @@ sub-expressions eliminated (:func:`sympy.cse`); it returns a float, a flat
 tuple (vectors) or a tuple of rows (matrices). Tuples or lists of floats are
 the fast inputs (unpacked as they are); numpy arrays are accepted and
 converted with ``tolist()``, anything else with ``tuple()``.
+
+With ``arrays=True`` the same expressions are emitted over numpy arrays (the
+Monte-Carlo path: one call evaluates N arms): the module imports its
+functions from numpy, ``bind`` takes each parameter as a number or an array
+of N values, and a closure unpacks each input vector into its elements as
+they are (arrays of N values, or an (n, N) array by rows), with no
+conversion; a result element that is a constant stays a float (numpy
+broadcasts it).
 """
 from __future__ import annotations
 
@@ -29,15 +37,23 @@ GENERATOR_VERSION = 2
 #: names the generated module defines or imports (a symbol never takes one of them)
 _MODULE_NAMES = {"bind", "Bound", "PARAMETERS", "VECTORS", "FUNCTIONS", "SHAPES", "FORM", "LABELS",
                  "PARAMETER_SOURCES", "DEFAULT_PARAMETERS", "GENERATOR_VERSION", "CACHE_KEY",
-                 "namedtuple", "isfinite", "math", "_values"}
+                 "namedtuple", "isfinite", "math", "_values", "asarray", "ARRAYS"}
+
+#: math function -> its numpy counterpart, for the array modules
+_NUMPY_NAMES = {"cos": "cos", "sin": "sin", "tan": "tan", "sqrt": "sqrt", "exp": "exp", "log": "log",
+                "atan2": "arctan2", "atan": "arctan", "asin": "arcsin", "acos": "arccos",
+                "tanh": "tanh", "sinh": "sinh", "cosh": "cosh", "copysign": "copysign",
+                "isfinite": "isfinite", "floor": "floor", "ceil": "ceil"}
 
 
-def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping[str, float] | None = None) -> str:
+def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping[str, float] | None = None,
+                    arrays: bool = False) -> str:
     """Return the source of a Python module that evaluates ``exprs``.
 
     ``cache_key`` is recorded as ``CACHE_KEY`` so a cache can tell a stale
     file from a current one. ``defaults`` (parameter name -> value) become
     ``DEFAULT_PARAMETERS``, used by ``bind()`` without arguments.
+    ``arrays``: the numpy variant (module docstring); ``ARRAYS`` records which.
     """
     names = _python_names(exprs)
     constants, hot = _hoist_parameter_terms(exprs)
@@ -49,18 +65,29 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping
         const_lines += [f"{names[s]} = {printer.doprint(e)}" for s, e in subs]
         const_lines += [f"{k.name} = {printer.doprint(e)}" for (k, _), e in zip(constants, reduced)]
 
-    function_blocks = [_function_block(exprs, fn, expr, names, printer) for fn, expr in zip(exprs.functions, hot)]
+    function_blocks = [_function_block(exprs, fn, expr, names, printer, arrays)
+                       for fn, expr in zip(exprs.functions, hot)]
 
     imports = sorted(printer.module_imports.get("math", set()) | {"isfinite"})
+    if arrays:
+        unknown = [n for n in imports if n not in _NUMPY_NAMES]
+        if unknown:
+            raise ValueError(f"{exprs.name}: no numpy counterpart known for {', '.join(unknown)}")
+        imported = ", ".join(["asarray"] + [n if _NUMPY_NAMES[n] == n else f"{_NUMPY_NAMES[n]} as {n}"
+                                            for n in imports])
+        import_line = f"from numpy import {imported}"
+    else:
+        import_line = f"from math import {', '.join(imports)}"
     params = tuple(s.name for s in exprs.parameters)
     vectors = {v: tuple(s.name for s in syms) for v, syms in exprs.vectors.items()}
     fn_names = tuple(fn.name for fn in exprs.functions)
     out = [
         f'"""{_docstring(exprs)}"""',
         "from collections import namedtuple",
-        f"from math import {', '.join(imports)}",
+        import_line,
         "",
         f"GENERATOR_VERSION = {GENERATOR_VERSION}",
+        f"ARRAYS = {bool(arrays)!r}",
         f"CACHE_KEY = {cache_key!r}",
         f"FORM = {exprs.name!r}",
         f"PARAMETERS = {params!r}",
@@ -86,7 +113,7 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping
     for block in function_blocks:
         out += _indent(block, 1)
     out.append(f"    return Bound({', '.join(fn_names)})")
-    out += ["", "", *_VALUES_SOURCE.splitlines()]
+    out += ["", "", *(_ARRAY_VALUES_SOURCE if arrays else _VALUES_SOURCE).splitlines()]
     return "\n".join(out) + "\n"
 
 
@@ -113,6 +140,33 @@ _VALUES_SOURCE = '''def _values(params):
         if not isfinite(value):
             raise ValueError(f"{FORM}: parameter {name} = {value} is not finite")
         out.append(value)
+    return out'''
+
+
+_ARRAY_VALUES_SOURCE = '''def _values(params):
+    """Parameter values in PARAMETERS order, each a float or a float array (one value per arm);
+    errors name the parameter."""
+    if params is None:
+        params = DEFAULT_PARAMETERS
+    if hasattr(params, "keys"):
+        missing = [n for n in PARAMETERS if n not in params]
+        if missing:
+            raise ValueError(f"{FORM}: missing parameter(s) {', '.join(missing)}; needs {', '.join(PARAMETERS)}")
+        values = [params[n] for n in PARAMETERS]
+    else:
+        values = list(params)
+        if len(values) != len(PARAMETERS):
+            raise ValueError(f"{FORM}: {len(values)} parameter values given, needs {len(PARAMETERS)}: "
+                             f"{', '.join(PARAMETERS)}")
+    out = []
+    for name, value in zip(PARAMETERS, values):
+        try:
+            value = asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{FORM}: parameter {name} = {value!r} is not a number or an array of numbers") from None
+        if not isfinite(value).all():
+            raise ValueError(f"{FORM}: parameter {name} = {value} is not finite")
+        out.append(float(value) if value.ndim == 0 else value)
     return out'''
 
 
@@ -147,7 +201,7 @@ def _docstring(exprs: ExpressionSet) -> str:
     return "\n".join(lines).replace('"""', "'''").replace("\\", "\\\\")
 
 
-def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
+def _function_block(exprs, fn, matrix, names, printer, arrays: bool = False) -> list[str]:
     subs, (reduced,) = sp.cse([matrix], symbols=_NameRegistry("_t", names), order="none")
     used = set().union(*(e.free_symbols for _, e in subs), reduced.free_symbols)
     lines = [f"def {fn.name}({', '.join(fn.args)}):"]
@@ -158,6 +212,9 @@ def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
         if not any(s in used for s in syms):
             continue
         target = _unpack_target([names[s] if s in used else "_" for s in syms])
+        if arrays:
+            lines.append(f"    {target} = {vec}")
+            continue
         lines += [f"    if type({vec}) is not tuple and type({vec}) is not list:",
                   "        try:",
                   f"            {vec} = {vec}.tolist()",

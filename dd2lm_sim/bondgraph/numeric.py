@@ -53,7 +53,7 @@ VARIANT = ("numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse 
            "inverse motor_voltages/motor_torques, forward jacobians")
 
 
-def _source(form_name: str, path: Path, key: str) -> str:
+def _source(form_name: str, path: Path, key: str, arrays: bool = False) -> str:
     from dd2lm_sim.bondgraph.codegen_forms import expression_set
     from dd2lm_sim.bondgraph.codegen_python import generate_module
     from dd2lm_sim.bondgraph.exprset import Function
@@ -83,7 +83,7 @@ def _source(form_name: str, path: Path, key: str) -> str:
         if form.name == "forward":
             extra += _jacobians(form)
         exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
-    return generate_module(exprs, key)
+    return generate_module(exprs, key, arrays=arrays)
 
 
 def _jacobians(form):
@@ -161,10 +161,13 @@ def _state_from_joint(form):
     return (qs, vs), sp.Matrix([solved[s] for s in form.states])
 
 
-def generated_form_module(form_name: str, model_path=None, directory: Path | None = None):
-    """The cached module of ``form_name`` (a key of :data:`~dd2lm_sim.bondgraph.forms.FORM_BUILDERS`)."""
+def generated_form_module(form_name: str, model_path=None, directory: Path | None = None,
+                          arrays: bool = False):
+    """The cached module of ``form_name`` (a key of :data:`~dd2lm_sim.bondgraph.forms.FORM_BUILDERS`);
+    ``arrays``: its numpy variant (the same expressions over arrays, one call for N arms)."""
     path, content = model_bytes(model_path)
-    return cache.cached_module(content, form_name, lambda key: _source(form_name, path, key),
+    entry = f"{form_name}-arrays" if arrays else form_name
+    return cache.cached_module(content, entry, lambda key: _source(form_name, path, key, arrays),
                                variant=VARIANT, directory=directory)
 
 
@@ -263,3 +266,17 @@ def load_form(form_name: str, params=None, model_path=None, overrides=None,
     ``overrides`` by model parameter name; ``directory``: the cache (default: cache_dir())."""
     module = generated_form_module(form_name, model_path, directory)
     return NumericForm(module, parameter_values(module, params, overrides))
+
+
+def load_array_functions(form_name: str, params_list, model_path=None, directory: Path | None = None):
+    """The array functions (``Bound`` of the numpy module) of ``form_name`` for N arms at once:
+    parameter ``j`` of the generated code is the array of arm ``i``'s value ``i`` from
+    ``params_list`` (a sequence of :class:`~dd2lm_sim.params.Params`; one entry binds plain
+    floats, broadcast over any N states). Every input vector element is an array of N values."""
+    module = generated_form_module(form_name, model_path, directory, arrays=True)
+    per_arm = [parameter_values(module, p) for p in params_list]
+    if not per_arm:
+        raise ValueError("params_list is empty: give the parameters of at least one arm")
+    if len(per_arm) == 1:
+        return module.bind(per_arm[0])
+    return module.bind({n: np.array([v[n] for v in per_arm]) for n in module.PARAMETERS})

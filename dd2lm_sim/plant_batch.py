@@ -1,0 +1,373 @@
+"""N simulated arms stepped at once: :class:`~dd2lm_sim.plant.Plant`'s equations over numpy arrays.
+
+``BatchPlant(params_list, friction)`` holds one state per arm, each arm with
+its own parameters (a Monte-Carlo sample), and ``step(dt, demand)`` advances
+them all with the (N, 2) demanded voltages held. It is the scalar plant arm
+by arm — the same state equations, RK4 steps and stick/slip logic — written
+over arrays: per-arm masks say which joints are stuck and which way the
+others slide, the stick–slip choice of eq 4.3 is made for every arm at rest
+at once (:meth:`Plant._release`'s nine combinations, evaluated for all arms
+and the least inconsistent taken), and a velocity zero is located inside the
+step per arm by the same Illinois iteration, run on the arms that crossed
+with each arm's own bracket (an arm whose root has converged is frozen while
+the others iterate). Every evaluation runs on all N arms, masks choosing
+which results each arm takes (arrays of N are cheaper than index lists). The result equals the scalar plant's to round-off
+(numpy's sin/cos against libm's, ~1e-16 relative; the unit test checks
+1e-9 over closed-loop runs). One difference, at a measure-zero tie: when
+both joints' velocities reach zero at the very same located instant, joint 1
+is taken first (the scalar plant compares the states then).
+
+Supported: integrators ``rk4`` and ``euler``, friction ``none``/``viscous``/
+``stiction`` per joint (the same laws for every arm), the amplifier's voltage
+and current limits or none; not armature inductance or energy tracking.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dd2lm_sim.friction import joint_frictions
+
+_MAX_EVENTS_PER_STEP = 50
+_VELOCITY_TOL = 1e-10  # rad/s, as the scalar plant
+#: stick/slip choices (0 stuck, ±1 sliding) for one or two joints at rest, most stuck first
+_REST_MODES = {1: ((0,), (1,), (-1,)),
+               2: ((0, 0), (0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1))}
+
+
+def _column(values) -> np.ndarray:
+    return np.array([float(v) for v in values])
+
+
+class BatchPlant:
+    """N arms (q, q̇, charge reserves) under the amplifiers' demanded voltages; see module doc.
+
+    ``params_list``: one :class:`~dd2lm_sim.params.Params` per arm; ``friction``: one model
+    name or a pair per joint; ``amplifier`` False drives the armatures with the demand itself.
+    State arrays have shape (N,); ``q``, ``v``, ``applied_voltage``, ``current_limit`` (N, 2).
+    """
+
+    def __init__(self, params_list, friction="viscous", integrator: str = "rk4", substeps: int = 1,
+                 model_file=None, amplifier: bool = True):
+        from dd2lm_sim.bondgraph.numeric import load_array_functions
+
+        params_list = list(params_list)
+        if not params_list:
+            raise ValueError("params_list is empty: a batch needs at least one arm")
+        if integrator not in ("rk4", "euler"):
+            raise ValueError(f"integrator '{integrator}' is not one of rk4, euler (the batch plant)")
+        if not isinstance(substeps, int) or substeps < 1:
+            raise ValueError(f"substeps = {substeps!r} must be an integer >= 1")
+        for i, p in enumerate(params_list):
+            if p.motor.inductance:
+                raise ValueError(f"arm {i}: motor.inductance = true is not modelled by the batch plant")
+            if p.arm.rotor_inertia:
+                raise ValueError(f"arm {i}: arm.rotor_inertia = true: the bond-graph model neglects it")
+        self.n = len(params_list)
+        self.params_list = params_list
+        self.integrator, self.substeps, self.amplifier = integrator, substeps, bool(amplifier)
+        per_arm = [joint_frictions(friction, p) for p in params_list]
+        self.models = (per_arm[0][0].model, per_arm[0][1].model)
+        self._sticky = tuple(j for j in (0, 1) if per_arm[0][j].sticks)
+        col = _column
+        self._slope = [col(f[j].slope for f in per_arm) for j in (0, 1)]
+        self._f_pos = [col(f[j].f_pos for f in per_arm) for j in (0, 1)]
+        self._f_neg = [col(f[j].f_neg for f in per_arm) for j in (0, 1)]
+        self._k2 = [col(p.motor.k2[j] for p in params_list) for j in (0, 1)]
+        self._ra = [col(p.motor.ra[j] for p in params_list) for j in (0, 1)]
+        amp = [p.amplifier for p in params_list]
+        self._v_max = col(a.v_max for a in amp) if self.amplifier else np.full(self.n, math.inf)
+        self._i_cont = col(a.i_cont for a in amp)
+        self._cap_rhs = col(max(a.i_peak - a.i_cont, 0.0) * a.t_peak for a in amp)
+        i_peak = col(max(a.i_peak, a.i_cont) for a in amp)
+        if self.amplifier:
+            self._i_peak, self._capacity = i_peak, (i_peak - self._i_cont) * col(a.t_peak for a in amp)
+        else:   # NoCurrentLimit: no limit, no reserve
+            self._i_peak, self._capacity = np.full(self.n, math.inf), np.zeros(self.n)
+        self._mass_bias = load_array_functions("rigid_inverse", params_list, model_file).mass_bias
+        self._last_dt, self._n_sub = None, 1
+        self.reset()
+
+    # ----------------------------------------------------------------- state
+    def reset(self, q=(0.0, 0.0), v=(0.0, 0.0), t: float = 0.0) -> None:
+        """Every arm at q [rad] with velocities v [rad/s] (pairs, or (N, 2) arrays), motors unpowered."""
+        q = np.broadcast_to(np.asarray(q, float), (self.n, 2))
+        v = np.broadcast_to(np.asarray(v, float), (self.n, 2))
+        x = np.zeros((6, self.n))
+        x[0], x[1], x[2], x[3] = q[:, 0], q[:, 1], v[:, 0], v[:, 1]
+        x[4], x[5] = self._capacity, self._capacity   # full reserves (none without the amplifier)
+        self._ready = [self._capacity > 0.0 if self.amplifier else np.ones(self.n, bool) for _ in (0, 1)]
+        self._x = x
+        self.t = float(t)
+        self._u = np.zeros((2, self.n))
+        self._stuck = [np.zeros(self.n, bool) for _ in (0, 1)]
+        for j in self._sticky:
+            self._stuck[j] = v[:, j] == 0.0
+        self._dir = [np.sign(v[:, j]) for j in (0, 1)]
+        self._update_mode()
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles [rad], (N, 2)."""
+        return self._x[0:2].T.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        """Joint velocities [rad/s], (N, 2)."""
+        return self._x[2:4].T.copy()
+
+    @property
+    def stuck(self) -> np.ndarray:
+        """(N, 2) flags: each joint held at rest by stiction."""
+        return np.stack(self._stuck, axis=1)
+
+    @property
+    def current_limit(self) -> np.ndarray:
+        """Present current limit of each amplifier [A], (N, 2)."""
+        return np.stack([np.where(self._ready[j], self._i_peak, self._i_cont) for j in (0, 1)], axis=1)
+
+    @property
+    def applied_voltage(self) -> np.ndarray:
+        """Armature voltages the amplifiers apply now [V], (N, 2) (under the last demand)."""
+        return np.stack(self._electrical(self._x, self._m)[0:2], axis=1)
+
+    # ------------------------------------------------------------------ mode
+    def _mode(self, stuck, direction) -> tuple:
+        """The mode tuple of plant_equations (arrays of N) for stuck flags and directions."""
+        cf = [np.where(stuck[j], 0.0, np.where(direction[j] > 0, self._f_pos[j], -self._f_neg[j]))
+              if j in self._sticky else np.zeros(self.n) for j in (0, 1)]
+        lim = [np.where(self._ready[j], self._i_peak, self._i_cont) for j in (0, 1)]
+        return (self._u[0], self._u[1], stuck[0], stuck[1], cf[0], cf[1], lim[0], lim[1],
+                self._ready[0], self._ready[1])
+
+    def _update_mode(self) -> None:
+        self._m = self._mode(self._stuck, self._dir)
+
+    # ------------------------------------------------------------- equations
+    def _electrical(self, x, m):
+        """(ua1, ua2, i1, i2) [V, A], as :func:`dd2lm_sim.amplifier.amplifier_output` gives them."""
+        ua, cur = [], []
+        vmax = self._v_max
+        for j in (0, 1):
+            e = self._k2[j] * x[2 + j]
+            lo = e - self._ra[j] * m[6 + j]
+            hi = e + self._ra[j] * m[6 + j]
+            lo = np.where(lo < -vmax, -vmax, lo)
+            hi = np.where(hi > vmax, vmax, hi)
+            d = m[j]
+            a = np.where(d < lo, lo, np.where(d > hi, hi, d))
+            ua.append(a)
+            cur.append((a - e) / self._ra[j])
+        return ua[0], ua[1], cur[0], cur[1]
+
+    def _rhs(self, x, m) -> np.ndarray:
+        """ẋ (6, N) as plant_equations.rhs (the same operations, in the same order)."""
+        u1, u2, s1, s2, cf1, cf2, il1, il2, rd1, rd2 = m
+        vmax = self._v_max
+        cur = []
+        for j, (u, il) in enumerate(((u1, il1), (u2, il2))):
+            e = self._k2[j] * x[2 + j]
+            ra = self._ra[j]
+            lo = e - ra * il
+            hi = e + ra * il
+            ua = np.where(u < vmax, u, vmax)
+            ua = np.where(ua < -vmax, -vmax, ua)
+            ua = np.where(ua < lo, np.where(lo < vmax, lo, vmax),
+                          np.where(ua > hi, np.where(hi > -vmax, hi, -vmax), ua))
+            cur.append((ua - e) / ra)
+        i1, i2 = cur
+        v1, v2 = x[2], x[3]
+        m11, m12, m22, c1, c2 = self._mass_bias(x[:4])
+        t1 = self._k2[0] * i1 - (self._slope[0] * v1 + cf1) - c1
+        t2 = self._k2[1] * i2 - (self._slope[1] * v2 + cf2) - c2
+        det = m11 * m22 - m12 * m12
+        a1 = np.where(s1, 0.0, np.where(s2, t1 / m11, (m22 * t1 - m12 * t2) / det))
+        a2 = np.where(s2, 0.0, np.where(s1, t2 / m22, (m11 * t2 - m12 * t1) / det))
+        out = np.empty((6, self.n))
+        out[0], out[1], out[2], out[3] = v1, v2, a1, a2
+        for j, (i, rd) in enumerate(((i1, rd1), (i2, rd2))):
+            r = self._i_cont - np.abs(i)
+            out[4 + j] = np.where(rd & (r > 0.0) & (x[4 + j] >= self._cap_rhs), 0.0, r)
+        return out
+
+    def _holding(self, x, m):
+        """Friction torques [N·m] holding the stuck joints at rest (0 where sliding)."""
+        s1, s2 = m[2], m[3]
+        _, _, i1, i2 = self._electrical(x, m)
+        m11, m12, m22, c1, c2 = self._mass_bias(x[:4])
+        t1 = self._k2[0] * i1 - c1
+        t2 = self._k2[1] * i2 - c2
+        a2 = (t2 - self._slope[1] * x[3] - m[5]) / m22
+        a1 = (t1 - self._slope[0] * x[2] - m[4]) / m11
+        return (np.where(s1, np.where(s2, t1, t1 - m12 * a2), 0.0),
+                np.where(s2, np.where(s1, t2, t2 - m12 * a1), 0.0))
+
+    def _inertia(self, x):
+        """(M11, M22) at the arms' angles [kg·m²]."""
+        zero = np.zeros(self.n)
+        m11, _, m22, _, _ = self._mass_bias((x[0], x[1], zero, zero))
+        return np.broadcast_to(m11, (self.n,)), np.broadcast_to(m22, (self.n,))
+
+    def _step(self, x, h, m) -> np.ndarray:
+        """One RK4 (or Euler) step of h [s] per arm (an array of N) from x (6, N)."""
+        if self.integrator == "euler":
+            return x + h * self._rhs(x, m)
+        hh = 0.5 * h
+        k1 = self._rhs(x, m)
+        k2 = self._rhs(x + hh * k1, m)
+        k3 = self._rhs(x + hh * k2, m)
+        k4 = self._rhs(x + h * k3, m)
+        return x + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+
+    # ------------------------------------------------------------------ step
+    def step(self, dt: float, demand) -> None:
+        """Advance dt [s] with the (N, 2) demanded motor voltages [V] held."""
+        if not (isinstance(dt, (int, float)) and 0.0 < dt < math.inf):
+            raise ValueError(f"dt = {dt!r} must be a finite time > 0 s")
+        demand = np.asarray(demand, float)
+        if demand.shape != (self.n, 2) or not np.isfinite(demand).all():
+            raise ValueError(f"demand must be finite voltages of shape ({self.n}, 2), got shape {demand.shape}")
+        self._u = demand.T.copy()
+        self._update_mode()
+        if dt != self._last_dt:
+            self._last_dt, self._n_sub = dt, self.substeps
+        h = dt / self._n_sub
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for _ in range(self._n_sub):
+                self._advance_fixed(h)
+        self.t += dt
+
+    def _advance_fixed(self, h: float) -> None:
+        remaining = np.full(self.n, h)
+        active = np.ones(self.n, bool)
+        for _ in range(_MAX_EVENTS_PER_STEP):
+            if self._sticky:
+                self._release(active)
+            x0 = self._x
+            x1 = self._step(x0, remaining, self._m)
+            crossed = [active & ~self._stuck[j] & (self._dir[j] * x1[2 + j] <= 0.0)
+                       if j in self._sticky else np.zeros(self.n, bool) for j in (0, 1)]
+            hit = crossed[0] | crossed[1]
+            x = np.where(active & ~hit, x1, x0)
+            if hit.any():
+                located = [self._locate(x0, remaining, j, x1, crossed[j]) if crossed[j].any() else None
+                           for j in (0, 1)]
+                first0 = crossed[0].copy()
+                if located[0] is not None and located[1] is not None:   # both: the earlier zero
+                    first0 &= ~crossed[1] | (located[0][0] <= located[1][0])
+                taken = (first0, crossed[1] & ~first0)
+                hs = np.zeros(self.n)
+                for j in (0, 1):
+                    if taken[j].any():
+                        hj, xj = located[j]
+                        x = np.where(taken[j], xj, x)
+                        x[2 + j] = np.where(taken[j], 0.0, x[2 + j])
+                        self._stuck[j] = self._stuck[j] | taken[j]
+                        self._dir[j] = np.where(taken[j], 0.0, self._dir[j])
+                        hs = np.where(taken[j], hj, hs)
+                remaining = remaining - hs
+            self._settle(x, active)
+            active = hit & (remaining > 1e-12 * h)
+            if not active.any():
+                return
+        raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} stick/slip events in one step "
+                           f"at t = {self.t:.6g} s")
+
+    def _settle(self, x, arms) -> None:
+        """Accept state x for ``arms``: clamp their reserves and switch current limits."""
+        self._x = x
+        if self.amplifier:
+            cap = self._capacity
+            for j in (0, 1):
+                charge = x[4 + j]
+                clamped = np.where(charge <= 0.0, 0.0, np.where(charge >= cap, cap, charge))
+                x[4 + j] = np.where(arms, clamped, charge)
+                ready = self._ready[j]
+                self._ready[j] = np.where(arms & ready & (clamped <= 0.0), False,
+                                          np.where(arms & ~ready & (cap > 0.0) & (clamped >= cap), True, ready))
+        self._update_mode()
+
+    def _release(self, arms) -> None:
+        """:meth:`Plant._release` for every arm of ``arms`` with a joint at rest, at once."""
+        stuck = self._stuck
+        at_rest_any = arms & (stuck[0] | stuck[1])
+        if not at_rest_any.any():
+            return
+        x = self._x
+        hold = self._holding(x, self._m)
+        held = np.ones(self.n, bool)
+        for j in self._sticky:
+            held &= ~stuck[j] | ((-self._f_neg[j] <= hold[j]) & (hold[j] <= self._f_pos[j]))
+        decide = at_rest_any & ~held
+        if not decide.any():
+            return
+        inertia = self._inertia(x)
+        new_stuck, new_dir = [s.copy() for s in stuck], [d.copy() for d in self._dir]
+        patterns = [((0,), stuck[0] & ~stuck[1]), ((1,), stuck[1] & ~stuck[0]), ((0, 1), stuck[0] & stuck[1])]
+        for at_rest, where in patterns:
+            group = decide & where
+            if not group.any():
+                continue
+            bads, modes = [], []
+            for choice in _REST_MODES[len(at_rest)]:
+                st, di = [s.copy() for s in stuck], [d.copy() for d in self._dir]
+                for j, d in zip(at_rest, choice):
+                    st[j] = np.full(self.n, d == 0)
+                    di[j] = np.full(self.n, float(d))
+                m = self._mode(st, di)
+                h = self._holding(x, m) if any(d == 0 for d in choice) else (np.zeros(self.n),) * 2
+                acc = self._rhs(x, m)[2:4] if any(choice) else None
+                bad = np.zeros(self.n)
+                for j, d in zip(at_rest, choice):
+                    if d == 0:
+                        bad = bad + np.maximum(np.maximum(h[j] - self._f_pos[j], -self._f_neg[j] - h[j]), 0.0)
+                    else:
+                        push = d * acc[j]
+                        bad = np.where(push < 0.0, bad - push * inertia[j], bad)
+                bads.append(bad)
+                modes.append(choice)
+            best = np.argmin(np.array(bads), axis=0)
+            for k, choice in enumerate(modes):
+                take = group & (best == k)
+                for j, d in zip(at_rest, choice):
+                    new_stuck[j] = np.where(take, d == 0, new_stuck[j])
+                    new_dir[j] = np.where(take, float(d), new_dir[j])
+        self._stuck, self._dir = new_stuck, new_dir
+        self._update_mode()
+
+    def _locate(self, x0, h, j, x1, arms):
+        """Per arm of ``arms``: the step size in (0, h] at which joint j's velocity reaches zero
+        and the state there (:meth:`Plant._locate`'s Illinois iteration, every arm its own)."""
+        d = self._dir[j]
+        from_rest = x0[2 + j] == 0.0
+        lo = np.zeros(self.n)
+        glo = d * np.where(from_rest, self._rhs(x0, self._m)[2 + j], x0[2 + j])
+        hi, ghi, xhi = h.copy(), d * x1[2 + j] / np.where(from_rest, h, 1.0), x1.copy()
+        side = np.zeros(self.n)
+        live = arms.copy()
+        for _ in range(60):
+            hm = (lo * ghi - hi * glo) / (ghi - glo)
+            hm = np.where((lo < hm) & (hm < hi), hm, 0.5 * (lo + hi))
+            hm = np.where(live, hm, hi)
+            xm = self._step(x0, hm, self._m)
+            vm = d * xm[2 + j]
+            gm = np.where(from_rest, vm / hm, vm)
+            neg = live & (gm <= 0.0)
+            pos = live & ~(gm <= 0.0)
+            hi = np.where(neg, hm, hi)
+            ghi = np.where(neg, gm, ghi)
+            stop_neg = neg & (-vm < _VELOCITY_TOL)
+            glo = np.where(neg & ~stop_neg & (side == -1), glo * 0.5, glo)
+            lo = np.where(pos, hm, lo)
+            glo = np.where(pos, gm, glo)
+            stop_pos = pos & (vm < _VELOCITY_TOL)
+            hi = np.where(stop_pos, hm, hi)
+            xhi = np.where(neg | stop_pos, xm, xhi)
+            ghi = np.where(pos & ~stop_pos & (side == 1), ghi * 0.5, ghi)
+            side = np.where(neg & ~stop_neg, -1.0, np.where(pos & ~stop_pos, 1.0, side))
+            live = live & ~stop_neg & ~stop_pos
+            live &= ~(hi - lo < 1e-15)
+            if not live.any():
+                break
+        return hi, xhi
