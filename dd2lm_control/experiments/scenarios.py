@@ -161,6 +161,15 @@ def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
     return build
 
 
+def ct_observed_stiction(model, opts: ScenarioOptions) -> list[RunSpec]:
+    """The stack's loop (config/stack/computed_torque.yaml) on the model arm: computed torque
+    kp = 25, kv = 10 on observed velocities (RK4 observer, poles −40), stiction, noise."""
+    return [_run(opts, label="computed torque, observed velocities", profile=make_profile("demanding"),
+                 feedback="observed", controller=make_controller("computed_torque", model, kp=25.0, kv=10.0),
+                 arm=_arm(opts, friction="stiction", noise=NOISY),
+                 observer=_observer(opts, (-40.0,) * 4, "rk4"))]
+
+
 def _comparison(profile: str):
     """§6.4.3. Thesis preset: on the arm at 28 Hz with link 2's velocity differentiated;
     computed torque on the Sun over the CONIC link, the PD laws on the targets."""
@@ -212,6 +221,9 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
     "ct-noise-w2": ("computed torque with noise on the second velocity (figs 6.8-6.9)",
                     _computed_torque_sim(25.0, 10.0, MeasurementNoise(q=(0.0, 0.0), v=(0.0, 0.5)),
                                          "measured")),
+    "ct-observed-stiction": ("the stack's loop on the model arm: computed torque kp=25 kv=10, observed "
+                             "velocities (RK4, poles -40), stiction, noise, demanding profile",
+                             ct_observed_stiction),
     "compare-smooth": ("independent joint vs PD + velocity ff vs computed torque, smooth profile (§6.4.3)",
                        _comparison("smooth")),
     "compare-demanding": ("the same three controllers on the demanding profile (figs 6.17-6.19)",

@@ -58,6 +58,7 @@ class ObserverForm:
         suffix = _SUFFIX[check_friction(friction)]
         check_params(params)
         self.friction = friction
+        self.model_file = model_file
         self._obs = load_form("observer" + suffix, params, model_file)
         self._fwd = load_form("forward" + suffix, params, model_file)
         self.state_names = self._obs.state_names
@@ -118,6 +119,27 @@ class ObserverForm:
                 y = gen_y(x, (*u, *zeros))
                 return tuple(y[i] for i in rows)
         return xdot, outputs
+
+    def array_functions(self):
+        """``(xdot(x, u, l), outputs(x, u), joint_velocities(x))`` over arrays: the generated
+        array code of the same form and parameters, each vector element an array of N arms
+        (:class:`dd2lm_control.observer.batch.BatchObserver`'s path); None without an explicit ẋ."""
+        if self._xdot is None:
+            return None
+        from dd2lm_sim.bondgraph.numeric import generated_form_module
+
+        suffix = _SUFFIX[self.friction]
+        obs = generated_form_module("observer" + suffix, self.model_file, arrays=True).bind(self._obs.values)
+        fwd = generated_form_module("forward" + suffix, self.model_file, arrays=True).bind(self._fwd.values)
+        zeros, rows, every = self._zeros, self._rows, len(self._obs.output_names)
+
+        def xdot(x, u, l):
+            return obs.xdot(x, (*u, *l))
+
+        def outputs(x, u):
+            y = obs.y(x, (*u, *zeros))
+            return y if rows == list(range(every)) else tuple(y[i] for i in rows)
+        return xdot, outputs, fwd.joint_velocities
 
     def linearize(self, x0, u0) -> dict[str, np.ndarray]:
         """A, B, C, D, E of the forward model at (x0, u0); C, D for the chosen outputs.
