@@ -50,8 +50,6 @@ class BatchPlant:
 
     def __init__(self, params_list, friction="viscous", integrator: str = "rk4", substeps: int = 1,
                  model_file=None, amplifier: bool = True):
-        from dd2lm_sim.bondgraph.numeric import load_array_functions
-
         params_list = list(params_list)
         if not params_list:
             raise ValueError("params_list is empty: a batch needs at least one arm")
@@ -85,7 +83,12 @@ class BatchPlant:
             self._i_peak, self._capacity = i_peak, (i_peak - self._i_cont) * col(a.t_peak for a in amp)
         else:   # NoCurrentLimit: no limit, no reserve
             self._i_peak, self._capacity = np.full(self.n, math.inf), np.zeros(self.n)
-        self._mass_bias = load_array_functions("rigid_inverse", params_list, model_file).mass_bias
+        from dd2lm_sim.bondgraph.numeric import generated_form_module, parameter_values
+
+        module = generated_form_module("rigid_inverse", model_file, arrays=True)
+        values = [parameter_values(module, p) for p in params_list]
+        self._arms = _Arms(self, module, {k: np.array([v[k] for v in values]) for k in module.PARAMETERS})
+        self._mass_bias = self._arms._mass_bias
         self._last_dt, self._n_sub = None, 1
         self.reset()
 
@@ -145,80 +148,20 @@ class BatchPlant:
         self._m = self._mode(self._stuck, self._dir)
 
     # ------------------------------------------------------------- equations
-    def _electrical(self, x, m):
-        """(ua1, ua2, i1, i2) [V, A], as :func:`dd2lm_sim.amplifier.amplifier_output` gives them."""
-        ua, cur = [], []
-        vmax = self._v_max
-        for j in (0, 1):
-            e = self._k2[j] * x[2 + j]
-            lo = e - self._ra[j] * m[6 + j]
-            hi = e + self._ra[j] * m[6 + j]
-            lo = np.where(lo < -vmax, -vmax, lo)
-            hi = np.where(hi > vmax, vmax, hi)
-            d = m[j]
-            a = np.where(d < lo, lo, np.where(d > hi, hi, d))
-            ua.append(a)
-            cur.append((a - e) / self._ra[j])
-        return ua[0], ua[1], cur[0], cur[1]
+    def _rhs(self, x, m):
+        return self._arms._rhs(x, m)
 
-    def _rhs(self, x, m) -> np.ndarray:
-        """ẋ (6, N) as plant_equations.rhs (the same operations, in the same order)."""
-        u1, u2, s1, s2, cf1, cf2, il1, il2, rd1, rd2 = m
-        vmax = self._v_max
-        cur = []
-        for j, (u, il) in enumerate(((u1, il1), (u2, il2))):
-            e = self._k2[j] * x[2 + j]
-            ra = self._ra[j]
-            lo = e - ra * il
-            hi = e + ra * il
-            ua = np.where(u < vmax, u, vmax)
-            ua = np.where(ua < -vmax, -vmax, ua)
-            ua = np.where(ua < lo, np.where(lo < vmax, lo, vmax),
-                          np.where(ua > hi, np.where(hi > -vmax, hi, -vmax), ua))
-            cur.append((ua - e) / ra)
-        i1, i2 = cur
-        v1, v2 = x[2], x[3]
-        m11, m12, m22, c1, c2 = self._mass_bias(x[:4])
-        t1 = self._k2[0] * i1 - (self._slope[0] * v1 + cf1) - c1
-        t2 = self._k2[1] * i2 - (self._slope[1] * v2 + cf2) - c2
-        det = m11 * m22 - m12 * m12
-        a1 = np.where(s1, 0.0, np.where(s2, t1 / m11, (m22 * t1 - m12 * t2) / det))
-        a2 = np.where(s2, 0.0, np.where(s1, t2 / m22, (m11 * t2 - m12 * t1) / det))
-        out = np.empty((6, self.n))
-        out[0], out[1], out[2], out[3] = v1, v2, a1, a2
-        for j, (i, rd) in enumerate(((i1, rd1), (i2, rd2))):
-            r = self._i_cont - np.abs(i)
-            out[4 + j] = np.where(rd & (r > 0.0) & (x[4 + j] >= self._cap_rhs), 0.0, r)
-        return out
+    def _step(self, x, h, m):
+        return self._arms._step(x, h, m)
+
+    def _electrical(self, x, m):
+        return self._arms._electrical(x, m)
+
+    def _currents(self, x, m):
+        return self._arms._currents(x, m)
 
     def _holding(self, x, m):
-        """Friction torques [N·m] holding the stuck joints at rest (0 where sliding)."""
-        s1, s2 = m[2], m[3]
-        _, _, i1, i2 = self._electrical(x, m)
-        m11, m12, m22, c1, c2 = self._mass_bias(x[:4])
-        t1 = self._k2[0] * i1 - c1
-        t2 = self._k2[1] * i2 - c2
-        a2 = (t2 - self._slope[1] * x[3] - m[5]) / m22
-        a1 = (t1 - self._slope[0] * x[2] - m[4]) / m11
-        return (np.where(s1, np.where(s2, t1, t1 - m12 * a2), 0.0),
-                np.where(s2, np.where(s1, t2, t2 - m12 * a1), 0.0))
-
-    def _inertia(self, x):
-        """(M11, M22) at the arms' angles [kg·m²]."""
-        zero = np.zeros(self.n)
-        m11, _, m22, _, _ = self._mass_bias((x[0], x[1], zero, zero))
-        return np.broadcast_to(m11, (self.n,)), np.broadcast_to(m22, (self.n,))
-
-    def _step(self, x, h, m) -> np.ndarray:
-        """One RK4 (or Euler) step of h [s] per arm (an array of N) from x (6, N)."""
-        if self.integrator == "euler":
-            return x + h * self._rhs(x, m)
-        hh = 0.5 * h
-        k1 = self._rhs(x, m)
-        k2 = self._rhs(x + hh * k1, m)
-        k3 = self._rhs(x + hh * k2, m)
-        k4 = self._rhs(x + h * k3, m)
-        return x + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        return self._arms._holding(x, m)
 
     # ------------------------------------------------------------------ step
     def step(self, dt: float, demand) -> None:
@@ -289,7 +232,9 @@ class BatchPlant:
         self._update_mode()
 
     def _release(self, arms) -> None:
-        """:meth:`Plant._release` for every arm of ``arms`` with a joint at rest, at once."""
+        """:meth:`Plant._release` for every arm of ``arms`` with a joint at rest, at once: the
+        choices are evaluated on the arms that must decide (the inputs, currents and M(q) are
+        the same for every choice, so they are formed once)."""
         stuck = self._stuck
         at_rest_any = arms & (stuck[0] | stuck[1])
         if not at_rest_any.any():
@@ -302,55 +247,83 @@ class BatchPlant:
         decide = at_rest_any & ~held
         if not decide.any():
             return
-        inertia = self._inertia(x)
+        _, _, hi1, hi2 = self._electrical(x, self._m)     # holding's currents
+        ri1, ri2 = self._currents(x, self._m)              # rhs's currents (the same values)
+        mb = [np.broadcast_to(c, (self.n,)) for c in self._mass_bias(x[:4])]
         new_stuck, new_dir = [s.copy() for s in stuck], [d.copy() for d in self._dir]
         patterns = [((0,), stuck[0] & ~stuck[1]), ((1,), stuck[1] & ~stuck[0]), ((0, 1), stuck[0] & stuck[1])]
         for at_rest, where in patterns:
-            group = decide & where
-            if not group.any():
+            idx = np.flatnonzero(decide & where)
+            if not len(idx):
                 continue
-            bads, modes = [], []
+            m11, m12, m22, c1, c2 = (c[idx] for c in mb)
+            k2 = [k[idx] for k in self._k2]
+            b = [s_[idx] for s_ in self._slope]
+            f_pos, f_neg = [f[idx] for f in self._f_pos], [f[idx] for f in self._f_neg]
+            v = (x[2, idx], x[3, idx])
+            hold_t = (k2[0] * hi1[idx] - c1, k2[1] * hi2[idx] - c2)
+            acc_i = (ri1[idx], ri2[idx])
+            bads = []
             for choice in _REST_MODES[len(at_rest)]:
-                st, di = [s.copy() for s in stuck], [d.copy() for d in self._dir]
+                st = [stuck[j][idx] for j in (0, 1)]
+                di = [self._dir[j][idx] for j in (0, 1)]
                 for j, d in zip(at_rest, choice):
-                    st[j] = np.full(self.n, d == 0)
-                    di[j] = np.full(self.n, float(d))
-                m = self._mode(st, di)
-                h = self._holding(x, m) if any(d == 0 for d in choice) else (np.zeros(self.n),) * 2
-                acc = self._rhs(x, m)[2:4] if any(choice) else None
-                bad = np.zeros(self.n)
+                    st[j] = np.full(len(idx), d == 0)
+                    di[j] = np.full(len(idx), float(d))
+                cf = [np.where(st[j], 0.0, np.where(di[j] > 0, f_pos[j], -f_neg[j])) if j in self._sticky
+                      else np.zeros(len(idx)) for j in (0, 1)]
+                bad = np.zeros(len(idx))
+                if any(d == 0 for d in choice):
+                    t1, t2 = hold_t
+                    a2 = (t2 - b[1] * v[1] - cf[1]) / m22
+                    a1 = (t1 - b[0] * v[0] - cf[0]) / m11
+                    h = (np.where(st[0], np.where(st[1], t1, t1 - m12 * a2), 0.0),
+                         np.where(st[1], np.where(st[0], t2, t2 - m12 * a1), 0.0))
+                if any(choice):
+                    tt = [k2[j] * acc_i[j] - (b[j] * v[j] + cf[j]) - (c1, c2)[j] for j in (0, 1)]
+                    acc = _accelerations(tt[0], tt[1], m11, m12, m22, st[0], st[1])
                 for j, d in zip(at_rest, choice):
                     if d == 0:
-                        bad = bad + np.maximum(np.maximum(h[j] - self._f_pos[j], -self._f_neg[j] - h[j]), 0.0)
+                        bad = bad + np.maximum(np.maximum(h[j] - f_pos[j], -f_neg[j] - h[j]), 0.0)
                     else:
                         push = d * acc[j]
-                        bad = np.where(push < 0.0, bad - push * inertia[j], bad)
+                        bad = np.where(push < 0.0, bad - push * (m11, m22)[j], bad)
                 bads.append(bad)
-                modes.append(choice)
             best = np.argmin(np.array(bads), axis=0)
-            for k, choice in enumerate(modes):
-                take = group & (best == k)
-                for j, d in zip(at_rest, choice):
-                    new_stuck[j] = np.where(take, d == 0, new_stuck[j])
-                    new_dir[j] = np.where(take, float(d), new_dir[j])
+            for j in at_rest:
+                k = at_rest.index(j)
+                chosen = np.array([c[k] for c in _REST_MODES[len(at_rest)]])[best]
+                new_stuck[j][idx] = chosen == 0
+                new_dir[j][idx] = chosen.astype(float)
         self._stuck, self._dir = new_stuck, new_dir
         self._update_mode()
 
     def _locate(self, x0, h, j, x1, arms):
         """Per arm of ``arms``: the step size in (0, h] at which joint j's velocity reaches zero
-        and the state there (:meth:`Plant._locate`'s Illinois iteration, every arm its own)."""
-        d = self._dir[j]
+        and the state there (:meth:`Plant._locate`'s Illinois iteration, every arm its own),
+        as (N,) and (6, N) arrays (the other arms' entries are h and x1)."""
+        idx = np.flatnonzero(arms)
+        sub = self._arms.take(idx)
+        m = tuple(c[idx] for c in self._m)
+        hs, xs = self._locate_in(sub, x0[:, idx], h[idx], j, x1[:, idx], m, self._dir[j][idx])
+        h_all, x_all = h.copy(), x1.copy()
+        h_all[idx], x_all[:, idx] = hs, xs
+        return h_all, x_all
+
+    @staticmethod
+    def _locate_in(arms, x0, h, j, x1, m, d):
+        """The Illinois iteration on the arms ``arms`` (an :class:`_Arms`), all of them live."""
         from_rest = x0[2 + j] == 0.0
-        lo = np.zeros(self.n)
-        glo = d * np.where(from_rest, self._rhs(x0, self._m)[2 + j], x0[2 + j])
+        lo = np.zeros(len(h))
+        glo = d * np.where(from_rest, arms._rhs(x0, m)[2 + j], x0[2 + j])
         hi, ghi, xhi = h.copy(), d * x1[2 + j] / np.where(from_rest, h, 1.0), x1.copy()
-        side = np.zeros(self.n)
-        live = arms.copy()
+        side = np.zeros(len(h))
+        live = np.ones(len(h), bool)
         for _ in range(60):
             hm = (lo * ghi - hi * glo) / (ghi - glo)
             hm = np.where((lo < hm) & (hm < hi), hm, 0.5 * (lo + hi))
             hm = np.where(live, hm, hi)
-            xm = self._step(x0, hm, self._m)
+            xm = arms._step(x0, hm, m)
             vm = d * xm[2 + j]
             gm = np.where(from_rest, vm / hm, vm)
             neg = live & (gm <= 0.0)
@@ -371,3 +344,105 @@ class BatchPlant:
             if not live.any():
                 break
         return hi, xhi
+
+
+class _Arms:
+    """The equations of a set of arms: their parameter columns and their rigid body (the
+    generated array code bound to their parameters); ``take(idx)`` is the subset ``idx``."""
+
+    def __init__(self, plant, module, values: dict, idx=None):
+        sel = slice(None) if idx is None else idx
+        self.module, self.values, self.integrator = module, values, plant.integrator
+        self._plant = plant
+        self._k2 = [k[sel] for k in plant._k2]
+        self._ra = [r[sel] for r in plant._ra]
+        self._slope = [b[sel] for b in plant._slope]
+        self._v_max, self._i_cont, self._cap_rhs = plant._v_max[sel], plant._i_cont[sel], plant._cap_rhs[sel]
+        self.n = len(self._v_max)
+        self._mass_bias = module.bind({k: v[sel] for k, v in values.items()}).mass_bias
+
+    def take(self, idx) -> "_Arms":
+        return _Arms(self._plant, self.module, self.values, idx)
+
+    def _electrical(self, x, m):
+        """(ua1, ua2, i1, i2) [V, A], as :func:`dd2lm_sim.amplifier.amplifier_output` gives them."""
+        ua, cur = [], []
+        vmax = self._v_max
+        for j in (0, 1):
+            e = self._k2[j] * x[2 + j]
+            lo = e - self._ra[j] * m[6 + j]
+            hi = e + self._ra[j] * m[6 + j]
+            lo = np.where(lo < -vmax, -vmax, lo)
+            hi = np.where(hi > vmax, vmax, hi)
+            d = m[j]
+            a = np.where(d < lo, lo, np.where(d > hi, hi, d))
+            ua.append(a)
+            cur.append((a - e) / self._ra[j])
+        return ua[0], ua[1], cur[0], cur[1]
+
+    def _currents(self, x, m):
+        """Armature currents (i1, i2) [A] as plant_equations.rhs forms them: the demand
+        within ±v_max, then within the current limit's band k2·ω ± ra·i_lim, then ±v_max
+        (min/max give plant_equations' branches exactly: the band is never empty)."""
+        vmax = self._v_max
+        out = []
+        for j in (0, 1):
+            e = self._k2[j] * x[2 + j]
+            band = self._ra[j] * m[6 + j]
+            ua = np.maximum(np.minimum(m[j], vmax), -vmax)
+            ua = np.minimum(np.maximum(ua, e - band), e + band)
+            ua = np.maximum(np.minimum(ua, vmax), -vmax)
+            out.append((ua - e) / self._ra[j])
+        return out
+
+    def _rhs(self, x, m) -> np.ndarray:
+        """ẋ (6, N) as plant_equations.rhs (the same operations, in the same order)."""
+        u1, u2, s1, s2, cf1, cf2, il1, il2, rd1, rd2 = m
+        i1, i2 = self._currents(x, m)
+        v1, v2 = x[2], x[3]
+        m11, m12, m22, c1, c2 = self._mass_bias(x[:4])
+        t1 = self._k2[0] * i1 - (self._slope[0] * v1 + cf1) - c1
+        t2 = self._k2[1] * i2 - (self._slope[1] * v2 + cf2) - c2
+        out = np.empty((6, self.n))
+        out[0], out[1] = v1, v2
+        out[2], out[3] = _accelerations(t1, t2, m11, m12, m22, s1, s2)
+        cap = self._cap_rhs
+        for j, (i, rd) in enumerate(((i1, rd1), (i2, rd2))):
+            r = self._i_cont - np.abs(i)
+            out[4 + j] = np.where(rd & (r > 0.0) & (x[4 + j] >= cap), 0.0, r)
+        return out
+
+    def _holding(self, x, m):
+        """Friction torques [N·m] holding the stuck joints at rest (0 where sliding)."""
+        s1, s2 = m[2], m[3]
+        _, _, i1, i2 = self._electrical(x, m)
+        m11, m12, m22, c1, c2 = self._mass_bias(x[:4])
+        t1 = self._k2[0] * i1 - c1
+        t2 = self._k2[1] * i2 - c2
+        a2 = (t2 - self._slope[1] * x[3] - m[5]) / m22
+        a1 = (t1 - self._slope[0] * x[2] - m[4]) / m11
+        return (np.where(s1, np.where(s2, t1, t1 - m12 * a2), 0.0),
+                np.where(s2, np.where(s1, t2, t2 - m12 * a1), 0.0))
+
+    def _step(self, x, h, m) -> np.ndarray:
+        """One RK4 (or Euler) step of h [s] per arm (an array of N) from x (6, N)."""
+        if self.integrator == "euler":
+            return x + h * self._rhs(x, m)
+        hh = 0.5 * h
+        k1 = self._rhs(x, m)
+        k2 = self._rhs(x + hh * k1, m)
+        k3 = self._rhs(x + hh * k2, m)
+        k4 = self._rhs(x + h * k3, m)
+        return x + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def _accelerations(t1, t2, m11, m12, m22, s1, s2):
+    """Joint accelerations [rad/s²] for net torques t [N·m]: a stuck joint's is zero and the
+    other obeys its own row (plant_equations.rhs's three cases, chosen per arm)."""
+    det = m11 * m22 - m12 * m12
+    a1 = (m22 * t1 - m12 * t2) / det
+    a2 = (m11 * t2 - m12 * t1) / det
+    if s1.any() or s2.any():
+        a1 = np.where(s1, 0.0, np.where(s2, t1 / m11, a1))
+        a2 = np.where(s2, 0.0, np.where(s1, t2 / m22, a2))
+    return a1, a2
