@@ -1,4 +1,5 @@
-"""``dd2lm robustness --scenario NAME``: closed-loop sensitivity to parameter errors (§4.4)."""
+"""``dd2lm robustness --scenario NAME``: closed-loop sensitivity to parameter errors (§4.4);
+``--samples N``: the Monte-Carlo distribution over N drawn arms (:mod:`dd2lm_control.montecarlo`)."""
 from __future__ import annotations
 
 import argparse
@@ -6,9 +7,13 @@ import json
 
 from dd2lm.cli.common import add_param_args, default_of, params_from_args
 
+#: the Monte-Carlo's default scenario: the stack's loop on the model arm
+MC_SCENARIO = "ct-observed-stiction"
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     from dd2lm_control.observer import FORMS, observer_form
+    from dd2lm_control.montecarlo import DEFAULT_SPREADS
     from dd2lm_control.robustness import FACTORS, VARIATIONS
     from dd2lm_sim.friction import FRICTION_MODELS
 
@@ -17,10 +22,23 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "stiction levels in the simulated arm (the controller keeps the "
                                    "nominal values), run the scenario's first run for each in "
                                    "parallel processes, and tabulate the RMS tracking error and its "
-                                   "change from nominal (§4.4, figures 4.25-4.26).")
-    p.add_argument("--scenario", required=True, help="a `dd2lm simulate` scenario, e.g. test2-smooth-measured")
-    p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
-                   help="control rate (default: %(default)g Hz, the rate of the thesis's tests, §4.3.1)")
+                                   "change from nominal (§4.4, figures 4.25-4.26). With --samples N: "
+                                   "draw N arms around nominal (--spread), run the scenario's first "
+                                   "run once for each (the arms stepped together as arrays) and give "
+                                   "the distribution of the tracking error.")
+    p.add_argument("--scenario", default=None,
+                   help="a `dd2lm simulate` scenario, e.g. test2-smooth-measured (required for the sweep; "
+                        f"with --samples the default is {MC_SCENARIO})")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="control rate (default: 100 Hz, the rate of the thesis's tests, §4.3.1; with "
+                        "--samples 1000 Hz)")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="Monte-Carlo: N arms drawn around nominal instead of the halve/double sweep")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="Monte-Carlo: seed of the draws (sample i's noise seed is S + 1 + i; default 0)")
+    p.add_argument("--spread", action="append", default=None, metavar="KEY=FRACTION",
+                   help="Monte-Carlo: draw KEY uniformly within ±FRACTION of nominal (repeatable; "
+                        f"default: {' '.join(f'{k}={v:g}' for k, v in DEFAULT_SPREADS.items())})")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="default: the profile's")
     p.add_argument("--friction", choices=FRICTION_MODELS, default=None,
                    help="arm friction model (default: the scenario's)")
@@ -31,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--factors", type=float, nargs="+", default=list(FACTORS),
                    help=f"factors on each parameter (default: {' '.join(f'{f:g}' for f in FACTORS)})")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per core)")
-    p.add_argument("--out", metavar="DIR", help="write robustness.json and the plots here")
+    p.add_argument("--out", metavar="DIR", help="write robustness.json (montecarlo.json) and the plots here")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     add_param_args(p)
     p.set_defaults(func=run)
@@ -47,6 +65,13 @@ def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     if args.jobs is not None and args.jobs < 1:
         raise ValueError(f"--jobs {args.jobs} must be >= 1")
+    if args.samples is not None:
+        return _monte_carlo(args, params)
+    if args.spread:
+        raise ValueError("--spread draws the arms of a Monte-Carlo run: give --samples N too")
+    if args.scenario is None:
+        raise ValueError("--scenario NAME is required for the halve/double sweep (or give --samples N)")
+    args.rate = 100.0 if args.rate is None else args.rate
     options = ScenarioOptions(rate=args.rate, duration=args.duration, form=args.form)
     nominal, variants = R.sweep(args.scenario, build_arm_model(params), options, args.friction,
                                 args.jobs, args.parameters, args.factors)
@@ -63,6 +88,40 @@ def run(args: argparse.Namespace) -> int:
     for r in rows:
         e, c = r["rms_error"], r["change_percent"]
         print(f"{r['parameter']:<12} {r['factor']:>6g} {e[0]:>13.4g} {c[0]:>+7.1f}% {e[1]:>13.4g} {c[1]:>+7.1f}%")
+    for p in report.get("plots", []):
+        print(f"wrote {p}")
+    return 0
+
+
+def _monte_carlo(args: argparse.Namespace, params) -> int:
+    import os
+    from pathlib import Path
+
+    from dd2lm_control import montecarlo as M
+    from dd2lm_control.experiments import ScenarioOptions
+    from dd2lm_sim.arm_model import build_arm_model
+
+    scenario = args.scenario or MC_SCENARIO
+    rate = 1000.0 if args.rate is None else args.rate
+    spreads = M.parse_spreads(args.spread) if args.spread else None
+    options = ScenarioOptions(rate=rate, duration=args.duration, form=args.form)
+    jobs = args.jobs or min(os.cpu_count() or 1, 2)
+    report = M.monte_carlo(scenario, build_arm_model(params), options, args.samples, args.seed,
+                           spreads, args.friction, jobs)
+    report["rate_hz"] = rate
+    if args.out:
+        report["plots"] = [str(p) for p in M.plot(args.out, report)]
+        (Path(args.out) / "montecarlo.json").write_text(json.dumps(report, indent=2))
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"Monte-Carlo of {scenario} at {rate:g} Hz: {args.samples} arms, seed {args.seed}, spreads "
+          + ", ".join(f"{k} ±{v:g}" for k, v in report["spreads"].items()))
+    for name in M.METRICS:
+        s = report["summary"][name]
+        print(f"{name + ' [rad]':<18} " + "   ".join(
+            f"joint {j + 1}: median {s['median'][j]:.4g} (p5 {s['p5'][j]:.4g}, p95 {s['p95'][j]:.4g}, "
+            f"max {s['max'][j]:.4g})" for j in (0, 1)))
     for p in report.get("plots", []):
         print(f"wrote {p}")
     return 0
