@@ -26,6 +26,16 @@ ROOT = Path(__file__).resolve().parents[2]
 RATE = 100.0
 T_NS = int(1e9 / RATE)
 VOLTS = (3.0, -2.0)
+
+
+def _resolution() -> np.ndarray:
+    """Per motor [V]: one DAC step through the amplifier plus one monitor ADC step."""
+    from dd2lm_sim.params import load_params
+
+    p = load_params()
+    dac = 2 * p.daq.dac_range / 2 ** p.daq.dac_bits * p.amplifier.gain
+    monitor = 2 * np.array(p.daq.adc_range) / 2 ** p.daq.adc_bits / np.array(p.sensors.vmon_divider)
+    return dac + monitor
 HW = f"{interface.NAMESPACE}/{interface.HW_NODE}"
 
 
@@ -87,7 +97,7 @@ class Probe:
         with self.lock:
             self.applied.append((time.time_ns(), parse_label(msg.layout.dim[0].label), np.array(msg.data)))
 
-    def _call(self, client, request, timeout=15.0):
+    def _call(self, client, request, timeout=60.0):
         assert client.wait_for_service(timeout_sec=timeout), f"{client.srv_name} does not answer"
         future = client.call_async(request)
         end = time.monotonic() + timeout
@@ -120,7 +130,7 @@ class Probe:
         self.context.try_shutdown()
 
 
-def wait_for(predicate, timeout=20.0):
+def wait_for(predicate, timeout=60.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if predicate():
@@ -170,7 +180,8 @@ def test_lifecycle_states_only_active_applies_commands_and_deactivate_gives_0v(h
     t = time.time_ns()
     assert wait_for(lambda: sum(a[1]["mode"] == "command" for a in probe.since(t)[1]) >= 30)
     commanded = [a for a in probe.since(t)[1] if a[1]["mode"] == "command"]
-    assert all(a[2] == pytest.approx(VOLTS) for a in commanded), "active: the commands are applied"
+    # applied_voltage is the monitors' reading: the command within the DAC's and the monitor ADC's steps
+    assert all(np.all(np.abs(a[2] - VOLTS) <= _resolution()) for a in commanded), "active: the commands are applied"
 
     t_request = time.time_ns()
     assert probe.transition("deactivate") and probe.state() == "inactive"

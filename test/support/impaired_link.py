@@ -227,7 +227,8 @@ def run_cases(tmp_path: Path, cases=CASES, seconds: float = 2.5, rate: float = 2
 
 def case_figures(msgs, phase_start: int, phase_end: int, period_ns: int, controller_commands=None) -> dict:
     """The figures of one phase from the bag's messages (:func:`fault_harness.read_bag`): ticks,
-    on-time fraction (the previous tick's command), stale-command ticks (an older command held),
+    expected ticks (the phase's span at the nominal period), on-time fraction (ticks applying the
+    previous tick's command, over the expected ticks: a skipped tick is a miss), stale-command ticks (an older command held),
     timeout and no-command ticks (0 V), command age p50/max [ms], and the bag's completeness
     (every tick's joint state; the applied commands that reached the recorder)."""
     from fault_harness import applied_ticks
@@ -247,10 +248,11 @@ def case_figures(msgs, phase_start: int, phase_end: int, period_ns: int, control
     stale = [m == "command" and s is not None and s < prev[tick] for tick, s, m, _ in inside]
     ages = [(tick - s) * 1e-6 for tick, s, m, _ in inside if m == "command" and s is not None]
     applied_states = {s for _, s, m, _ in inside if m == "command"}
-    n = max(len(inside), 1)
+    expected = max(round((phase_end - phase_start) / period_ns), 1)  # every tick the phase should have had
     return {
         "ticks": len(inside),
-        "on_time_fraction": round(sum(on_time) / n, 3),
+        "expected_ticks": expected,
+        "on_time_fraction": round(sum(on_time) / expected, 3),
         "stale_command_ticks": int(sum(stale)),
         "timeout_ticks": modes.count("timeout"),
         "no_command_ticks": modes.count("no_command"),
