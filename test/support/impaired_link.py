@@ -21,6 +21,8 @@ returns the per-phase figures from the bag (written on A) with
 """
 from __future__ import annotations
 
+import math
+
 import re
 import subprocess
 import sys
@@ -248,7 +250,9 @@ def case_figures(msgs, phase_start: int, phase_end: int, period_ns: int, control
     stale = [m == "command" and s is not None and s < prev[tick] for tick, s, m, _ in inside]
     ages = [(tick - s) * 1e-6 for tick, s, m, _ in inside if m == "command" and s is not None]
     applied_states = {s for _, s, m, _ in inside if m == "command"}
-    expected = max(round((phase_end - phase_start) / period_ns), 1)  # every tick the phase should have had
+    # every tick the phase should have had: the clock's grid (from the run's first tick) inside it
+    t0 = ticks[0][0] if ticks else phase_start
+    expected = max(math.ceil((phase_end - t0) / period_ns) - math.ceil((phase_start - t0) / period_ns), 1)
     return {
         "ticks": len(inside),
         "expected_ticks": expected,
