@@ -81,9 +81,9 @@ class SimulatedDaq:
             if self._filtered is None:
                 self._filtered = self._analogue(ideal=True)[_FILTERED]
             volts = np.concatenate([self._filtered, self._monitor()])
-        else:
-            volts = self._analogue()
-        return self.adc.quantise(volts) if self.quantise else volts
+            return self.adc.quantise(volts) if self.quantise else volts
+        volts = self._analogue_floats()
+        return np.array(self.adc.quantise_floats(volts) if self.quantise else volts)
 
     def read_monitor(self) -> np.ndarray:
         """Convert the monitor channels (vmon1, vmon2) once more, now [V]: the armature
@@ -157,6 +157,23 @@ class SimulatedDaq:
                           ua1 * self._divider[0], ua2 * self._divider[1]])
         if self.noise and not ideal:
             volts += self._sigma * self._rng.standard_normal(6)
+        return volts
+
+    def _analogue_floats(self) -> list:
+        """:meth:`_analogue` (not ideal) as a list of floats, with the same operations."""
+        s = self.params.sensors
+        q1, q2, v1, v2 = self.plant.state[0:4]
+        ua1, ua2 = self.plant.applied_voltage.tolist()
+        t1, t2 = s.tach_gain_1 * v1, s.tach_gain_2 * v2
+        phase = self._phase
+        if self.ripple:
+            t1 += tach_ripple(v1, q1, s.tach_gain_1, s.tach_ripple_1, s.tach_segments_1, phase[0])
+            t2 += tach_ripple(v2, q2, s.tach_gain_2, s.tach_ripple_2, s.tach_segments_2, phase[1])
+        divider = self._divider
+        volts = [q1 / s.pot_gain_1, t1, q2 / s.pot_gain_2, t2, ua1 * divider[0], ua2 * divider[1]]
+        if self.noise:
+            z = (self._sigma * self._rng.standard_normal(6)).tolist()
+            volts = [v + n for v, n in zip(volts, z)]
         return volts
 
     def _check_open(self) -> None:

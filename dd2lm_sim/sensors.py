@@ -31,6 +31,7 @@ class Converter:
         self.lsb = 2.0 * self.full_scale / 2 ** self.bits
         self._mid = 2 ** (self.bits - 1) + 0.5
         self._top = 2 ** self.bits - 1.0
+        self._plain = None   # ((lsb, full_scale) per channel) for quantise_floats
 
     def _code_values(self, volts) -> np.ndarray:
         raw = np.floor(np.asarray(volts, float) / self.lsb + self._mid)
@@ -47,6 +48,20 @@ class Converter:
     def quantise(self, volts) -> np.ndarray:
         """The voltage after conversion (nearest step, clipped to the range)."""
         return self._code_values(volts) * self.lsb - self.full_scale
+
+    def quantise_floats(self, volts: list) -> list:
+        """:meth:`quantise` of one value per channel in plain floats (the same operations: the
+        DAQ's per-sample path, where numpy's per-call cost exceeds the arithmetic)."""
+        if self._plain is None:
+            self._plain = list(zip(np.broadcast_to(self.lsb, (len(volts),)).tolist(),
+                                   np.broadcast_to(self.full_scale, (len(volts),)).tolist()))
+        mid, top, floor = self._mid, self._top, math.floor
+        out = []
+        for v, (lsb, full_scale) in zip(volts, self._plain):
+            code = float(floor(v / lsb + mid))
+            code = 0.0 if code < 0.0 else code
+            out.append((top if code > top else code) * lsb - full_scale)
+        return out
 
 
 def tach_ripple(omega: float, theta: float, gain: float, ripple: float, segments: int,

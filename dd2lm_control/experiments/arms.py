@@ -105,7 +105,7 @@ class DaqArm:
         self.plant.reset(np.asarray(q, float), np.asarray(v, float))
 
     def true_state(self) -> JointState:
-        return JointState(np.array(self.plant.q, float), np.array(self.plant.v, float))
+        return JointState(self.plant.q, self.plant.v)   # fresh arrays each call
 
     def measure(self) -> JointState:
         return self.calibration.to_joint_state(self.daq.read_inputs())
