@@ -100,14 +100,15 @@ class SimulatedDaq:
         if ao.shape != (2,) or not (math.isfinite(ao[0]) and math.isfinite(ao[1])):
             raise ValueError(f"write_outputs needs two finite volts for {OUTPUT_CHANNELS}, "
                              f"got {volts!r}")
-        self._ao = self.dac.quantise(ao) if self.quantise else np.clip(
+        self._ao = np.array(self.dac.quantise_floats(ao.tolist())) if self.quantise else np.clip(
             ao, -self.params.daq.dac_range, self.params.daq.dac_range)
 
     def advance(self, dt: float) -> None:
         """Let dt [s] pass: the arm moves under the last outputs (zero-order hold)."""
         self._check_open()
-        a, b = self.params.amplifier.gain * self._ao
-        demand = (float(a), float(b))
+        gain = self.params.amplifier.gain
+        a, b = self._ao.tolist()
+        demand = (gain * a, gain * b)
         if not self.aa_filter:
             self.plant.step(dt, demand)
             return

@@ -231,3 +231,19 @@ def test_monitor_read_after_a_write_shows_what_the_amplifier_applies(params):
     loud = SimulatedDaq(Plant(build_arm_model(params)), params, seed=3)
     loud.read_monitor()
     np.testing.assert_array_equal(quiet.read_inputs(), loud.read_inputs())
+
+
+def test_plain_float_quantisation_is_the_array_quantisation_bit_for_bit():
+    """The DAQ's per-sample path (Converter.quantise_floats) gives numpy's quantise exactly,
+    inside the range, on the steps' edges and clipped beyond it."""
+    from dd2lm_sim.sensors import Converter
+
+    conv = Converter([10.0, 10.0, 2.5, 2.5, 10.0, 2.5], 12)
+    rng = np.random.default_rng(0)
+    rows = [rng.uniform(-12.0, 12.0, 6) for _ in range(2000)]
+    rows += [conv.lsb * k - conv.full_scale for k in (0, 1, 2047, 2048, 4095, 4096)]
+    rows += [np.full(6, -0.0), -conv.full_scale - 1e-12, conv.full_scale - 1e-12]
+    for volts in rows:
+        want = conv.quantise(volts)
+        got = np.array(conv.quantise_floats(np.asarray(volts, float).tolist()))
+        assert np.array_equal(got, want), (volts, got, want)
