@@ -236,8 +236,6 @@ def test_monitor_read_after_a_write_shows_what_the_amplifier_applies(params):
 def test_plain_float_quantisation_is_the_array_quantisation_bit_for_bit():
     """The DAQ's per-sample path (Converter.quantise_floats) gives numpy's quantise exactly,
     inside the range, on the steps' edges and clipped beyond it."""
-    from dd2lm_sim.sensors import Converter
-
     conv = Converter([10.0, 10.0, 2.5, 2.5, 10.0, 2.5], 12)
     rng = np.random.default_rng(0)
     rows = [rng.uniform(-12.0, 12.0, 6) for _ in range(2000)]
