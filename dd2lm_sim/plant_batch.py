@@ -181,41 +181,77 @@ class BatchPlant:
                 self._advance_fixed(h)
         self.t += dt
 
-    def _advance_fixed(self, h: float) -> None:
-        remaining = np.full(self.n, h)
-        active = np.ones(self.n, bool)
-        for _ in range(_MAX_EVENTS_PER_STEP):
-            if self._sticky:
-                self._release(active)
-            x0 = self._x
-            x1 = self._step(x0, remaining, self._m)
-            crossed = [active & ~self._stuck[j] & (self._dir[j] * x1[2 + j] <= 0.0)
-                       if j in self._sticky else np.zeros(self.n, bool) for j in (0, 1)]
-            hit = crossed[0] | crossed[1]
-            x = np.where(active & ~hit, x1, x0)
-            if hit.any():
-                located = [self._locate(x0, remaining, j, x1, crossed[j]) if crossed[j].any() else None
-                           for j in (0, 1)]
-                first0 = crossed[0].copy()
-                if located[0] is not None and located[1] is not None:   # both: the earlier zero
-                    first0 &= ~crossed[1] | (located[0][0] <= located[1][0])
-                taken = (first0, crossed[1] & ~first0)
-                hs = np.zeros(self.n)
-                for j in (0, 1):
-                    if taken[j].any():
-                        hj, xj = located[j]
-                        x = np.where(taken[j], xj, x)
-                        x[2 + j] = np.where(taken[j], 0.0, x[2 + j])
-                        self._stuck[j] = self._stuck[j] | taken[j]
-                        self._dir[j] = np.where(taken[j], 0.0, self._dir[j])
-                        hs = np.where(taken[j], hj, hs)
-                remaining = remaining - hs
-            self._settle(x, active)
-            active = hit & (remaining > 1e-12 * h)
-            if not active.any():
-                return
-        raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} stick/slip events in one step "
-                           f"at t = {self.t:.6g} s")
+    def _advance_fixed(self, h: float, remaining=None, depth: int = 0) -> None:
+        """Advance every arm by h [s] (``remaining`` of it, per arm): one step to the end or to
+        the first velocity zero, then the arms with part of the step left go on as a subset
+        (their own parameters bound: the others are not evaluated again)."""
+        if depth >= _MAX_EVENTS_PER_STEP:
+            raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} stick/slip events in one step "
+                               f"at t = {self.t:.6g} s")
+        remaining = np.full(self.n, h) if remaining is None else remaining
+        every = np.ones(self.n, bool)
+        if self._sticky:
+            self._release(every)
+        x0 = self._x
+        x1 = self._step(x0, remaining, self._m)
+        crossed = [~self._stuck[j] & (self._dir[j] * x1[2 + j] <= 0.0)
+                   if j in self._sticky else np.zeros(self.n, bool) for j in (0, 1)]
+        hit = crossed[0] | crossed[1]
+        if not hit.any():
+            self._settle(x1, every)
+            return
+        x = np.where(hit, x0, x1)
+        located = [self._locate(x0, remaining, j, x1, crossed[j]) if crossed[j].any() else None
+                   for j in (0, 1)]
+        first0 = crossed[0].copy()
+        if located[0] is not None and located[1] is not None:   # both: the earlier zero
+            first0 &= ~crossed[1] | (located[0][0] <= located[1][0])
+        taken = (first0, crossed[1] & ~first0)
+        hs = np.zeros(self.n)
+        for j in (0, 1):
+            if taken[j].any():
+                hj, xj = located[j]
+                x = np.where(taken[j], xj, x)
+                x[2 + j] = np.where(taken[j], 0.0, x[2 + j])
+                self._stuck[j] = self._stuck[j] | taken[j]
+                self._dir[j] = np.where(taken[j], 0.0, self._dir[j])
+                hs = np.where(taken[j], hj, hs)
+        remaining = remaining - hs
+        self._settle(x, every)
+        going = np.flatnonzero(hit & (remaining > 1e-12 * h))
+        if len(going):
+            rest = self._subset(going)
+            rest._advance_fixed(h, remaining[going], depth + 1)
+            self._adopt(going, rest)
+
+    def _subset(self, idx) -> "BatchPlant":
+        """A plant of the arms ``idx`` in their present state and mode (for the rest of a step)."""
+        sub = object.__new__(BatchPlant)
+        sub.n, sub.params_list = len(idx), None
+        sub.integrator, sub.substeps, sub.amplifier = self.integrator, self.substeps, self.amplifier
+        sub.models, sub._sticky, sub.t = self.models, self._sticky, self.t
+        for name in ("_v_max", "_i_cont", "_cap_rhs", "_i_peak", "_capacity"):
+            setattr(sub, name, getattr(self, name)[idx])
+        for name in ("_slope", "_f_pos", "_f_neg", "_k2", "_ra"):
+            setattr(sub, name, [c[idx] for c in getattr(self, name)])
+        sub._arms = self._arms.take(idx)
+        sub._mass_bias = sub._arms._mass_bias
+        sub._x, sub._u = self._x[:, idx], self._u[:, idx]
+        sub._stuck = [s_[idx] for s_ in self._stuck]
+        sub._dir = [d[idx] for d in self._dir]
+        sub._ready = [r[idx] for r in self._ready]
+        sub._last_dt, sub._n_sub = self._last_dt, self._n_sub
+        sub._update_mode()
+        return sub
+
+    def _adopt(self, idx, sub: "BatchPlant") -> None:
+        """Take the state and mode of the arms ``idx`` from their subset plant ``sub``."""
+        self._x[:, idx] = sub._x
+        for j in (0, 1):
+            self._stuck[j][idx] = sub._stuck[j]
+            self._dir[j][idx] = sub._dir[j]
+            self._ready[j][idx] = sub._ready[j]
+        self._update_mode()
 
     def _settle(self, x, arms) -> None:
         """Accept state x for ``arms``: clamp their reserves and switch current limits."""
@@ -353,7 +389,7 @@ class _Arms:
     def __init__(self, plant, module, values: dict, idx=None):
         sel = slice(None) if idx is None else idx
         self.module, self.values, self.integrator = module, values, plant.integrator
-        self._plant = plant
+        self._plant, self._idx = plant, idx
         self._k2 = [k[sel] for k in plant._k2]
         self._ra = [r[sel] for r in plant._ra]
         self._slope = [b[sel] for b in plant._slope]
@@ -362,7 +398,8 @@ class _Arms:
         self._mass_bias = module.bind({k: v[sel] for k, v in values.items()}).mass_bias
 
     def take(self, idx) -> "_Arms":
-        return _Arms(self._plant, self.module, self.values, idx)
+        """The arms ``idx`` of this set (indices into it)."""
+        return _Arms(self._plant, self.module, self.values, idx if self._idx is None else self._idx[idx])
 
     def _electrical(self, x, m):
         """(ua1, ua2, i1, i2) [V, A], as :func:`dd2lm_sim.amplifier.amplifier_output` gives them."""
