@@ -198,7 +198,7 @@ class BatchPlant:
                    if j in self._sticky else np.zeros(self.n, bool) for j in (0, 1)]
         hit = crossed[0] | crossed[1]
         if not hit.any():
-            self._settle(x1, every)
+            self._settle(x1)
             return
         x = np.where(hit, x0, x1)
         located = [self._locate(x0, remaining, j, x1, crossed[j]) if crossed[j].any() else None
@@ -217,7 +217,7 @@ class BatchPlant:
                 self._dir[j] = np.where(taken[j], 0.0, self._dir[j])
                 hs = np.where(taken[j], hj, hs)
         remaining = remaining - hs
-        self._settle(x, every)
+        self._settle(x)
         going = np.flatnonzero(hit & (remaining > 1e-12 * h))
         if len(going):
             rest = self._subset(going)
@@ -253,18 +253,17 @@ class BatchPlant:
             self._ready[j][idx] = sub._ready[j]
         self._update_mode()
 
-    def _settle(self, x, arms) -> None:
-        """Accept state x for ``arms``: clamp their reserves and switch current limits."""
+    def _settle(self, x) -> None:
+        """Accept state x: clamp the reserves and switch current limits."""
         self._x = x
         if self.amplifier:
             cap = self._capacity
             for j in (0, 1):
-                charge = x[4 + j]
-                clamped = np.where(charge <= 0.0, 0.0, np.where(charge >= cap, cap, charge))
-                x[4 + j] = np.where(arms, clamped, charge)
+                charge = np.where(x[4 + j] <= 0.0, 0.0, np.where(x[4 + j] >= cap, cap, x[4 + j]))
+                x[4 + j] = charge
                 ready = self._ready[j]
-                self._ready[j] = np.where(arms & ready & (clamped <= 0.0), False,
-                                          np.where(arms & ~ready & (cap > 0.0) & (clamped >= cap), True, ready))
+                self._ready[j] = np.where(ready & (charge <= 0.0), False,
+                                          np.where(~ready & (cap > 0.0) & (charge >= cap), True, ready))
         self._update_mode()
 
     def _release(self, arms) -> None:

@@ -67,6 +67,29 @@ def test_batch_plant_steps_each_arm_as_the_scalar_plant_through_stick_and_slip()
     np.testing.assert_allclose(batch.applied_voltage, [p.applied_voltage for p in plants], atol=1e-9)
 
 
+def test_batch_plant_follows_the_scalar_amplifier_limits_per_arm():
+    """Large demands: each arm's current reserve runs empty (limit 10 A -> 2 A) at its own time,
+    as the scalar plant's does."""
+    from dd2lm_sim.plant import Plant
+    from dd2lm_sim.plant_batch import BatchPlant
+
+    _, params = _arms(3, 6)
+    batch = BatchPlant(params, ("stiction", "viscous"))
+    plants = [Plant(build_arm_model(p), ("stiction", "viscous")) for p in params]
+    worst, limited = 0.0, np.zeros((3, 2), bool)
+    for k in range(1200):
+        u = np.array([[22.0, -20.0], [-24.0, 18.0], [15.0, 23.0]]) * (1.0 if (k // 300) % 2 == 0 else -1.0)
+        batch.step(1e-3, u)
+        for i, plant in enumerate(plants):
+            plant.step(1e-3, u[i])
+        want = np.array([p.current_limit for p in plants])
+        np.testing.assert_array_equal(batch.current_limit, want)
+        limited |= want < P.amplifier.i_peak
+        worst = max(worst, np.max(np.abs(np.array([p.state for p in plants]).T - batch._x)))
+    assert 2 <= limited.sum() < 6        # some reserves ran empty, not all: per arm
+    assert worst <= 1e-9
+
+
 @pytest.mark.parametrize("scenario", ["ct-observed-stiction", "ct-noise-w2"])
 def test_batch_run_equals_the_scalar_runs(scenario):
     """A handful of samples: the vectorised plant, observer and controller give each arm's
