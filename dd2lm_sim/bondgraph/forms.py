@@ -135,6 +135,14 @@ class MotorLaw:
     input: sp.Matrix
 
 
+def torque_driven(model: BondGraph) -> bool:
+    """Whether every joint's actuator is a bare effort source (a joint torque input ``tau_i``):
+    no motor, so no motor law."""
+    return bool(model.joints) and all(
+        j.actuator is not None and model.elements[j.actuator].kind == "Se"
+        and model.elements[j.actuator].input is not None for j in model.joints)
+
+
 def motor_law(model: BondGraph) -> MotorLaw:
     """Derive each joint's actuator law from its sub-graph (:func:`isolate_actuators`) and
     invert it for the actuator's input.

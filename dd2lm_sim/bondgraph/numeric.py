@@ -57,7 +57,7 @@ def _source(form_name: str, path: Path, key: str) -> str:
     from dd2lm_sim.bondgraph.codegen_forms import expression_set
     from dd2lm_sim.bondgraph.codegen_python import generate_module
     from dd2lm_sim.bondgraph.exprset import Function
-    from dd2lm_sim.bondgraph.forms import model_form
+    from dd2lm_sim.bondgraph.forms import model_form, torque_driven
     from dd2lm_sim.bondgraph.model import load_model
 
     form = model_form(form_name, path)
@@ -76,7 +76,7 @@ def _source(form_name: str, path: Path, key: str) -> str:
                                   "states x for joint angles q [rad] and velocities v [rad/s]"))
         if form_name == "rigid_inverse":
             extra.append(_mass_bias(form))
-        if form_name == "inverse":
+        if form_name == "inverse" and not torque_driven(model):   # torque inputs: no motor law
             law_vectors, law_functions = _motor_law(model, form)
             vectors.update(law_vectors)
             extra += law_functions
