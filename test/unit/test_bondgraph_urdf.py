@@ -204,3 +204,76 @@ def test_urdf_error_is_a_value_error():
     with pytest.raises(UrdfError, match="no revolute or continuous joint"):
         from dd2lm_sim.bondgraph.urdf_import import planar_from_urdf
         planar_from_urdf('<robot name="r"><link name="a"/></robot>')
+
+
+def _csv(columns, rows):
+    return ",".join(columns) + "\n" + "\n".join(",".join(repr(float(x)) for x in row) for row in rows) + "\n"
+
+
+def test_dynamics_model_three_link_against_pinocchio_and_round_trip(rng, capsys, monkeypatch):
+    """`dynamics inverse --model` prints tau1..3 (RNEA + friction) and u1..3; `forward` takes
+    u1..3 back to the accelerations."""
+    from cli_run import csv_table
+    model_file = str(THREE_LINK.with_suffix(".yaml"))
+    pm, pd = pinocchio_of(THREE_LINK.with_suffix(".urdf"))
+    b = np.array([0.03, 0.01, 0.002])
+    states = np.c_[rng.uniform(-3, 3, (4, 3)), rng.uniform(-3, 3, (4, 3)), rng.uniform(-20, 20, (4, 3))]
+    cols = [f"{k}{i}" for k in "qva" for i in (1, 2, 3)]
+    code, out, err = run_cli(["dynamics", "inverse", "-", "--model", model_file], _csv(cols, states),
+                             capsys, monkeypatch)
+    assert code == 0, err
+    header, inv = csv_table(out)
+    assert header == ["tau1", "tau2", "tau3", "u1", "u2", "u3"]
+    for s, row in zip(states, inv):
+        np.testing.assert_allclose(row[:3], pin.rnea(pm, pd, s[:3], s[3:6], s[6:]) + b * s[3:6],
+                                   rtol=1e-9, atol=1e-9)
+    fwd_cols = cols[:6] + ["u1", "u2", "u3"]
+    code, out, err = run_cli(["dynamics", "forward", "-", "--model", model_file],
+                             _csv(fwd_cols, np.c_[states[:, :6], inv[:, 3:]]), capsys, monkeypatch)
+    assert code == 0, err
+    header, acc = csv_table(out)
+    assert header == ["a1", "a2", "a3"]
+    np.testing.assert_allclose(acc, states[:, 6:], rtol=1e-9, atol=1e-9)
+
+
+def test_dynamics_model_with_torque_inputs(tmp_path, rng, capsys, monkeypatch):
+    """A model without motors: inverse prints tau1, tau2 only; forward takes them (ABA)."""
+    from cli_run import csv_table
+    urdf = DATA / "vertical_double_pendulum.urdf"
+    model_file = tmp_path / "pendulum.yaml"
+    assert run_cli(["bondgraph", "from-urdf", str(urdf), "-o", str(model_file)], "", capsys,
+                   monkeypatch)[0] == 0
+    pm, pd = pinocchio_of(urdf)
+    states = np.c_[rng.uniform(-3, 3, (3, 4)), rng.uniform(-5, 5, (3, 2))]
+    code, out, err = run_cli(["dynamics", "inverse", "-", "--model", str(model_file)],
+                             _csv(["q1", "q2", "v1", "v2", "a1", "a2"], states), capsys, monkeypatch)
+    assert code == 0, err
+    header, tau = csv_table(out)
+    assert header == ["tau1", "tau2"]
+    for s, t in zip(states, tau):
+        np.testing.assert_allclose(t, pin.rnea(pm, pd, s[:2], s[2:4], s[4:]), rtol=1e-9, atol=1e-9)
+    code, out, err = run_cli(["dynamics", "forward", "-", "--model", str(model_file)],
+                             _csv(["q1", "q2", "v1", "v2", "tau1", "tau2"], np.c_[states[:, :4], tau]),
+                             capsys, monkeypatch)
+    assert code == 0, err
+    np.testing.assert_allclose(csv_table(out)[1], states[:, 4:], rtol=1e-9, atol=1e-9)
+    code, _, err = run_cli(["dynamics", "inverse", "-", "--model", str(model_file), "--backend",
+                            "pinocchio"], "", capsys, monkeypatch)
+    assert code == 2 and "--backend pinocchio: not with --model" in err
+
+
+def test_linearize_three_link_at_rest_is_the_motor_damping(capsys, monkeypatch):
+    """At rest E⁻¹A has three zero eigenvalues (the angles) and those of −M⁻¹·D, D the joint
+    damping b + k2²/ra (friction plus back-emf through the armature), M from Pinocchio's CRBA."""
+    import json
+    code, out, err = run_cli(["linearize", str(THREE_LINK.with_suffix(".yaml")), "--at",
+                              "q1=0.3,q2=-0.5,q3=1.0,v1=0,v2=0,v3=0", "--json"], "", capsys, monkeypatch)
+    assert code == 0, err
+    ev = np.array(json.loads(out)["eigenvalues"])
+    pm, pd = pinocchio_of(THREE_LINK.with_suffix(".urdf"))
+    M = pin.crba(pm, pd, np.array([0.3, -0.5, 1.0]))
+    M = np.triu(M) + np.triu(M, 1).T
+    D = np.diag([0.03 + 0.23 ** 2 / 3.4, 0.01 + 0.044 ** 2 / 5.0, 0.002 + 0.02 ** 2 / 8.0])
+    expected = np.sort(np.r_[np.zeros(3), np.linalg.eigvals(-np.linalg.solve(M, D)).real])
+    np.testing.assert_allclose(np.sort(ev[:, 0]), expected, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(ev[:, 1], 0, atol=1e-9)
