@@ -277,3 +277,22 @@ def test_linearize_three_link_at_rest_is_the_motor_damping(capsys, monkeypatch):
     expected = np.sort(np.r_[np.zeros(3), np.linalg.eigvals(-np.linalg.solve(M, D)).real])
     np.testing.assert_allclose(np.sort(ev[:, 0]), expected, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(ev[:, 1], 0, atol=1e-9)
+
+
+def test_the_docs_walk_through_runs_and_rebuilds_the_shipped_file(tmp_path):
+    """Every line of docs/bondgraph.md's from-urdf walk-through runs (from a directory with the
+    repository's config/), and its first command writes config/models/three_link.yaml exactly."""
+    import os
+    import re
+    import subprocess
+    import sys
+    text = (ROOT / "docs" / "bondgraph.md").read_text()
+    (block,) = [b for b in re.findall(r"```sh\n(.*?)```", text, re.S) if "from-urdf config/models" in b]
+    (tmp_path / "config").symlink_to(ROOT / "config")
+    script = f'set -e\ndd2lm() {{ "{sys.executable}" -m dd2lm.cli.main "$@"; }}\n' + block
+    proc = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (tmp_path / "three_link.yaml").read_bytes() == THREE_LINK.with_suffix(".yaml").read_bytes()
+    assert "causality of three_link: 6 states (h1, h2, h3, th1, th2, th3)" in proc.stdout
+    assert "tau1,tau2,tau3,u1,u2,u3" in proc.stdout and "eigenvalues of E^-1 A:" in proc.stdout
