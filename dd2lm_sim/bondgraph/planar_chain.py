@@ -57,8 +57,9 @@ def _number(value: float) -> float:
 
 
 class _Builder:
-    def __init__(self, links: Sequence[PlanarLink], gravity: float | None):
-        self.links, self.gravity = links, gravity
+    """The model data being built: parameters, elements, bonds."""
+
+    def __init__(self):
         self.params: dict[str, float] = {}
         self.el: dict[str, dict] = {}
         self.bonds: list = []
@@ -128,7 +129,7 @@ def planar_chain(links: Sequence[PlanarLink], *, gravity: float | None = None,
         raise ValueError("a chain needs at least one link")
     if motors is not None and len(motors) != n:
         raise ValueError(f"need one motor per joint: {n} joints, {len(motors)} motors")
-    b = _Builder(links, gravity)
+    b = _Builder()
     for i in range(1, n + 1):                   # states first: h1..hn, th1..thn
         b.el[f"h{i}"] = {"type": "I", "inertia": f"J{i}"}
     for i in range(1, n + 1):

@@ -43,7 +43,7 @@ def lambdified_forms(data):
 
 
 @pytest.mark.parametrize("name", ["vertical_double_pendulum", "horizontal_three_link",
-                                  "tilted_continuous"])
+                                  "tilted_continuous", "centres_on_axes"])
 def test_imported_forward_is_aba_and_inverse_is_rnea(name, rng):
     path = DATA / f"{name}.urdf"
     _, fwd, pf, inv, pi, joints = lambdified_forms(model_from_urdf(path))
@@ -200,7 +200,7 @@ def test_bad_motor_file_is_refused(motors, message, tmp_path, capsys, monkeypatc
     assert not out.exists()
 
 
-def test_urdf_error_is_a_value_error():
+def test_a_urdf_where_nothing_moves_is_refused():
     with pytest.raises(UrdfError, match="no revolute or continuous joint"):
         from dd2lm_sim.bondgraph.urdf_import import planar_from_urdf
         planar_from_urdf('<robot name="r"><link name="a"/></robot>')
