@@ -208,17 +208,16 @@ def _chain(bodies: dict[str, _Body], joints: list[_Joint]) -> tuple[str, dict[st
 
 
 def _frames(root: str, children: dict[str, list[_Joint]]):
-    """Each link's rotation and origin in the root frame with every joint at zero, the joint
-    by which it hangs, in depth-first order."""
-    out = {root: (np.eye(3), np.zeros(3), None)}
+    """Each link's rotation and origin in the root frame with every joint at zero."""
+    out = {root: (np.eye(3), np.zeros(3))}
     todo = [root]
     while todo:
         name = todo.pop()
-        R, p, _ = out[name]
+        R, p = out[name]
         for j in children[name]:
             if j.child in out:
                 raise UrdfError(f"joint '{j.name}': closes a loop at link '{j.child}'")
-            out[j.child] = (R @ j.rotation, p + R @ j.offset, j)
+            out[j.child] = (R @ j.rotation, p + R @ j.offset)
             todo.append(j.child)
     return out
 
@@ -266,7 +265,7 @@ def _merged(group: list[str], bodies, frames) -> tuple[float, np.ndarray, np.nda
     parts = []
     for name in group:
         b = bodies[name]
-        R, p, _ = frames[name]
+        R, p = frames[name]
         if b.mass > 0 or np.any(b.inertia):
             parts.append((b.mass, p + R @ b.com, R @ b.inertia @ R.T))
     mass = sum(m for m, _, _ in parts)
@@ -308,8 +307,7 @@ def planar_from_urdf(text: str, source: str = "URDF", gravity: float = 9.81) -> 
         raise UrdfError(f"{source}: no revolute or continuous joint: nothing moves")
     axes = {}
     for j in chain:
-        R, _, _ = frames[j.child]
-        axes[j.name] = R @ j.axis            # the joint frame is the child link's frame at zero
+        axes[j.name] = frames[j.child][0] @ j.axis   # joint frame = child link's frame at zero
     normal = axes[chain[0].name]
     for j in chain[1:]:
         a = axes[j.name]
@@ -419,9 +417,10 @@ def model_from_urdf(path: str | Path, motors: str | Path | None = None,
     arm = read_urdf(path, gravity)
     names = [link.joint for link in arm.links]
     blocks = None if motors is None else read_motors(motors, names)
-    description = (f"{arm.robot} from {Path(path).name}: plane normal {_vec(arm.normal)}, x {_vec(arm.x_axis)}, "
-                   f"y {_vec(arm.y_axis)} (root frame); " + (
-                       f"gravity {arm.gravity:.6g} m/s^2 along -y" if arm.gravity else "no gravity in the plane")
+    gravity_text = (f"gravity {arm.gravity:.6g} m/s^2 along -y" if arm.gravity
+                    else "no gravity in the plane")
+    description = (f"{arm.robot} from {Path(path).name}: plane normal {_vec(arm.normal)}, "
+                   f"x {_vec(arm.x_axis)}, y {_vec(arm.y_axis)} (root frame); {gravity_text}"
                    + ("; d.c. motors" if blocks else "; joint torque inputs"))
     return planar_chain(arm.links, gravity=arm.gravity, motors=blocks, name=arm.robot,
                         description=description)
