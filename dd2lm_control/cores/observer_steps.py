@@ -17,8 +17,10 @@ t_k + T (one tick ahead of the controller, which pairs it with sample k+1).
   tick at or before the last stepped one, is dropped. So a hardware node
   restarted from earlier stamps (lockstep) is ignored, and one whose clock
   moved on (real time) is bridged to, up to MAX_BRIDGE ticks.
-- At most KEEP states wait for their voltage; a voltage waits for its state
-  until the next voltage replaces it.
+- At most KEEP states wait for their voltage and KEEP voltages for their
+  state: a voltage whose state is late waits for it even when the next
+  tick's voltage comes first (in lockstep the hardware node can step on
+  before the observer has read a state: a late state is no lost state).
 """
 from __future__ import annotations
 
@@ -43,14 +45,14 @@ class ObserverSteps:
         self.max_bridge = max_bridge
         self.bridged = 0  # ticks advanced over with held inputs
         self._states: dict[int, JointState] = {}  # stamp -> measured, waiting for their voltage
-        self._applied: tuple[int, np.ndarray] | None = None  # (tick, volts) waiting for its state
+        self._applied: dict[int, np.ndarray] = {}  # tick -> volts, waiting for their state
         self._done = -1  # stamp of the last tick stepped [ns]
         self._inputs = None  # (measured, volts) of the last tick stepped
 
     @property
     def waiting(self) -> bool:
         """A voltage waits for its state."""
-        return self._applied is not None
+        return bool(self._applied)
 
     def state(self, stamp: int, measured: JointState):
         """A measured state stamped ``stamp`` [ns]: REPEAT for a repeated one, else None (it
@@ -69,18 +71,23 @@ class ObserverSteps:
         volts = np.array(volts, float)
         if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
             return None
-        self._applied = (tick, volts)  # (a voltage still waiting for its state is passed over)
+        self._applied[tick] = volts
+        while len(self._applied) > self.keep:
+            del self._applied[min(self._applied)]
         return self.step()
 
     def step(self) -> Estimates:
-        """Advance once the state and the applied voltage of the same tick are both in."""
-        if self._applied is None or self._applied[0] not in self._states:
-            return []
-        stamp, volts = self._applied
-        measured = self._states.pop(stamp)
-        for older in [k for k in self._states if k < stamp]:
-            del self._states[older]  # their voltage never came: bridged below
-        self._applied = None
+        """Advance over every tick whose state and applied voltage are both in, in order."""
+        out = []
+        for stamp in sorted(k for k in self._applied if k in self._states):
+            out += self._step(stamp)
+        return out
+
+    def _step(self, stamp: int) -> Estimates:
+        measured, volts = self._states.pop(stamp), self._applied.pop(stamp)
+        for pending in (self._states, self._applied):
+            for older in [k for k in pending if k < stamp]:
+                del pending[older]  # their state or voltage never came: bridged below
         T = self.period_ns
         out = []
         if self._done < 0:

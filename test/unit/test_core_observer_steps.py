@@ -62,13 +62,28 @@ def test_a_voltage_before_its_state_waits_and_the_step_runs_when_it_comes():
     assert steps.step() == []  # still no state
     steps.state(0, measured(0))
     assert published(steps.step()) == [(0, 0), (1, 1)] and not steps.waiting
-    # a waiting voltage is passed over by the next one
+    # a voltage whose state is late still waits when the next tick's voltage comes first
     assert steps.applied(T, volts(1)) == []
     assert steps.applied(2 * T, volts(2)) == []
-    steps.state(T, measured(1))  # (its voltage was replaced: bridged below)
+    steps.state(T, measured(1))
     steps.state(2 * T, measured(2))
-    assert published(steps.step()) == [(3, 3)]  # tick 1 bridged, then tick 2
-    assert steps.bridged == 1
+    assert published(steps.step()) == [(2, 2), (3, 3)]  # ticks 1 and 2, each with its own inputs
+    assert steps.bridged == 0 and not steps.waiting
+    # a voltage whose state never comes is bridged over once a later tick is complete
+    assert steps.applied(3 * T, volts(3)) == []
+    steps.state(4 * T, measured(4))
+    assert published(steps.applied(4 * T, volts(4))) == [(5, 5)]
+    assert steps.bridged == 1 and not steps.waiting
+
+
+def test_voltages_beyond_keep_are_dropped_oldest_first():
+    steps = ObserverSteps(CountingObserver(), T, keep=2)
+    for k in range(3):
+        assert steps.applied(k * T, volts(k)) == []
+    steps.state(0, measured(0))
+    assert steps.step() == []  # voltage 0 was dropped
+    steps.state(T, measured(1))
+    assert published(steps.step()) == [(1, 0), (2, 1)]
 
 
 def test_missed_ticks_are_bridged_with_the_last_inputs_held_up_to_max_bridge():
