@@ -34,6 +34,7 @@ setup(
             "dd2lm_controller_node = dd2lm.nodes.controller_node:main",
             "dd2lm_trajectory_node = dd2lm.nodes.trajectory_node:main",
             "dd2lm_recorder_node = dd2lm.nodes.recorder_node:main",
+            "dd2lm_composed = dd2lm.nodes.composed:main",
         ],
     },
 )

@@ -2,7 +2,10 @@
 
 Arguments: ``config`` (a stack file, default config/stack/computed_torque.yaml),
 ``arm`` (default config/dd2lm.yaml), ``rate_hz`` (default: the file's),
-``lockstep`` (true/false), ``bag`` (directory; default runs/<time>). The same
+``lockstep`` (true/false), ``bag`` (directory; default runs/<time>), ``compose``
+(true/false: the trajectory, observer and controller nodes in one process,
+``dd2lm_composed``, on one executor; the hardware node and the recorder
+stay apart). The same
 nodes and parameters as ``dd2lm stack`` (which this machine uses, having no
 ``ros2 launch``), from the same planning code; the run lasts until Ctrl-C,
 and the stack shuts down when the hardware node exits.
@@ -34,7 +37,7 @@ def _transition(node, transition_id):
 
 
 def _nodes(context):
-    from dd2lm.stack.launcher import launcher_settings, make_plan
+    from dd2lm.stack.launcher import COMPOSED, launcher_settings, make_plan
     from dd2lm_control.interface import HW_NODE, NAMESPACE
 
     share = Path(FindPackageShare("dd2lm").perform(context))
@@ -43,17 +46,24 @@ def _nodes(context):
     arm = Path(arg("arm") or share / "config" / "dd2lm.yaml")
     rate = float(arg("rate_hz")) if arg("rate_hz") else None
     bag = Path(arg("bag") or f"runs/{time.strftime('%Y%m%d-%H%M%S')}")
-    plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true")
+    plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true",
+                     compose=arg("compose").lower() == "true")
     settings = launcher_settings(plan, bag, Path())
     hw = settings[f"{NAMESPACE}/{HW_NODE}"]["ros__parameters"]
     hw.update(duration=0.0, ready_file="", autostart=False)  # run until stopped; managed here
     settings_file = Path(f"/tmp/dd2lm-launch-{time.time_ns()}.yaml")
     settings_file.write_text(yaml.safe_dump(settings))
+    files = [str(arm), str(config), str(settings_file)]
     actions = []
-    for name in plan.nodes:
+    for name, members in plan.processes().items():
+        if name == COMPOSED:  # no name=: a __node:= rename would apply to every node in it
+            actions.append(Node(package="dd2lm", executable=COMPOSED, namespace=NAMESPACE,
+                                arguments=["--nodes", ",".join(members)], parameters=files,
+                                output="screen"))
+            continue
         kind = LifecycleNode if name == HW_NODE else Node
         actions.append(kind(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
-                            parameters=[str(arm), str(config), str(settings_file)], output="screen",
+                            parameters=files, output="screen",
                             on_exit=Shutdown() if name == HW_NODE else None))
     hw_node = actions[-1]
     return actions + [
@@ -73,5 +83,7 @@ def generate_launch_description():
         DeclareLaunchArgument("rate_hz", default_value="", description="sample rate [Hz]"),
         DeclareLaunchArgument("lockstep", default_value="false", description="lockstep sim time"),
         DeclareLaunchArgument("bag", default_value="", description="bag directory"),
+        DeclareLaunchArgument("compose", default_value="false",
+                              description="trajectory, observer and controller in one process"),
         OpaqueFunction(function=_nodes),
     ])

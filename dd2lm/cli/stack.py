@@ -1,4 +1,4 @@
-"""``dd2lm stack``: run the ROS 2 stack, one process per node, and print its summary."""
+"""``dd2lm stack``: run the ROS 2 stack, one process per node (or composed), and print its summary."""
 from __future__ import annotations
 
 import argparse
@@ -20,6 +20,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lockstep", action="store_true",
                    help="step the simulated arm only when each command has arrived (sim time, "
                         "deterministic)")
+    p.add_argument("--compose", action="store_true",
+                   help="run the trajectory, observer and controller nodes in one process on one "
+                        "executor (the hardware node and the recorder stay apart); same nodes, "
+                        "topics, parameters and bag")
     add_domain_arg(p)
     p.set_defaults(func=run)
 
@@ -49,13 +53,15 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
 
     try:
         domain, source = requested_domain(args.domain_id)
-        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep, domain)
+        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep, domain,
+                         compose=getattr(args, "compose", False))
     except StackError as exc:
         raise ValueError(str(exc)) from exc
     result = run_stack(plan, during, started=lambda stack: announce(stack, source, stream))
     rate = plan.rate_hz
     summary = {"config": str(plan.config), "mode": "lockstep" if plan.lockstep else "real_time",
-               "nominal_rate_hz": float(rate), "domain_id": result.domain_id, "nodes": plan.nodes}
+               "nominal_rate_hz": float(rate), "domain_id": result.domain_id, "nodes": plan.nodes,
+               "processes": plan.processes()}
     try:
         summary.update(summarize(result.bag, float(rate)))
     except BagError as exc:

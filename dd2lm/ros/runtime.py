@@ -126,36 +126,50 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     """Create the node with ``make_node(argv)``, spin it until stopped, return the exit code;
     with ``-h``/``--help`` print its usage (``make_node.PARAMETERS``, its module's first
     paragraph) and return 0 instead."""
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    from dd2lm_sim.schema import ParamError
-
     argv = list(sys.argv if argv is None else argv)
     from dd2lm.ros.parameters import usage, wants_help
     if wants_help(argv):  # the parameters, their ranges and defaults; no node starts
         doc = sys.modules[make_node.__module__].__doc__ or ""
         print(usage(name, make_node.PARAMETERS, doc.split("\n\n")[0].replace("``", "")), end="")
         return 0
+    return run_nodes([make_node], name, argv)
+
+
+def run_nodes(makers: Sequence[Callable[[Sequence[str]], object]], name: str,
+              argv: Sequence[str]) -> int:
+    """Create one node per maker (``maker(argv)``, in order) in this process, spin them all on
+    one EventsExecutor until a stop signal or until one is ``finished``, then drain, close and
+    flush each (in order) and return the first non-zero exit code (0 if none). The process
+    runs at the strongest scheduling of the nodes' (:func:`scheduling.strongest`)."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from dd2lm_sim.schema import ParamError
+
     stop: list[int] = []
     signal.signal(signal.SIGINT, lambda signum, frame: stop.append(signum))
     signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
     try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(args=list(argv), signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl's RCLError: e.g. a parameter file it cannot parse
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
         return 2
-    node = None
+    nodes: list = []
     try:
-        node = make_node(argv)
+        for make_node in makers:
+            nodes.append(make_node(argv))
     except (ParamError, NodeExit) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+        for node in nodes:
+            node.destroy_node()
         rclpy.try_shutdown()
         return getattr(exc, "code", 2)
     from dd2lm.ros import scheduling
-    in_force = scheduling.apply(node.params, node.get_logger().warning)
-    node.get_logger().info(f"scheduling: {in_force}")
+    strongest = scheduling.strongest([node.params for node in nodes])
+    in_force = scheduling.apply(strongest, nodes[0].get_logger().warning)
+    for node in nodes:
+        node.get_logger().info(f"scheduling: {in_force}")
     # The objects of the start-up (rclpy, numpy, the models: some 80 000) stay for
     # the whole run: leave them out of every later garbage collection, whose full
     # pass over them cost 20-45 ms, 20-45 missed ticks at 1 kHz.
@@ -163,22 +177,29 @@ def run(make_node: Callable[[Sequence[str]], object], name: str,
     gc.freeze()
     gc.disable()  # collections run between callbacks instead (collect_when_due)
     executor = EventsExecutor()  # after: its threads inherit the policy
-    executor.add_node(node)
+    for node in nodes:
+        executor.add_node(node)
+    failed = 0
     try:
-        while not stop and not node.finished:
+        while not stop and not any(node.finished for node in nodes):
             executor.spin_once(timeout_sec=POLL)  # (returns after each callback)
             collect_when_due()
-        node.drain(executor)
+        for node in nodes:
+            node.drain(executor)
     except NodeExit as exc:
         print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
-        node.exit_code = exc.code
+        failed = exc.code
     finally:
-        node.close()
-        _flush(node)
+        for node in nodes:
+            node.close()
+            node.get_logger().info("closed")
+        for node in nodes:
+            _flush(node)
         executor.shutdown()
-        node.destroy_node()
+        for node in nodes:
+            node.destroy_node()
         rclpy.try_shutdown()
-    return node.exit_code
+    return failed or next((node.exit_code for node in nodes if node.exit_code), 0)
 
 
 def collect_when_due() -> None:

@@ -56,3 +56,9 @@ def apply(values: Scheduling, log_warning=print) -> str:
                     "normal priority. Needs CAP_SYS_NICE or rtprio/nice limits "
                     "(/etc/security/limits.conf).")
     return "normal"
+
+
+def strongest(values: list[Scheduling]) -> Scheduling:
+    """The scheduling of a process that runs several nodes (a composed stack): the highest
+    ``rt_priority`` among them, else (none real-time) the lowest ``nice``."""
+    return max(values, key=lambda v: (v.rt_priority, -v.nice))

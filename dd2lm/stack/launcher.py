@@ -1,4 +1,4 @@
-"""Starting the stack as one process per node, running it, stopping it cleanly.
+"""Starting the stack as one process per node (or composed), running it, stopping it cleanly.
 
 This machine has no ``ros2 launch``; :func:`run_stack` does its job (and
 ``launch/dd2lm.launch.py`` does the same on a real ROS install). A run is
@@ -8,7 +8,10 @@ environment's ``ROS_DOMAIN_ID``), discovery limited to localhost unless the
 environment says otherwise. Every node reads
 ``config/dd2lm.yaml``, the stack file, and a file of the launcher's own
 settings (rate, lockstep, bag, how many subscribers the hardware node waits
-for), in that order.
+for), in that order. With ``compose`` (``dd2lm stack --compose``) the
+trajectory, observer and controller nodes run in one process
+(:mod:`dd2lm.nodes.composed`, process name :data:`COMPOSED`), with the same
+names, files and topics; the hardware node and the recorder stay apart.
 
 The hardware node is a managed (lifecycle) node: a lifecycle manager
 (:mod:`dd2lm.stack.lifecycle`, a process beside the nodes) configures and
@@ -54,6 +57,9 @@ MODULES = {
 }
 #: The lifecycle manager's process (not a stack node: it only drives the hardware node's states).
 MANAGER = "lifecycle_manager"
+#: The composed process (``--compose``): these nodes in one process, on one executor.
+COMPOSED = "dd2lm_composed"
+COMPOSABLE = (TRAJECTORY_NODE, OBSERVER_NODE, CONTROLLER_NODE)
 STOP_TIMEOUT = 15.0  # s a node gets to exit after SIGINT
 READY_TIMEOUT = 90.0  # s for the graph to connect
 
@@ -74,6 +80,21 @@ class Plan:
     run_dir: Path | None = None
     nodes: list[str] = field(default_factory=list)
     velocity_source: str = "measured"
+    compose: bool = False            # trajectory, observer, controller in one process
+
+    def processes(self) -> dict[str, list[str]]:
+        """Process name -> the nodes it runs: one each, or with ``compose`` the
+        :data:`COMPOSABLE` nodes of the plan together in :data:`COMPOSED` (where the
+        trajectory node stood in the start order)."""
+        if not self.compose:
+            return {n: [n] for n in self.nodes}
+        out: dict[str, list[str]] = {}
+        for n in self.nodes:
+            if n in COMPOSABLE:
+                out.setdefault(COMPOSED, []).append(n)
+            else:
+                out[n] = [n]
+        return out
 
 
 @dataclass
@@ -104,7 +125,7 @@ def node_block(doc: dict, node: str) -> dict:
 
 def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
               bag: str | Path | None = None, lockstep: bool = False,
-              domain_id: int | None = None) -> Plan:
+              domain_id: int | None = None, compose: bool = False) -> Plan:
     config = Path(config)
     if not config.is_file():
         raise StackError(f"stack config {config} does not exist")
@@ -128,7 +149,7 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
         nodes.append(OBSERVER_NODE)
     nodes += [CONTROLLER_NODE, HW_NODE]
     return Plan(config, float(duration), rate_hz, Path(bag) if bag else None, lockstep,
-                domain_id, nodes=nodes, velocity_source=str(source))
+                domain_id, nodes=nodes, velocity_source=str(source), compose=compose)
 
 
 DOMAIN_MAX = 232  # the largest ROS_DOMAIN_ID Fast DDS's port mapping allows
@@ -265,7 +286,7 @@ class Stack:
     def start(self) -> None:
         settings = self.run_dir / "launcher.yaml"
         settings.write_text(yaml.safe_dump(launcher_settings(self.plan, self.bag, self.ready)))
-        for name in self.plan.nodes:
+        for name in self.plan.processes():
             self.launch(name)
         self.launch_manager()
 
@@ -283,9 +304,14 @@ class Stack:
 
     def launch(self, name: str, log_name: str | None = None) -> None:
         """Start node ``name`` as its own process (again, after a kill) with the run's
-        parameter files, behind ``self.prefixes[name]`` (e.g. ``ip netns exec NS``)."""
+        parameter files, behind ``self.prefixes[name]`` (e.g. ``ip netns exec NS``); ``name``
+        :data:`COMPOSED` starts the plan's composed nodes in one process."""
         files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), self.run_dir / "launcher.yaml"]
-        cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", MODULES[name], "--ros-args"]
+        if name == COMPOSED:
+            module = ["dd2lm.nodes.composed", "--nodes", ",".join(self.plan.processes()[COMPOSED])]
+        else:
+            module = [MODULES[name]]
+        cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", *module, "--ros-args"]
         for f in files:
             cmd += ["--params-file", str(f)]
         if name == HW_NODE and name in self.procs:
@@ -349,7 +375,7 @@ class Stack:
     def stop(self) -> dict[str, int | None]:
         """SIGINT every node still running: the lifecycle manager first (it deactivates the
         hardware node), then the hardware node, the recorder last."""
-        order = [n for n in (MANAGER, HW_NODE, CONTROLLER_NODE, OBSERVER_NODE, TRAJECTORY_NODE)
+        order = [n for n in (MANAGER, HW_NODE, CONTROLLER_NODE, OBSERVER_NODE, TRAJECTORY_NODE, COMPOSED)
                  if n in self.procs] + [RECORDER_NODE]
         for name in order:
             proc = self.procs[name]

@@ -24,7 +24,7 @@ from dd2lm_control import interface
 
 ROOT = Path(__file__).resolve().parents[2]
 NODES = ("dd2lm_hw_node", "dd2lm_observer_node", "dd2lm_controller_node", "dd2lm_trajectory_node",
-         "dd2lm_recorder_node")
+         "dd2lm_recorder_node", "dd2lm_composed")  # (the last: the composed stack's middle)
 SITE = f"lib/python{sys.version_info.major}.{sys.version_info.minor}/site-packages"
 
 

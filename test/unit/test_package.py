@@ -124,29 +124,52 @@ def _transition_of(emit) -> int:
     return event.kwargs["transition_id"]
 
 
-@pytest.mark.parametrize("config, lockstep", [("computed_torque", "true"), ("pd_velocity_ff", "false")])
+@pytest.mark.parametrize("config, lockstep, compose", [("computed_torque", "true", "false"),
+                                                     ("pd_velocity_ff", "false", "false"),
+                                                     ("computed_torque", "false", "true"),
+                                                     ("pd_velocity_ff", "true", "true")])
 def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transitions(monkeypatch, tmp_path,
-                                                                                  config, lockstep):
+                                                                                  config, lockstep, compose):
     from lifecycle_msgs.msg import Transition
 
-    from dd2lm.stack.launcher import make_plan
+    from dd2lm.stack.launcher import COMPOSABLE, COMPOSED, make_plan
 
     defaults, actions = evaluate_launch_file(monkeypatch, {
         "config": str(ROOT / "config" / "stack" / f"{config}.yaml"), "lockstep": lockstep,
-        "bag": str(tmp_path / "bag")})
-    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag"}
+        "bag": str(tmp_path / "bag"), "compose": compose})
+    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag", "compose"}
+    assert defaults["compose"] == "false"
     nodes = [a for a in actions if type(a).__name__ in ("Node", "LifecycleNode")]
     plan = make_plan(ROOT / "config" / "stack" / f"{config}.yaml", 1.0, lockstep=lockstep == "true")
-    assert [n.kwargs["name"] for n in nodes] == plan.nodes
+    composed = [n for n in nodes if n.kwargs["executable"] == COMPOSED]
+    if compose == "true":  # one process for the trajectory (observer) and controller nodes
+        [process] = composed
+        k = process.kwargs
+        assert "name" not in k  # a __node:= rename would rename every node in the process
+        assert (k["package"], k["namespace"]) == ("dd2lm", interface.NAMESPACE)
+        assert (ROOT / "setup.py").read_text().count(f'"{COMPOSED} = dd2lm.nodes.composed:main"') == 1
+        members = [n for n in plan.nodes if n in COMPOSABLE]
+        assert k["arguments"] == ["--nodes", ",".join(members)]
+        assert (interface.OBSERVER_NODE in members) is (config == "computed_torque")
+        assert [n.kwargs["name"] for n in nodes if n is not process] == [
+            n for n in plan.nodes if n not in COMPOSABLE]
+        assert nodes.index(process) == 1  # where the trajectory node starts per process
+    else:
+        assert not composed
+        assert [n.kwargs["name"] for n in nodes] == plan.nodes
     for node in nodes:
         k = node.kwargs
         assert (k["package"], k["namespace"]) == ("dd2lm", interface.NAMESPACE)
-        assert (ROOT / "setup.py").read_text().count(f'"{k["executable"]} = dd2lm.nodes.') == 1
         assert k.get("remappings") is None  # the topics are the interface's own names
         arm, stack, settings = map(Path, k["parameters"])
         assert arm == ROOT / "config" / "dd2lm.yaml" and stack.name == f"{config}.yaml"
-        block = yaml.safe_load(settings.read_text())[f"{interface.NAMESPACE}/{k['name']}"]["ros__parameters"]
-        assert block["lockstep"] is (lockstep == "true")
+        doc = yaml.safe_load(settings.read_text())
+        for name in ([k["name"]] if node not in composed else k["arguments"][1].split(",")):
+            block = doc[f"{interface.NAMESPACE}/{name}"]["ros__parameters"]
+            assert block["lockstep"] is (lockstep == "true")
+        if node in composed:
+            continue
+        assert (ROOT / "setup.py").read_text().count(f'"{k["executable"]} = dd2lm.nodes.') == 1
         managed = k["name"] == interface.HW_NODE
         assert (type(node).__name__ == "LifecycleNode") is managed
         if managed:
