@@ -27,11 +27,13 @@ nothing meanwhile.
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass, make_dataclass
 
 from dd2lm.ros.parameters import InputTimeout, Lockstep, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
+from dd2lm.ros.trace import StageTrace
 from dd2lm.ros.wire import read_joint_state, read_reference, volts_bytes
 from dd2lm_control import interface
 from dd2lm_control.controllers import CONTROLLERS
@@ -113,6 +115,7 @@ class ControllerNode(stack_node_base()):
         from dd2lm.ros.watchdog import attach
 
         self.params = p = declare(self, self.PARAMETERS, argv)
+        self.trace = StageTrace(NAME)  # (off unless DD2LM_TRACE_DIR is set)
         try:
             self.switch = build_switch(p)
             self.velocity = FeedbackVelocity(p.velocity_source, p.velocity_filter_hz, p.rate_hz)
@@ -153,8 +156,9 @@ class ControllerNode(stack_node_base()):
             self.get_logger().info(f"controller switched to {new.controller}")
 
     def _on_state(self, data: bytes):
+        woke = time.time_ns() if self.trace.enabled else None
         self._collect()
-        self._arrive("state", data)
+        self._arrive("state", data, woke)
         if self.lockstep and self.matcher.lacks(self.boxes):
             self._retry.reset()
 
@@ -173,11 +177,13 @@ class ControllerNode(stack_node_base()):
         if not self.matcher.lacks(self.boxes):
             self._retry.cancel()
 
-    def _arrive(self, stream: str, data: bytes):
+    def _arrive(self, stream: str, data: bytes, woke: int | None = None):
         self.watch.seen(TOPIC[stream])
         sample = READ[stream](data)
         if sample is None:
             return  # malformed: dropped before it can set the slot origin
+        if woke is not None:
+            self.trace.mark("ctl_wake", sample[0], woke)
         if stream != "observed":  # (the estimates follow the states' ticks)
             self.check_period(TOPIC[stream], sample[0])
         match = self.matcher.arrive(stream, *sample)
@@ -191,6 +197,7 @@ class ControllerNode(stack_node_base()):
         u = self.switch.update(match.t, JointState(match.state.q, v), match.ref)
         self._last_msg = volts_bytes(u, format_label(state_stamp_ns=match.stamp))
         self.pub.publish(self._last_msg)
+        self.trace.mark("ctl_out", match.stamp)
 
 
 def main() -> int:

@@ -56,6 +56,7 @@ import numpy as np
 from dd2lm.ros.parameters import Lockstep, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, lifecycle_node_base, run
 from dd2lm.ros.scheduling import Scheduling
+from dd2lm.ros.trace import StageTrace
 from dd2lm.ros.wire import joint_state_bytes, read_volts, volts_bytes
 from dd2lm_control import interface
 from dd2lm_control.cores.input_period import PeriodWatch
@@ -175,6 +176,7 @@ class HwNode(lifecycle_node_base()):
     def __init__(self, argv):
         super().__init__(NAME, namespace=interface.NAMESPACE)
         self.params = p = declare(self, self.PARAMETERS, argv)
+        self.trace = StageTrace(NAME)  # (off unless DD2LM_TRACE_DIR is set)
         on_set(self, self._set)
         self.lockstep = p.lockstep
         if self.lockstep and p.backend != "sim":
@@ -489,7 +491,11 @@ class HwNode(lifecycle_node_base()):
         if state_msg is None:
             state_msg = joint_state_bytes(sample.stamp, sample.state.q, sample.state.v)
             self.pub_state.publish(state_msg)
+        self.trace.mark("state_out", sample.stamp)
         self.pub_applied.publish(applied)
+        if sample.due is not None:
+            self.trace.mark("due", sample.stamp, sample.due)
+        self.trace.mark("applied_out", sample.stamp)
         self._last_msgs = (applied, state_msg)
 
     def _on_command(self, data: bytes, received_ns: int | None = None):
@@ -500,6 +506,7 @@ class HwNode(lifecycle_node_base()):
             return
         label, values = parsed
         stamp = stamp_field(parse_label(label))
+        self.trace.mark("cmd_rx", stamp, received_ns)
         self.check_period(interface.VOLTAGE_COMMAND, stamp)
         action = self.clock.command(values, stamp, received_ns)
         if action is STEP:

@@ -23,11 +23,13 @@ state, every ``inbox.RETRY`` s.
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass
 
 from dd2lm.ros.parameters import InputTimeout, Lockstep, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
+from dd2lm.ros.trace import StageTrace
 from dd2lm.ros.wire import joint_state_bytes, read_joint_state, read_volts
 from dd2lm_control import interface
 from dd2lm_control.cores import REPEAT
@@ -77,6 +79,7 @@ class ObserverNode(stack_node_base()):
         from dd2lm.ros.watchdog import attach
 
         self.params = p = declare(self, self.PARAMETERS, argv)
+        self.trace = StageTrace(NAME)  # (off unless DD2LM_TRACE_DIR is set)
         on_set(self)
         try:
             observer = build_observer(p)
@@ -108,15 +111,19 @@ class ObserverNode(stack_node_base()):
             self._retry.cancel()
 
     def _on_applied(self, data: bytes):
+        woke = time.time_ns() if self.trace.enabled else None
         self._collect()
         self.watch.seen(interface.APPLIED_VOLTAGE)
         parsed = read_volts(data)
         if parsed is None:
             return
-        estimates = self.steps.applied(stamp_field(parse_label(parsed[0]), "tick_ns"), parsed[1])
+        tick = stamp_field(parse_label(parsed[0]), "tick_ns")
+        self.trace.mark("obs_wake", tick, woke)
+        estimates = self.steps.applied(tick, parsed[1])
         if estimates is None:
             return
         self._publish(estimates)
+        self.trace.mark("obs_out", tick)
         if self.lockstep and self.steps.waiting:
             self._retry.reset()  # its state has not come yet
 

@@ -42,6 +42,7 @@ def stack_node_base():
         periods = None  # its inputs' PeriodWatch (:mod:`dd2lm_control.cores.input_period`)
         _inbox = None
         _config_again = False
+        trace = None  # the node's StageTrace (:mod:`.trace`), written after close
 
         def check_period(self, name: str, stamp: int | None) -> None:
             """Feed ``periods`` a sample of input ``name`` stamped ``stamp`` [ns]; log when
@@ -192,6 +193,8 @@ def run_nodes(makers: Sequence[Callable[[Sequence[str]], object]], name: str,
     finally:
         for node in nodes:
             node.close()
+            if node.trace is not None:
+                node.trace.write()
             node.get_logger().info("closed")
         for node in nodes:
             _flush(node)
