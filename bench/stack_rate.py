@@ -58,8 +58,8 @@ def row(s: dict, mode: str) -> dict:
     recorded = s.get("ticks") or 0
     return {
         "mode": mode, "rate_hz": s["nominal_rate_hz"], "achieved_hz": s.get("achieved_rate_hz"),
-        "jitter_us_p50_p99": [s["tick_jitter_us"]["p50"], s["tick_jitter_us"]["p99"]],
-        "command_age_ms_p50_p99": [s["command_age_ms"]["p50"], s["command_age_ms"]["p99"]],
+        "jitter_us_p50_p99": [(s.get("tick_jitter_us") or {}).get(q) for q in ("p50", "p99")],
+        "command_age_ms_p50_p99": [(s.get("command_age_ms") or {}).get(q) for q in ("p50", "p99")],
         "expected_ticks": s.get("expected_ticks"), "ticks": recorded,
         "skipped_ticks": s.get("skipped_ticks"), "on_time_ticks": s.get("on_time_ticks"),
         "on_time_fraction": s.get("on_time_fraction"),
@@ -93,7 +93,8 @@ def report_rate(rate: float, rows: list[dict]) -> None:
     for mode in dict.fromkeys(r["mode"] for r in rows):
         mine = [r for r in rows if r["mode"] == mode]
         on_time = [r["on_time_fraction"] for r in mine]
-        age = [r["command_age_ms_p50_p99"][1] * rate / 1000.0 for r in mine]
+        age = [r["command_age_ms_p50_p99"][1] * rate / 1000.0 for r in mine
+               if r["command_age_ms_p50_p99"][1] is not None]
         line = (f"{rate:g} Hz {mode}: on time {spread(on_time)}, command age p99 {spread(age)} periods, "
                 f"skipped {spread([r['skipped_ticks'] for r in mine])}, "
                 f"recorder missed {spread([r['recorder_missed_ticks'] for r in mine])}")
@@ -101,7 +102,7 @@ def report_rate(rate: float, rows: list[dict]) -> None:
             f_target, age_target, _ = TARGETS[mode]
             f = statistics.median([x for x in on_time if x is not None] or [0.0])
             line += f"; on-time ratio to {f_target}: {f / f_target:.3f}"
-            if age_target is not None:
+            if age_target is not None and age:
                 line += f", age ratio {age_target} / p99: {age_target / statistics.median(age):.3f}"
         print(line, flush=True)
 
