@@ -6,7 +6,7 @@ Runs `dd2lm stack` on config/stack/computed_torque.yaml with
 ``DD2LM_TRACE_DIR`` set (:mod:`dd2lm.ros.trace`): the hardware node marks
 when each tick was due, its state and applied voltage published and each
 command received (DDS's reception time); the controller when it woke for a
-state and published its command; the observer when it woke for a tick's
+state and when its command was ready to publish (the publish is in the hop back); the observer when it woke for a tick's
 volts and published its estimate. Printed per stage (µs, p50 / p90 / p99 /
 max over the ticks): the tick's lateness (published − due), the state's hop
 to the controller, the controller's work, the command's hop back, the
@@ -54,8 +54,8 @@ def stages(trace: dict, period_ns: int) -> dict[str, np.ndarray]:
     return {
         "tick lateness (state published - due)": state_out - d,
         "hop hw -> controller (woke - state published)": wake - state_out,
-        "controller work (published - woke)": out - wake,
-        "hop controller -> hw (received - published)": rx - out,
+        "controller work (command ready - woke)": out - wake,
+        "hop controller -> hw (received - ready)": rx - out,
         "slack (next due - command received)": d + period_ns - rx,
         "hop hw -> observer (woke - volts published)": o_wake - applied_out,
         "observer work (published - woke)": o_out - o_wake,
@@ -81,7 +81,7 @@ def late_ticks(durations: dict[str, np.ndarray]) -> list[str]:
     slack = durations["slack (next due - command received)"]
     late = np.isfinite(slack) & (slack < 0)
     keys = ["tick lateness (state published - due)", "hop hw -> controller (woke - state published)",
-            "controller work (published - woke)", "hop controller -> hw (received - published)"]
+            "controller work (command ready - woke)", "hop controller -> hw (received - ready)"]
     if not late.any():
         return [f"late commands: 0 of {np.isfinite(slack).sum()} ticks"]
     excess = np.vstack([durations[k] - np.nanmedian(durations[k]) for k in keys])[:, late]
@@ -112,6 +112,8 @@ def main(argv: list[str] | None = None) -> None:
         mode = "composed" if args.compose else "per_process"
         print(json.dumps(row(s, mode)))
         durations = stages(trace.load(directory), int(round(1e9 / args.rate)))
+        if args.lockstep:  # its ticks are due in sim time: only the hops and the work compare
+            durations = {k: v for k, v in durations.items() if "due" not in k}
         print("\n".join(table(durations)))
         if not args.lockstep:
             print("\n".join(late_ticks(durations)))

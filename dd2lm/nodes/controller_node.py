@@ -196,8 +196,8 @@ class ControllerNode(stack_node_base()):
         v = self.velocity(match.stamp, match.state, match.observed)
         u = self.switch.update(match.t, JointState(match.state.q, v), match.ref)
         self._last_msg = volts_bytes(u, format_label(state_stamp_ns=match.stamp))
+        self.trace.mark("ctl_out", match.stamp)  # (the publish is the hop's)
         self.pub.publish(self._last_msg)
-        self.trace.mark("ctl_out", match.stamp)
 
 
 def main() -> int:

@@ -41,8 +41,8 @@ def test_breakdown_of_one_on_time_and_one_late_tick():
     us = {k: v / 1e3 for k, v in d.items()}
     np.testing.assert_array_equal(us["tick lateness (state published - due)"], [25, 35])
     np.testing.assert_array_equal(us["hop hw -> controller (woke - state published)"], [100, 800])
-    np.testing.assert_array_equal(us["controller work (published - woke)"], [200, 200])
-    np.testing.assert_array_equal(us["hop controller -> hw (received - published)"], [95, 95])
+    np.testing.assert_array_equal(us["controller work (command ready - woke)"], [200, 200])
+    np.testing.assert_array_equal(us["hop controller -> hw (received - ready)"], [95, 95])
     np.testing.assert_array_equal(us["slack (next due - command received)"], [580, -130])
     assert us["observer work (published - woke)"][0] == 200 and np.isnan(us["observer work (published - woke)"][1])
     lines = late_ticks(d)
