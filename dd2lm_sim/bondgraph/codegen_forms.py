@@ -8,6 +8,8 @@ has joints, ``joint_angles(x)`` and ``joint_velocities(x)``. When E(x) is the
 identity except for at most :data:`MAX_SOLVED_BLOCK` rows, ``xdot(x, u)``
 gives ẋ = E⁻¹·rhs explicitly (the unit rows directly, the rest by a
 symbolic LU solve of that block), so a simulation step needs no matrix solve.
+A form in causal mode (``form.steps``) gives the same functions, each with the
+causal-order steps it needs and its own ``xdot`` (any size of E's block).
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from typing import Mapping
 
 import sympy as sp
 
+from dd2lm_sim.bondgraph.causal import Program
 from dd2lm_sim.bondgraph.exprset import ExpressionSet, Function
 from dd2lm_sim.bondgraph.trig_reduce import reduce_trig
 
@@ -38,24 +41,33 @@ def expression_set(form, parameter_sources: Mapping[str, str | float] | None = N
     entry as derived unless the reduced one is shorter); ``xdot=False``
     leaves out the explicit ẋ (long, so documents omit it).
     """
-    tidy = (lambda m: m.applyfunc(reduce_trig)) if simplify else (lambda m: m)
-    state_args = ("x", "u") if form.E.free_symbols & set(form.inputs) else ("x",)
+    causal = form.mode == "causal"
+    tidy = (lambda m: m.applyfunc(reduce_trig)) if simplify and not causal else (lambda m: m)
+    steps = (lambda m: program.needed(m)) if causal else (lambda m: ())
+    program = Program(form.steps)
+    state_args = ("x", "u") if program.inputs_of(form.E) & set(form.inputs) else ("x",)
     functions = [
         Function("E", state_args, tidy(form.E), "E(x) of the constrained-state form E(x)*xdot = rhs(x, u)",
-                 latex="E"),
+                 latex="E", steps=steps(form.E)),
         Function("rhs", ("x", "u"), tidy(form.rhs), "right-hand side rhs(x, u) of E(x)*xdot = rhs",
-                 latex=r"\left(E\dot{x}\right)"),
+                 latex=r"\left(E\dot{x}\right)", steps=steps(form.rhs)),
         Function("y", ("x", "u"), tidy(form.y), "outputs " + ", ".join(form.outputs),
-                 labels=tuple(form.outputs), latex="y"),
+                 labels=tuple(form.outputs), latex="y", steps=steps(form.y)),
     ]
-    explicit = explicit_xdot(functions[0].expr, functions[1].expr) if xdot else None
+    if not xdot:
+        explicit = None
+    elif form.xdot is not None:
+        explicit = form.xdot
+    else:
+        explicit = explicit_xdot(functions[0].expr, functions[1].expr)
     if explicit is not None:
         functions.append(Function("xdot", ("x", "u"), explicit, "state derivative xdot = E(x)^-1 rhs(x, u)",
-                                  latex=r"\dot{x}"))
+                                  latex=r"\dot{x}", steps=steps(explicit)))
     if form.z.rows:
-        z_args = ("x", "u") if form.z.free_symbols & set(form.inputs) else ("x",)
+        z_args = ("x", "u") if program.inputs_of(form.z) & set(form.inputs) else ("x",)
         functions.append(Function("z", z_args, tidy(form.z), "storage in derivative causality z(x)",
-                                  labels=tuple(s.name for s in form.nonstates), latex="z"))
+                                  labels=tuple(s.name for s in form.nonstates), latex="z",
+                                  steps=steps(form.z)))
     if form.joint_angles.rows:
         functions.append(Function("joint_angles", ("x",), tidy(form.joint_angles),
                                   "joint angles q(x) [rad]", latex="q"))

@@ -147,8 +147,31 @@ def _docstring(exprs: ExpressionSet) -> str:
     return "\n".join(lines).replace('"""', "'''").replace("\\", "\\\\")
 
 
-def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
-    subs, (reduced,) = sp.cse([matrix], symbols=_NameRegistry("_t", names), order="none")
+def operation_counts(exprs: ExpressionSet) -> dict[str, int]:
+    """Arithmetic operations (sympy's count_ops) each generated function evaluates per call,
+    after common sub-expressions and parameter-only terms are taken out."""
+    names = _python_names(exprs)
+    _, hot = _hoist_parameter_terms(exprs)
+    counts = {}
+    for fn, h in zip(exprs.functions, hot):
+        subs, reduced = _reduced(h, dict(names))
+        counts[fn.name] = sum(sp.count_ops(e) for _, e in subs) + sp.count_ops(reduced)
+    return counts
+
+
+def _reduced(hot, names):
+    """(assignments in evaluation order, returned matrix) of one function, CSE applied."""
+    steps, matrix = hot
+    if not steps:
+        subs, (reduced,) = sp.cse([matrix], symbols=_NameRegistry("_t", names), order="none")
+        return subs, reduced
+    subs, reduced = sp.cse([e for _, e in steps] + [matrix], symbols=_NameRegistry("_t", names),
+                           order="none")
+    return _in_order(subs + [(s, e) for (s, _), e in zip(steps, reduced)]), reduced[-1]
+
+
+def _function_block(exprs, fn, hot, names, printer) -> list[str]:
+    subs, reduced = _reduced(hot, names)
     used = set().union(*(e.free_symbols for _, e in subs), reduced.free_symbols)
     lines = [f"def {fn.name}({', '.join(fn.args)}):"]
     if fn.doc:
@@ -164,9 +187,28 @@ def _function_block(exprs, fn, matrix, names, printer) -> list[str]:
                   "        except AttributeError:",
                   f"            {vec} = tuple({vec})",
                   f"    {target} = {vec}"]
-    lines += [f"    {names[s]} = {printer.doprint(e)}" for s, e in subs]
+    lines += [f"    {names.get(s, s.name)} = {printer.doprint(e)}" for s, e in subs]
     lines.append(f"    return {_literal(fn, reduced, printer)}")
     return lines
+
+
+def _in_order(assignments: list) -> list:
+    """Assignments ordered so each comes after those it uses (original order kept otherwise)."""
+    by_symbol = {s: e for s, e in assignments}
+    done, out = set(), []
+    for root, _ in assignments:
+        stack = [(root, False)]
+        while stack:
+            sym, expanded = stack.pop()
+            if sym in done:
+                continue
+            if expanded:
+                done.add(sym)
+                out.append((sym, by_symbol[sym]))
+                continue
+            stack.append((sym, True))
+            stack += [(d, False) for d in by_symbol[sym].free_symbols if d in by_symbol and d not in done]
+    return out
 
 
 def _literal(fn, matrix, printer) -> str:
@@ -231,14 +273,22 @@ class _NameRegistry:
 def _hoist_parameter_terms(exprs: ExpressionSet):
     """Replace maximal parameter-only sub-terms by constants ``_k<i>``.
 
-    Returns ``(constants, matrices)``: the list of ``(symbol, expression over
-    parameters)`` evaluated once in ``bind``, and each function's matrix over
-    inputs and those constants. Factors and summands of a product or sum are
+    Returns ``(constants, hot)``: the list of ``(symbol, expression over
+    parameters)`` evaluated once in ``bind``, and each function's steps and
+    matrix over inputs, earlier steps and those constants. Factors and summands of a product or sum are
     grouped, so ``3*l1*l2*cos(q)`` becomes ``_k0*cos(q)`` with ``_k0 = 3*l1*l2``, and
     ``l1*a + l2*a`` becomes ``_k1*a`` with ``_k1 = l1 + l2``.
     """
     params = set(exprs.parameters)
     inputs = [s for v in exprs.vectors.values() for s in v]
+    over_steps = False                   # a causal function: its steps' symbols vary too
+
+    def split(term):
+        """(parameter-only factor, the rest) of a term."""
+        if not over_steps:
+            return term.as_independent(*inputs, as_Add=False)
+        varying = sorted(term.free_symbols - params, key=str)
+        return term.as_independent(*varying, as_Add=False) if varying else (term, sp.S.One)
     table: dict = {}
     registry = _NameRegistry("_k")
 
@@ -261,17 +311,20 @@ def _hoist_parameter_terms(exprs: ExpressionSet):
         if isinstance(e, sp.Add):
             groups: dict = {}
             for term in e.args:
-                coeff, rest = term.as_independent(*inputs, as_Add=False)
+                coeff, rest = split(term)
                 groups.setdefault(rest, []).append(coeff)
             return sp.Add(*(constant(sp.Add(*cs)) * visit(rest) for rest, cs in groups.items()))
         if isinstance(e, sp.Mul):
-            coeff, rest = e.as_independent(*inputs, as_Add=False)
+            coeff, rest = split(e)
             return constant(coeff) * sp.Mul(*(visit(a) for a in sp.Mul.make_args(rest)))
         return e.func(*[visit(a) for a in e.args])
 
-    matrices = [fn.matrix.applyfunc(visit) for fn in exprs.functions]
+    hot = []
+    for fn in exprs.functions:
+        over_steps = bool(fn.steps)
+        hot.append((tuple((s, visit(e)) for s, e in fn.steps), fn.matrix.applyfunc(visit)))
     constants = [(k, e) for e, k in table.items()]
-    return constants, matrices
+    return constants, hot
 
 
 # --- printing -------------------------------------------------------------------------------

@@ -52,11 +52,18 @@ class Dae:
         return sp.eye(n) - F * G, rhs, F, G
 
 
-def _solve_law(law: sp.Eq, target: sp.Symbol, given: dict, where: str) -> sp.Expr:
-    """``target`` from the law ``lhs = rhs`` with ``given`` substituted; sympy inverts if needed."""
+def _solve_law(law: sp.Eq, target: sp.Symbol, given: dict, where: str, linear: bool = False) -> sp.Expr:
+    """``target`` from the law ``lhs = rhs`` with ``given`` substituted; sympy inverts if needed.
+
+    ``linear``: a law linear in ``target`` is inverted directly (no ``solve``).
+    """
     if law.lhs == target and not law.rhs.has(target):
         return law.rhs.xreplace(given)
     eq = law.lhs.xreplace(given) - law.rhs.xreplace(given)
+    if linear:
+        slope = sp.diff(eq, target)
+        if slope != 0 and not slope.has(target):
+            return -eq.xreplace({target: 0}) / slope
     sols = sp.solve(eq, target, dict=False)
     if len(sols) != 1:
         raise ModelError(f"{where}: cannot invert its constitutive law {law} for "
@@ -64,12 +71,23 @@ def _solve_law(law: sp.Eq, target: sp.Symbol, given: dict, where: str) -> sp.Exp
     return sols[0]
 
 
-def derive(model: BondGraph, causality: Causality | None = None,
-           bond_outputs: dict[str, tuple[str, int]] | None = None) -> Dae:
-    """Derive the DAE of ``model`` (causality from SCAP unless given).
+@dataclass
+class _Definitions:
+    """Each bond variable's assignment from its element's law, before any substitution."""
+    cz: Causality
+    e: list
+    f: list
+    defs: dict
+    xdot: dict
+    zexpr: dict
+    states: list
+    nonstates: list
+    dzs: dict
+    inputs: list
+    sensed: dict
 
-    ``bond_outputs`` adds outputs ``name: ('e' | 'f', bond index)``.
-    """
+
+def _definitions(model: BondGraph, causality: Causality | None, linear: bool = False) -> _Definitions:
     cz = causality or assign_causality(model)
     cause = cz.effort_from
     nb = len(model.bonds)
@@ -119,27 +137,27 @@ def derive(model: BondGraph, causality: Causality | None = None,
                 law = el.law if el.law is not None else sp.Eq(sym_e, sp.Symbol("q") / el.expr)
                 law = law.xreplace({sp.Symbol("q"): q})
                 if cause[i] == name:                   # integral: e = law(q), q̇ = f_in
-                    define(e[i], _solve_law(law, sym_e, {}, where))
+                    define(e[i], _solve_law(law, sym_e, {}, where, linear))
                     xdot[name] = s * f[i]
                 else:                                  # derivative: q = law⁻¹(e), f_in = ż
-                    zexpr[name] = _solve_law(law, q, {sym_e: e[i]}, where)
+                    zexpr[name] = _solve_law(law, q, {sym_e: e[i]}, where, linear)
                     define(f[i], s * dzs[name])
             elif el.kind == "I":
                 p = sp.Symbol(name)
                 law = el.law if el.law is not None else sp.Eq(sym_f, sp.Symbol("p") / el.expr)
                 law = law.xreplace({sp.Symbol("p"): p})
                 if cause[i] != name:                   # integral: f_in = law(p), ṗ = e
-                    define(f[i], s * _solve_law(law, sym_f, {}, where))
+                    define(f[i], s * _solve_law(law, sym_f, {}, where, linear))
                     xdot[name] = e[i]
                 else:                                  # derivative: p = law⁻¹(f_in), e = ż
-                    zexpr[name] = _solve_law(law, p, {sym_f: s * f[i]}, where)
+                    zexpr[name] = _solve_law(law, p, {sym_f: s * f[i]}, where, linear)
                     define(e[i], dzs[name])
             else:
                 law = el.law if el.law is not None else sp.Eq(sym_e, el.expr * sym_f)
                 if cause[i] == name:                   # flow in, effort out
-                    define(e[i], _solve_law(law, sym_e, {sym_f: s * f[i]}, where))
+                    define(e[i], _solve_law(law, sym_e, {sym_f: s * f[i]}, where, linear))
                 else:
-                    define(f[i], s * _solve_law(law, sym_f, {sym_e: e[i]}, where))
+                    define(f[i], s * _solve_law(law, sym_f, {sym_e: e[i]}, where, linear))
         elif el.kind in ("TF", "MTF", "GY", "MGY"):
             a = next(b for b in ports if b.head == name)
             b = next(b for b in ports if b.tail == name)
@@ -178,8 +196,19 @@ def derive(model: BondGraph, causality: Causality | None = None,
                         define(f[b.index], f[k.index])
                 define(e[k.index], -sp.Add(*[sign[b.index] * e[b.index] for b in power
                                               if b is not k]) / sign[k.index])
+    return _Definitions(cz, e, f, defs, xdot, zexpr, states, nonstates, dzs, inputs, sensed)
 
-    resolved, loops = _resolve(defs)
+
+def derive(model: BondGraph, causality: Causality | None = None,
+           bond_outputs: dict[str, tuple[str, int]] | None = None) -> Dae:
+    """Derive the DAE of ``model`` (causality from SCAP unless given).
+
+    ``bond_outputs`` adds outputs ``name: ('e' | 'f', bond index)``.
+    """
+    d = _definitions(model, causality)
+    cz, e, f, xdot, zexpr, states, nonstates, dzs, inputs, sensed = (
+        d.cz, d.e, d.f, d.xdot, d.zexpr, d.states, d.nonstates, d.dzs, d.inputs, d.sensed)
+    resolved, loops = _resolve(d.defs)
 
     def sub(expr):
         return expr.xreplace({s: resolved[s] for s in expr.free_symbols if s in resolved})
@@ -223,3 +252,80 @@ def _resolve(defs: dict[sp.Symbol, sp.Expr]):
         resolved.update(sol[0])
         loops.append(tuple(str(v) for v in comp))
     return resolved, tuple(loops)
+
+
+@dataclass(frozen=True)
+class CausalDae:
+    """The DAE of :class:`Dae` in causal order: ``dae``, ``z`` and ``y`` are over ``steps``.
+
+    ``steps`` assigns every bond variable (``_e<i>``, ``_f<i>``) from the ones
+    its element's law and causality take it from, in evaluation order.
+    """
+    states: tuple[sp.Symbol, ...]
+    nonstates: tuple[sp.Symbol, ...]
+    dz: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    dae: sp.Matrix
+    z: sp.Matrix
+    outputs: tuple[str, ...]
+    y: sp.Matrix
+    loops: tuple[tuple[str, ...], ...]
+    causality: Causality
+
+
+def derive_causal(model: BondGraph, causality: Causality | None = None,
+                  bond_outputs: dict[str, tuple[str, int]] | None = None) -> CausalDae:
+    """The equations of :func:`derive`, each bond variable a step instead of substituted."""
+    from dd2lm_sim.bondgraph.causal import Program, share_angle_sums
+
+    d = _definitions(model, causality, linear=True)
+    program = Program()
+    value, loops = _order(d.defs, program)
+
+    def sub(expr):
+        return expr.xreplace({s: value[s] for s in expr.free_symbols if s in value})
+
+    common = {}
+    for name, el in model.elements.items():
+        if el.kind in JUNCTIONS:
+            b = model.bonds_of(name)[0]
+            common[sp.Symbol(name)] = value[d.f[b.index]] if el.kind == "1" else value[d.e[b.index]]
+    y = [sub(expr).xreplace(common) for expr in model.outputs.values()]
+    y += [sub(expr) for expr in d.sensed.values()]
+    extra = bond_outputs or {}
+    y += [value[(d.e if kind == "e" else d.f)[i]] for kind, i in extra.values()]
+    return CausalDae(tuple(d.states), tuple(d.nonstates), tuple(d.dzs[n] for n in d.cz.derivative),
+                     tuple(d.inputs), tuple(share_angle_sums(program.steps)),
+                     sp.Matrix([sub(d.xdot[s.name]) for s in d.states]),
+                     sp.Matrix([sub(d.zexpr[s.name]) for s in d.nonstates]),
+                     tuple(model.outputs) + tuple(d.sensed) + tuple(extra), sp.Matrix(y),
+                     loops, d.cz)
+
+
+def _order(defs: dict[sp.Symbol, sp.Expr], program):
+    """Assign the definitions to ``program`` in dependency order; solve loops jointly.
+
+    Returns each variable's value (its step symbol, or the atom it equals) and
+    the algebraic loops solved.
+    """
+    deps = {v: [s for s in ex.free_symbols if s in defs] for v, ex in defs.items()}
+    edges = [(v, w) for v, ws in deps.items() for w in ws]
+    value: dict = {}
+    loops = []
+
+    def known(ex):
+        return ex.xreplace({s: value[s] for s in ex.free_symbols if s in value})
+
+    for comp in strongly_connected_components((list(defs), edges)):
+        if len(comp) == 1 and comp[0] not in deps[comp[0]]:
+            value[comp[0]] = program.assign(known(defs[comp[0]]), comp[0].name)
+            continue
+        sol = sp.solve([v - known(defs[v]) for v in comp], comp, dict=True)
+        if len(sol) != 1:
+            raise ModelError(f"algebraic loop through {', '.join(map(str, comp))} has "
+                             f"{len(sol)} solutions")
+        for v in comp:
+            value[v] = program.assign(sol[0][v], v.name)
+        loops.append(tuple(str(v) for v in comp))
+    return value, tuple(loops)

@@ -35,6 +35,9 @@ class Function:
     doc: str = ""
     labels: tuple[str, ...] = ()
     latex: str = ""
+    #: causal-order steps ``(symbol, expression)`` evaluated first, in order; ``expr`` may use
+    #: their symbols (:mod:`dd2lm_sim.bondgraph.causal`; the Python emitter only)
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
 
     @property
     def matrix(self) -> sp.Matrix:
@@ -106,6 +109,13 @@ class ExpressionSet:
                     raise ExpressionSetError(
                         f"function {fn.name!r} takes unknown vector {arg!r}; vectors are {sorted(self.vectors)}")
                 allowed.update(self.vectors[arg])
+            for sym, expr in fn.steps:
+                stray = expr.free_symbols - allowed
+                if stray:
+                    raise ExpressionSetError(
+                        f"function {fn.name!r}: step {sym} uses {', '.join(sorted(map(str, stray)))}, "
+                        "which is neither an input, a parameter nor an earlier step")
+                allowed.add(sym)
             stray = fn.matrix.free_symbols - allowed
             if stray:
                 names = ", ".join(sorted(str(s) for s in stray))

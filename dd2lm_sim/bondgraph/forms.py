@@ -15,7 +15,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from dd2lm_sim.bondgraph.equations import derive
+from dd2lm_sim.bondgraph.equations import derive, derive_causal
 from dd2lm_sim.bondgraph.model import BondGraph, ModelError, load_model
 from dd2lm_sim.bondgraph.transform import add_observer_inputs, isolate_actuators, remove_friction, replace_actuators
 
@@ -39,6 +39,21 @@ class Form:
     observer_inputs: tuple[sp.Symbol, ...] = ()
     joint_angles: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 1))      # q(x)
     joint_velocities: sp.Matrix = field(default_factory=lambda: sp.zeros(0, 1))  # v(x)
+    #: causal mode (:data:`MODES`): E, rhs, y, z, dae and xdot are over these steps
+    #: (:mod:`causal`); F and G are not formed; joint_angles/velocities are expanded
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+    xdot: sp.Matrix | None = None              # causal mode: ẋ = E⁻¹·rhs over the steps
+
+    @property
+    def mode(self) -> str:
+        """``expanded`` (every entry one expression) or ``causal`` (over :attr:`steps`)."""
+        return "causal" if self.steps else "expanded"
+
+
+#: how a form's expressions are built: ``expanded`` substitutes every bond variable (one
+#: expression per entry, reduced exactly: the DD2lm's code); ``causal`` keeps each bond
+#: variable as a step, evaluated in causal order (cost linear in the bonds; :mod:`causal`)
+MODES = ("expanded", "causal")
 
 
 def _joint_outputs(model: BondGraph) -> BondGraph:
@@ -49,8 +64,10 @@ def _joint_outputs(model: BondGraph) -> BondGraph:
     return model.replace(outputs=outs)
 
 
-def state_space_form(model: BondGraph, name: str, observer_inputs=()) -> Form:
+def state_space_form(model: BondGraph, name: str, observer_inputs=(), mode: str = "expanded") -> Form:
     """Constrained-state form of ``model`` with its outputs and joint maps."""
+    if _check_mode(mode) == "causal":
+        return _causal_state_space_form(model, name, observer_inputs)
     dae = derive(_joint_outputs(model))
     E, rhs, F, G = dae.constrained()
     if dae.y.free_symbols & set(dae.dz):
@@ -68,25 +85,117 @@ def state_space_form(model: BondGraph, name: str, observer_inputs=()) -> Form:
                 dae.dae, tuple(sp.Symbol(s) for s in observer_inputs), q, v)
 
 
-def forward_form(model: BondGraph) -> Form:
+def _check_mode(mode: str) -> str:
+    if mode not in MODES:
+        raise ModelError(f"code mode '{mode}' is unknown; choose one of {', '.join(MODES)}")
+    return mode
+
+
+def _causal_state_space_form(model: BondGraph, name: str, observer_inputs) -> Form:
+    """:func:`state_space_form` in causal order: E = I − F·G column by column, each
+    column one forward pass (G·e_j, then F times it), the rest of ẋ by elimination."""
+    from dd2lm_sim.bondgraph.causal import Program, expand
+
+    dae = derive_causal(_joint_outputs(model))
+    program = Program(dae.steps)
+    if program.inputs_of(dae.y) & set(dae.dz):
+        raise ModelError(f"{model.source}: outputs depend on ż; use the inverse form")
+    n = len(dae.states)
+    no_dz = program.substitute({d: 0 for d in dae.dz}, list(dae.dae))
+    rhs = dae.dae.xreplace(no_dz)
+    if dae.dz and program.inputs_of(dae.z) & set(dae.inputs):
+        raise ModelError(f"{model.source}: a derivative-causality element depends on an input; "
+                         "the causal code mode does not handle it (use the expanded mode)")
+
+    def F_G(direction):
+        """F·G·direction (direction: state → value), two forward passes: G = ∂z/∂x, F = ∂ẋ/∂ż."""
+        if not dae.dz:
+            return [sp.S.Zero] * n
+        g = program.tangent(direction, list(dae.z))
+        out = program.tangent(dict(zip(dae.dz, g)), list(dae.dae))
+        if program.inputs_of(out) & set(dae.dz):
+            raise ModelError("state derivatives are nonlinear in the constrained-state "
+                             "derivatives ż; no constrained-state form exists")
+        return out
+    E = sp.eye(n)
+    for j, s in enumerate(dae.states):
+        column = F_G({s: 1})
+        for i in range(n):
+            E[i, j] = program.assign((1 if i == j else 0) - column[i])
+    xdot = _causal_xdot(program, E, rhs, F_G, dae.states)
+    nj = len(model.joints)
+    row = {o: i for i, o in enumerate(dae.outputs)}
+
+    def pick(names):
+        return sp.Matrix([dae.y[row[o]] for o in names]) if names else sp.zeros(0, 1)
+    qn, vn = [f"_q{i}" for i in range(1, nj + 1)], [f"_v{i}" for i in range(1, nj + 1)]
+    q, v = (sp.Matrix(expand(program.steps, list(pick(o)))) if o else sp.zeros(0, 1) for o in (qn, vn))
+    outputs = tuple(o for o in dae.outputs if o not in set(qn + vn))
+    return Form(name, dae.states, dae.inputs, model.parameter_symbols(), outputs, E, rhs,
+                pick(outputs), dae.nonstates, dae.z, sp.zeros(0, 0), sp.zeros(0, 0), dae.dae,
+                tuple(sp.Symbol(s) for s in observer_inputs), q, v, tuple(program.steps), xdot)
+
+
+def _causal_xdot(program, E: sp.Matrix, rhs: sp.Matrix, F_G, states) -> sp.Matrix:
+    """ẋ = E⁻¹·rhs: unit rows of E directly, the rest by elimination (:meth:`Program.solve`)
+    after the unit rows' part, −E[rest, unit]·rhs[unit] = F·G·rhs[unit], in one pass."""
+    n = E.rows
+    unit = [i for i in range(n) if all(E[i, j] == (1 if i == j else 0) for j in range(n))]
+    rest = [i for i in range(n) if i not in unit]
+    xdot = sp.zeros(n, 1)
+    for i in unit:
+        xdot[i] = rhs[i]
+    if rest:
+        coupled = F_G({states[j]: rhs[j] for j in unit})
+        known = sp.Matrix([program.assign(rhs[i] + coupled[i]) for i in rest])
+        for i, value in zip(rest, program.solve(E.extract(rest, rest), known)):
+            xdot[i] = value
+    return xdot
+
+
+def forward_form(model: BondGraph, mode: str = "expanded") -> Form:
     """The model as given (for the DD2lm: motor voltages in, eq 2.46-2.55)."""
-    return state_space_form(model, "forward")
+    return state_space_form(model, "forward", mode=mode)
 
 
-def torque_form(model: BondGraph, friction: bool = True) -> Form:
+def torque_form(model: BondGraph, friction: bool = True, mode: str = "expanded") -> Form:
     """Joint torques ``tau1..`` in place of the actuators (rigid body, optional friction)."""
     names = [f"tau{i}" for i in range(1, len(model.joints) + 1)]
     cut, _ = replace_actuators(model, "Se", names, friction)
-    return state_space_form(cut, "torque")
+    return state_space_form(cut, "torque", mode=mode)
 
 
-def observer_form(model: BondGraph) -> Form:
+def observer_form(model: BondGraph, mode: str = "expanded") -> Form:
     """Karnopp observer (§5.2.1, figure 5.3): one input ``l_<state>`` per state."""
     obs, names = add_observer_inputs(model)
-    return state_space_form(obs, "observer", names)
+    return state_space_form(obs, "observer", names, mode=mode)
 
 
-def inverse_form(model: BondGraph, friction: bool = True) -> Form:
+def _causal_inverse_form(model, cut, bonds, ws) -> Form:
+    """:func:`inverse_form` in causal order: ż in one forward pass along Ẋ, then the efforts."""
+    from dd2lm_sim.bondgraph.causal import Program
+
+    nj = len(model.joints)
+    dae = derive_causal(cut, bond_outputs={f"tau{i + 1}": ("e", b) for i, b in enumerate(bonds)})
+    wsyms = [sp.Symbol(w) for w in ws]
+    if set(dae.inputs) != set(wsyms):
+        raise ModelError(f"{model.source}: the inverse form allows no inputs besides the "
+                         f"joints' actuators, found {', '.join(map(str, dae.inputs))}")
+    program = Program(dae.steps)
+    if program.inputs_of(dae.dae) & set(dae.dz):
+        raise ModelError(f"{model.source}: joint angles depend on ż; no inverse form")
+    acc = [sp.Symbol(f"a{i}") for i in range(1, nj + 1)]
+    X = list(dae.states) + wsyms
+    Xdot = sp.Matrix(list(dae.dae) + acc)
+    zdot = program.tangent(dict(zip(X, Xdot)), list(dae.z))
+    y = dae.y.xreplace(program.substitute(dict(zip(dae.dz, zdot)), list(dae.y)))
+    angles = sp.Matrix([sp.Symbol(j.angle) for j in model.joints])
+    return Form("inverse", tuple(X), tuple(acc), model.parameter_symbols(), dae.outputs,
+                sp.eye(len(X)), Xdot, y, dae.nonstates, dae.z, sp.zeros(0, 0), sp.zeros(0, 0),
+                Xdot, (), angles, sp.Matrix(wsyms), tuple(program.steps))
+
+
+def inverse_form(model: BondGraph, friction: bool = True, mode: str = "expanded") -> Form:
     """Joint accelerations ``a1..`` in, actuator torques ``tau1..`` out (§6.3, figure 6.2).
 
     Each actuator is replaced by a flow source w_i (the joint velocity,
@@ -99,6 +208,8 @@ def inverse_form(model: BondGraph, friction: bool = True) -> Form:
     ws = [f"w{i}" for i in range(1, nj + 1)]
     cut, bonds = replace_actuators(model, "Sf", ws, friction)
     cut = cut.replace(outputs={})
+    if _check_mode(mode) == "causal":
+        return _causal_inverse_form(model, cut, bonds, ws)
     dae = derive(cut, bond_outputs={f"tau{i + 1}": ("e", b) for i, b in enumerate(bonds)})
     wsyms = [sp.Symbol(w) for w in ws]
     if set(dae.inputs) != set(wsyms):
@@ -177,29 +288,30 @@ def model_hash(model_path: str | Path | None) -> str:
 
 #: every form a model file gives (torque and rigid_inverse: actuators and friction cut;
 #: *_frictionless: the joints' friction elements cut, the model getgains.m linearises)
+#: (each builder takes the model and the code mode, :data:`MODES`)
 FORM_BUILDERS = {
-    "forward": forward_form,
-    "observer": observer_form,
-    "forward_frictionless": lambda model: forward_form(remove_friction(model)),
-    "observer_frictionless": lambda model: observer_form(remove_friction(model)),
-    "inverse": inverse_form,
-    "torque": lambda model: torque_form(model, friction=False),
-    "rigid_inverse": lambda model: inverse_form(model, friction=False),
+    "forward": lambda model, mode="expanded": forward_form(model, mode),
+    "observer": lambda model, mode="expanded": observer_form(model, mode),
+    "forward_frictionless": lambda model, mode="expanded": forward_form(remove_friction(model), mode),
+    "observer_frictionless": lambda model, mode="expanded": observer_form(remove_friction(model), mode),
+    "inverse": lambda model, mode="expanded": inverse_form(model, mode=mode),
+    "torque": lambda model, mode="expanded": torque_form(model, friction=False, mode=mode),
+    "rigid_inverse": lambda model, mode="expanded": inverse_form(model, friction=False, mode=mode),
 }
 
 
 @lru_cache(maxsize=32)
-def _form_cached(path: str, digest: str, name: str) -> Form:
-    return FORM_BUILDERS[name](load_model(path))
+def _form_cached(path: str, digest: str, name: str, mode: str) -> Form:
+    return FORM_BUILDERS[name](load_model(path), mode)
 
 
-def model_form(name: str, model_path: str | Path | None = None) -> Form:
-    """One form of a model file (default: the DD2lm), cached by the file's hash."""
+def model_form(name: str, model_path: str | Path | None = None, mode: str = "expanded") -> Form:
+    """One form of a model file (default: the DD2lm) in code mode ``mode``, cached by the file's hash."""
     from dd2lm_sim.bondgraph.model import DEFAULT_MODEL_FILE
     if name not in FORM_BUILDERS:
         raise ModelError(f"unknown form '{name}'; choose one of {', '.join(FORM_BUILDERS)}")
     path = str(Path(model_path) if model_path is not None else DEFAULT_MODEL_FILE)
-    return _form_cached(path, model_hash(path), name)
+    return _form_cached(path, model_hash(path), name, _check_mode(mode))
 
 
 class _Forms(Mapping):

@@ -53,14 +53,34 @@ VARIANT = ("numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse 
            "inverse motor_voltages/motor_torques, forward jacobians")
 
 
-def _source(form_name: str, path: Path, key: str) -> str:
+#: models with more joints than this get the causal-order code (:data:`forms.MODES`) unless a
+#: mode is asked for: the DD2lm and arms of up to three links keep the expanded code
+CAUSAL_ABOVE_JOINTS = 3
+
+
+def code_mode(content: bytes, mode: str | None = None) -> str:
+    """The code mode of a model file's forms: ``mode`` if given, else by its number of joints."""
+    if mode is not None:
+        if mode not in ("expanded", "causal"):
+            raise ValueError(f"code mode '{mode}' is unknown; choose expanded or causal")
+        return mode
+    import yaml
+
+    try:
+        joints = (yaml.safe_load(content) or {}).get("joints") or ()
+    except (yaml.YAMLError, AttributeError):
+        joints = ()                      # the model loader reports a malformed file
+    return "causal" if len(joints) > CAUSAL_ABOVE_JOINTS else "expanded"
+
+
+def _source(form_name: str, path: Path, key: str, mode: str = "expanded") -> str:
     from dd2lm_sim.bondgraph.codegen_forms import expression_set
     from dd2lm_sim.bondgraph.codegen_python import generate_module
     from dd2lm_sim.bondgraph.exprset import Function
     from dd2lm_sim.bondgraph.forms import model_form
     from dd2lm_sim.bondgraph.model import load_model
 
-    form = model_form(form_name, path)
+    form = model_form(form_name, path, mode)
     model = load_model(path)
     exprs = expression_set(form, model.parameters, model.name)
     if form.joint_velocities.rows:
@@ -75,13 +95,13 @@ def _source(form_name: str, path: Path, key: str) -> str:
             extra.append(Function("state_from_joint", ("q", "v"), X,
                                   "states x for joint angles q [rad] and velocities v [rad/s]"))
         if form_name == "rigid_inverse":
-            extra.append(_mass_bias(form))
+            extra.append(_causal_mass_bias(form) if form.mode == "causal" else _mass_bias(form))
         if form_name == "inverse":
             law_vectors, law_functions = _motor_law(model, form)
             vectors.update(law_vectors)
             extra += law_functions
         if form.name == "forward":
-            extra += _jacobians(form)
+            extra += _causal_jacobians(form) if form.mode == "causal" else _jacobians(form)
         exprs = dataclasses.replace(exprs, vectors=vectors, functions=exprs.functions + tuple(extra))
     return generate_module(exprs, key)
 
@@ -97,6 +117,45 @@ def _jacobians(form):
              "C": (form.y, form.states), "D": (form.y, form.inputs)}
     return [Function(f"jacobian_{k}", ("x", "u"), _smooth_part(f.jacobian(v)),
                      f"linearisation matrix {k} (eq 5.16-5.20)") for k, (f, v) in parts.items()]
+
+
+def _causal_jacobians(form):
+    """:func:`_jacobians` of a causal-mode form: one forward pass over its steps per column."""
+    import sympy as sp
+
+    from dd2lm_sim.bondgraph.causal import Program
+    from dd2lm_sim.bondgraph.exprset import Function
+
+    program = Program(form.steps, prefix="_j")
+    parts = {"A": (form.rhs, form.states), "B": (form.rhs, form.inputs),
+             "C": (form.y, form.states), "D": (form.y, form.inputs)}
+    out = []
+    for k, (f, v) in parts.items():
+        columns = [program.tangent({s: 1}, list(f), smooth=True) for s in v]
+        J = sp.Matrix(f.rows, len(v), lambda i, j: columns[j][i])
+        out.append(Function(f"jacobian_{k}", ("x", "u"), J, f"linearisation matrix {k} (eq 5.16-5.20)",
+                            steps=program.needed(J)))
+    return out
+
+
+def _causal_mass_bias(form):
+    """:func:`_mass_bias` of a causal-mode form: M column by column (one forward pass along
+    each acceleration) and c = y(a = 0), over the form's steps."""
+    import sympy as sp
+
+    from dd2lm_sim.bondgraph.causal import Program
+    from dd2lm_sim.bondgraph.exprset import Function
+
+    program = Program(form.steps, prefix="_m")
+    columns = [program.tangent({a: 1}, list(form.y)) for a in form.inputs]
+    n = len(form.inputs)
+    upper = [columns[j][i] for i in range(n) for j in range(i, n)]
+    if program.inputs_of(upper) & set(form.inputs):
+        raise ValueError(f"{form.name}: outputs are not linear in the accelerations")
+    c = form.y.xreplace(program.substitute({a: 0 for a in form.inputs}, list(form.y)))
+    out = sp.Matrix(upper + list(c))
+    return Function("mass_bias", ("x",), out,
+                    "upper triangle of M(q) by rows, then c(q, v) [kg*m^2, N*m]", steps=program.needed(out))
 
 
 def _motor_law(model, form):
@@ -161,11 +220,15 @@ def _state_from_joint(form):
     return (qs, vs), sp.Matrix([solved[s] for s in form.states])
 
 
-def generated_form_module(form_name: str, model_path=None, directory: Path | None = None):
-    """The cached module of ``form_name`` (a key of :data:`~dd2lm_sim.bondgraph.forms.FORM_BUILDERS`)."""
+def generated_form_module(form_name: str, model_path=None, directory: Path | None = None,
+                          mode: str | None = None):
+    """The cached module of ``form_name`` (a key of :data:`~dd2lm_sim.bondgraph.forms.FORM_BUILDERS`)
+    in code mode ``mode`` (default: :func:`code_mode` of the file)."""
     path, content = model_bytes(model_path)
-    return cache.cached_module(content, form_name, lambda key: _source(form_name, path, key),
-                               variant=VARIANT, directory=directory)
+    mode = code_mode(content, mode)
+    variant = VARIANT if mode == "expanded" else f"{VARIANT}; mode {mode}"
+    return cache.cached_module(content, form_name, lambda key: _source(form_name, path, key, mode),
+                               variant=variant, directory=directory)
 
 
 def _floats(v) -> list:
@@ -256,10 +319,12 @@ class JointMap:
 
 
 def load_form(form_name: str, params=None, model_path=None, overrides=None,
-              directory: Path | None = None) -> NumericForm:
+              directory: Path | None = None, mode: str | None = None) -> NumericForm:
     """``form_name`` (forward, torque, observer, inverse, rigid_inverse, forward_frictionless,
     observer_frictionless) of a model file
     (default: the DD2lm) with ``params`` bound (default: ``load_params()``), then
-    ``overrides`` by model parameter name; ``directory``: the cache (default: cache_dir())."""
-    module = generated_form_module(form_name, model_path, directory)
+    ``overrides`` by model parameter name; ``directory``: the cache (default: cache_dir());
+    ``mode``: ``expanded`` or ``causal`` code (default: causal above
+    :data:`CAUSAL_ABOVE_JOINTS` joints)."""
+    module = generated_form_module(form_name, model_path, directory, mode)
     return NumericForm(module, parameter_values(module, params, overrides))
