@@ -132,7 +132,7 @@ def _causal_jacobians(form):
     out = []
     for k, (f, v) in parts.items():
         columns = [program.tangent({s: 1}, list(f), smooth=True) for s in v]
-        J = sp.Matrix(f.rows, len(v), lambda i, j: columns[j][i])
+        J = sp.Matrix([[col[i] for col in columns] for i in range(f.rows)]) if v else sp.zeros(f.rows, 0)
         out.append(Function(f"jacobian_{k}", ("x", "u"), J, f"linearisation matrix {k} (eq 5.16-5.20)",
                             steps=program.needed(J)))
     return out

@@ -8,7 +8,8 @@ import pinocchio as pin
 import pytest
 import sympy as sp
 import yaml
-from test_bondgraph_nlink import arm_case, pinocchio_arm
+from pinocchio_chain import pinocchio_arm
+from test_bondgraph_nlink import arm_case
 
 from dd2lm_sim.bondgraph import model_from_dict
 from dd2lm_sim.bondgraph.causal import Program, expand
@@ -17,7 +18,12 @@ from dd2lm_sim.bondgraph.codegen_python import operation_counts
 from dd2lm_sim.bondgraph.forms import forward_form, inverse_form
 from dd2lm_sim.bondgraph.model import ModelError
 from dd2lm_sim.bondgraph.nlink import planar_arm
-from dd2lm_sim.bondgraph.numeric import JointMap, code_mode, generated_form_module, load_form
+from dd2lm_sim.bondgraph.numeric import (
+    JointMap,
+    code_mode,
+    generated_form_module,
+    load_form,
+)
 
 
 @pytest.fixture(scope="module")
