@@ -43,7 +43,8 @@ def _arm(n: int, directory: Path):
     masses = [2.0 - 0.1 * i for i in range(n)]
     tips = [0.3] * (n - 1)
     path = directory / f"arm{n}.yaml"
-    path.write_text(yaml.safe_dump(planar_arm(lengths, masses, tip_masses=tips, gravity=G_STANDARD)))
+    path.write_text(yaml.safe_dump(planar_arm(lengths, masses, tip_masses=tips, gravity=G_STANDARD),
+                                   sort_keys=False))
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "test" / "support"))
     from pinocchio_chain import pinocchio_arm
     return path, pinocchio_arm(lengths, masses, tips, G_STANDARD)
@@ -88,8 +89,8 @@ def measure(n: int, mode: str, directory: Path) -> dict:
     iops = operation_counts(expression_set(inv, parameters))
     rng = np.random.default_rng(n)
     q, v, tau, a = (rng.uniform(-1, 1, n) for _ in range(4))
-    x = JointMap(ffns).state(q, v).tolist()
-    u, qv, acc = tau.tolist(), q.tolist() + v.tolist(), a.tolist()
+    x, qv = JointMap(ffns).state(q, v).tolist(), JointMap(ifns).state(q, v).tolist()
+    u, acc = [tau[int(name[3:]) - 1] for name in ffns.input_names], a.tolist()   # inputs tau_i
     # the generated calls agree with Pinocchio before they are timed
     np.testing.assert_allclose(ffns.joint_acceleration(x, u), pin.aba(pm, pd, q, v, tau), rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(ifns.fns.y(qv, acc), pin.rnea(pm, pd, q, v, a), rtol=1e-9, atol=1e-9)

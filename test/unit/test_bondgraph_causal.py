@@ -47,17 +47,18 @@ def test_causal_code_is_aba_and_rnea(n, rng, cache):
     path, (lengths, masses, tips, g) = arm_file(cache, n, rng)
     fwd = load_form("torque", {}, path, directory=cache, mode="causal")
     inv = load_form("rigid_inverse", {}, path, directory=cache, mode="causal")
-    joints = JointMap(fwd)
+    joints, inverse_joints = JointMap(fwd), JointMap(inv)
+    assert fwd.input_names == tuple(f"tau{i}" for i in range(1, n + 1))
     pm, pd = pinocchio_arm(lengths, masses, tips, g)
     for _ in range(5):
         q, v = rng.uniform(-np.pi, np.pi, n), rng.uniform(-3, 3, n)
         tau, a = rng.uniform(-5, 5, n), rng.uniform(-20, 20, n)
-        x = joints.state(q, v)
+        x, X = joints.state(q, v), inverse_joints.state(q, v)
         np.testing.assert_allclose(fwd.joint_acceleration(x, tau), pin.aba(pm, pd, q, v, tau),
                                    rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(inv.y(np.r_[q, v], a), pin.rnea(pm, pd, q, v, a), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(inv.y(X, a), pin.rnea(pm, pd, q, v, a), rtol=1e-9, atol=1e-9)
         M = pin.crba(pm, pd, q)
-        mb = inv.fns.mass_bias(np.r_[q, v])
+        mb = inv.fns.mass_bias(X)
         np.testing.assert_allclose(mb[:n * (n + 1) // 2], M[np.triu_indices(n)], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(mb[n * (n + 1) // 2:], pin.rnea(pm, pd, q, v, np.zeros(n)),
                                    rtol=1e-9, atol=1e-9)
