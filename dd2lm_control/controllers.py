@@ -109,18 +109,84 @@ class PDVelocityFeedForward(Controller):
 
 
 class _ModelBased(Controller):
-    """A controller that runs the inverse model (eq 6.34-6.36)."""
+    """A controller that runs the inverse model (eq 6.34-6.36), with optional friction
+    compensation and integral action.
+
+    ``coulomb``: add the smooth Coulomb levels f1/f2 of the model's parameters
+    on the sign of the desired velocity θ̇d (zero crossing ``coulomb_width``
+    [rad/s], :class:`dd2lm_sim.smooth_friction.SmoothCoulomb`) and replace the
+    model's viscous slope b by the stiction law's B, as armature volts ra/k2·τ.
+    ``ki`` (pair) is integral action on the position error, its contribution
+    bounded to ±``i_max`` (pair; the law's units, see ``integral_units``).
+    Anti-windup: the integral is clamped to ±i_max and, while a joint's output is
+    at ±v_max, it does not integrate an error that drives that output further
+    (conditional integration): no tracking gain to tune, and the integral never
+    holds more than i_max.
+    """
+
+    integral_units = ("", "")  # of ki, i_max
 
     def __init__(self, model, kp=None, kv=None, v_max: float | None = None,
-                 friction: str = "viscous"):
+                 friction: str = "viscous", coulomb: bool = False, coulomb_width: float = 0.05,
+                 ki=0.0, i_max=None):
         from dd2lm_sim.friction import check_model
+        from dd2lm_sim.smooth_friction import SmoothCoulomb
 
         super().__init__(model, kp, kv, v_max)
         self.friction = check_model(friction)
         self.inverse_voltage = _inverse_voltage(model, self.friction)
+        self.coulomb = bool(coulomb)
+        if self.coulomb and self.friction == "stiction":
+            raise ValueError("coulomb compensation with friction = 'stiction': the inverse model "
+                             "already holds the Coulomb levels; use friction viscous or none")
+        self.smooth = SmoothCoulomb(model.params, coulomb_width)
+        b = model.params.friction.b if self.friction == "viscous" else (0.0, 0.0)
+        B = model.params.friction.B
+        self._slope = (B[0] - b[0], B[1] - b[1])   # [N·m·s/rad] the model's viscous term -> B
+        self.ki = G.pair("ki", ki)
+        self.i_max = G.pair("i_max", self.default_i_max() if i_max is None else i_max)
+        self._z = [0.0, 0.0]                       # ∫e dt [rad·s]
+        self._t = None
+
+    def default_i_max(self) -> float:
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        super().reset()
+        self._z = [0.0, 0.0]
+        self._t = None
+
+    def friction_volts(self, v, vd, u) -> None:
+        """Add to ``u`` [V] the compensation of joint velocities ``v`` (viscous) and ``vd`` (Coulomb)."""
+        sm, sl = self.smooth, self._slope
+        for j in (0, 1):
+            u[j] += sm.volts_per_torque[j] * (sl[j] * v[j] + sm.coulomb(j, vd[j]))
+
+    def integral(self, j: int) -> float:
+        """The integral term of joint ``j``: ki·∫e, within ±i_max."""
+        x = self.ki[j] * self._z[j]
+        return max(-self.i_max[j], min(self.i_max[j], x))
+
+    def integrate(self, t: float, e, u) -> None:
+        """Advance ∫e dt to ``t`` [s] after an output ``u`` [V] (conditional integration, clamp)."""
+        dt = 0.0 if self._t is None or t <= self._t else t - self._t
+        self._t = t
+        for j in (0, 1):
+            if self.ki[j] == 0.0:
+                continue
+            if abs(u[j]) >= self.v_max and e[j] * u[j] > 0.0:
+                continue   # at the limit and the error would drive it further: hold
+            z = self._z[j] + e[j] * dt
+            bound = self.i_max[j] / self.ki[j]
+            self._z[j] = max(-bound, min(bound, z))
 
     def describe(self) -> dict:
-        return {**super().describe(), "friction": self.friction}
+        out = {**super().describe(), "friction": self.friction}
+        if self.coulomb:
+            out["coulomb"] = self.smooth.describe()
+        if any(self.ki):
+            out.update(ki=list(self.ki), i_max=list(self.i_max))
+        return out
 
 
 class FeedForward(_ModelBased):
@@ -128,13 +194,21 @@ class FeedForward(_ModelBased):
 
     name = "feedforward"
     defaults = G.TABLE_6_1_INDEPENDENT
+    integral_units = ("V/(rad*s)", "V")
+
+    def default_i_max(self) -> float:
+        return 0.1 * self.v_max   # [V]
 
     def law(self, t, state, ref):
         u = self.inverse_voltage(ref.q, ref.v, ref.a)
+        if self.coulomb:
+            self.friction_volts(ref.v, ref.v, u)
         q, v = state.q, state.v
         kp, kv = self.kp, self.kv
-        u[0] += kp[0] * (ref.q[0] - q[0]) + kv[0] * (ref.v[0] - v[0])
-        u[1] += kp[1] * (ref.q[1] - q[1]) + kv[1] * (ref.v[1] - v[1])
+        e = (ref.q[0] - q[0], ref.q[1] - q[1])
+        u[0] += kp[0] * e[0] + kv[0] * (ref.v[0] - v[0]) + self.integral(0)
+        u[1] += kp[1] * e[1] + kv[1] * (ref.v[1] - v[1]) + self.integral(1)
+        self.integrate(t, e, u)
         return u
 
 
@@ -144,17 +218,26 @@ class ComputedTorque(_ModelBased):
     name = "computed_torque"
     defaults = G.SIMULATED_COMPUTED_TORQUE
     gain_units = ("1/s^2", "1/s")  # (on the acceleration)
+    integral_units = ("1/s^3", "rad/s^2")
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._a = np.zeros(2)
 
+    def default_i_max(self) -> float:
+        return 5.0   # [rad/s²]
+
     def law(self, t, state, ref):
         q, v = state.q, state.v
         kp, kv, a = self.kp, self.kv, self._a
-        a[0] = ref.a[0] + kv[0] * (ref.v[0] - v[0]) + kp[0] * (ref.q[0] - q[0])
-        a[1] = ref.a[1] + kv[1] * (ref.v[1] - v[1]) + kp[1] * (ref.q[1] - q[1])
-        return self.inverse_voltage(q, v, a)
+        e = (ref.q[0] - q[0], ref.q[1] - q[1])
+        a[0] = ref.a[0] + kv[0] * (ref.v[0] - v[0]) + kp[0] * e[0] + self.integral(0)
+        a[1] = ref.a[1] + kv[1] * (ref.v[1] - v[1]) + kp[1] * e[1] + self.integral(1)
+        u = self.inverse_voltage(q, v, a)
+        if self.coulomb:
+            self.friction_volts(v, ref.v, u)
+        self.integrate(t, e, u)
+        return u
 
 
 def _inverse_voltage(model, friction: str):

@@ -222,10 +222,11 @@ def _observer(model, options: dict):
     options = dict(options)
     form = options.pop("form", "bondgraph")
     friction = options.pop("friction", "viscous")
+    width = options.pop("friction_width", None)     # the smooth law's zero crossing [rad/s]
     design = options.pop("design_friction", None)   # the model T is designed on (None: the form's)
     name = form if isinstance(form, str) else None
     if name is not None:
-        form = observer_form(model.params, name, friction, model.model_file)
+        form = observer_form(model.params, name, friction, model.model_file, width)
     if design is not None and design != friction:
         if name is None:
             raise ValueError("observer design_friction needs the form by name, not a form object")

@@ -46,11 +46,14 @@ _MEASURED = {
 ALIASES = {"dth1": "w1", "dth2": "w2"}
 
 
-def observer_form(params, form: str = "bondgraph", friction: str = "viscous", model_file=None):
+def observer_form(params, form: str = "bondgraph", friction: str = "viscous", model_file=None,
+                  width: float | None = None):
     """The observer form called ``form`` (one of :data:`FORMS`) for the arm parameters ``params``.
 
-    ``friction``: ``viscous`` or ``none`` (the frictionless model of
-    getgains.m); any other law is refused with a ValueError. ``bondgraph``:
+    ``friction``: ``viscous``, ``none`` (the frictionless model of getgains.m)
+    or, for ``bondgraph``, ``smooth`` (the stiction law's levels with a tanh
+    zero crossing ``width`` [rad/s], default ``form.SMOOTH_WIDTH``); any other
+    law is refused with a ValueError. ``bondgraph``:
     generated from ``model_file`` (default: the DD2lm file), ``viscous`` its
     friction elements as written, ``none`` with them cut; ``appendix-b``:
     appendix B by hand (the DD2lm only: no model file).
@@ -62,8 +65,9 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous", mo
         from dd2lm_control.observer.appendix_b import AppendixBObserverForm
         return AppendixBObserverForm(params, friction)
     if form == "bondgraph":
-        from dd2lm_control.observer.form import ObserverForm
-        return ObserverForm(params, model_file, friction=friction)
+        from dd2lm_control.observer.form import SMOOTH_WIDTH, ObserverForm
+        return ObserverForm(params, model_file, friction=friction,
+                            width=SMOOTH_WIDTH if width is None else width)
     raise ValueError(f"unknown observer form '{form}'; choose one of {', '.join(FORMS)}")
 
 

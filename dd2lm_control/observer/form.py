@@ -10,9 +10,18 @@ Friction: ``viscous`` is the file as written (the DD2lm's R:b on the joint
 velocities, eq 2.15); ``none`` the file with every joint's ``friction:``
 elements cut (forms ``observer_frictionless``, ``forward_frictionless``), the
 model getgains.m linearises (appendix E: A has no b terms; its open-loop
-poles at rest are 0, 0, −0.2067, −0.0239, §5.3.2). Stiction is refused: its
-Coulomb term is discontinuous at rest, so neither the Euler step nor the
-linearisation the gain is designed on holds it. The file's graph has no
+poles at rest are 0, 0, −0.2067, −0.0239, §5.3.2). ``smooth`` is the file's
+graph plus the stiction law's friction with a smooth zero crossing
+(:class:`dd2lm_sim.smooth_friction.SmoothCoulomb`: B·ω + f1/f2 through
+tanh(ω/width) in place of b·ω), entered as a known input: the friction acts
+on each joint's relative velocity at the junction where the motor's gyrator
+puts its torque, so the torque (B − b)·ω̂ + τc(ω̂) of the estimated velocity is
+exactly an armature voltage ra/k2 times it taken off that motor's input
+(eq 6.36; the graph has no inductance). The generated equations stay the
+file's; the gain is designed on the viscous form's linearisation (τc's slope
+at rest, f/width, is the stick it models, not a small-signal model). Stiction
+itself is refused: its Coulomb term is discontinuous at rest, so neither the
+Euler step nor the linearisation the gain is designed on holds it. The file's graph has no
 rotor inertia and no armature inductance (§2.4.2), so parameters that ask
 for them are refused too, as the appendix-B form does.
 """
@@ -24,7 +33,9 @@ from dd2lm_sim.bondgraph.numeric import JointMap, load_form
 
 
 #: friction law the bond-graph observer form holds -> suffix of its generated forms
-_SUFFIX = {"none": "_frictionless", "viscous": ""}
+_SUFFIX = {"none": "_frictionless", "viscous": "", "smooth": ""}
+#: default zero-crossing width of the ``smooth`` law [rad/s]
+SMOOTH_WIDTH = 0.01
 #: the friction laws an observer form holds
 FRICTIONS = tuple(_SUFFIX)
 
@@ -33,8 +44,9 @@ def check_friction(friction: str) -> str:
     """``friction`` if the bond-graph observer form can hold it, else a ValueError naming it."""
     if friction not in _SUFFIX:
         raise ValueError(f"observer friction = {friction!r}: the bond-graph observer form holds "
-                         f"{' or '.join(FRICTIONS)} (stiction is discontinuous at rest: no "
-                         "linearisation for the gain, no Euler step across it)")
+                         f"{', '.join(FRICTIONS)} (stiction is discontinuous at rest: no "
+                         "linearisation for the gain, no Euler step across it; 'smooth' is its "
+                         "continuous stand-in)")
     return friction
 
 
@@ -51,13 +63,20 @@ class ObserverForm:
 
     ``model_file``: the bond-graph file (default: the DD2lm); ``outputs``: a
     subset of the form's outputs (default: all, appendix B's order);
-    ``friction``: ``viscous`` (the file's friction elements) or ``none``.
+    ``friction``: ``viscous`` (the file's friction elements), ``none``, or
+    ``smooth`` (the file's plus the smooth Coulomb law of zero-crossing
+    ``width`` [rad/s], as a known input; see the module's text).
     """
 
-    def __init__(self, params, model_file=None, outputs=None, friction: str = "viscous"):
+    def __init__(self, params, model_file=None, outputs=None, friction: str = "viscous",
+                 width: float = SMOOTH_WIDTH):
         suffix = _SUFFIX[check_friction(friction)]
         check_params(params)
         self.friction = friction
+        self.smooth = None
+        if friction == "smooth":
+            from dd2lm_sim.smooth_friction import SmoothCoulomb
+            self.smooth = SmoothCoulomb(params, width)
         self._obs = load_form("observer" + suffix, params, model_file)
         self._fwd = load_form("forward" + suffix, params, model_file)
         self.state_names = self._obs.state_names
@@ -82,15 +101,26 @@ class ObserverForm:
     def E(self, x) -> np.ndarray:
         return self._obs.E(x)
 
+    def motor_input(self, x, u):
+        """The armature volts the generated equations see: ``u`` less ra/k2 times the smooth
+        law's extra friction torque at the estimated joint velocities (``smooth``), else ``u``."""
+        sm = self.smooth
+        if sm is None:
+            return u
+        w = self._velocities(_plain(x))
+        u = _plain(u)
+        return (u[0] - sm.volts_per_torque[0] * sm.extra(0, w[0]),
+                u[1] - sm.volts_per_torque[1] * sm.extra(1, w[1]))
+
     def rhs(self, x, u, l) -> np.ndarray:
         """Right-hand side of E(x)·ẋ = f(x, u) + l."""
-        return self._obs.rhs(x, np.r_[u, l])
+        return self._obs.rhs(x, np.r_[self.motor_input(x, u), l])
 
     def xdot(self, x, u, l) -> np.ndarray:
         """ẋ of E(x)·ẋ = f(x, u) + l: the generated explicit ẋ when the form has one."""
         if self._xdot is None:
             return np.linalg.solve(self.E(x), self.rhs(x, u, l))
-        return np.array(self._xdot(_plain(x), (*_plain(u), *_plain(l))))
+        return np.array(self._xdot(_plain(x), (*self.motor_input(x, u), *_plain(l))))
 
     def outputs(self, x, u) -> np.ndarray:
         """The selected outputs ŷ(x, u)."""
@@ -107,8 +137,16 @@ class ObserverForm:
             return None
         gen_xdot, gen_y, zeros, rows = self._xdot, self._y, self._zeros, self._rows
 
-        def xdot(x, u, l):
-            return gen_xdot(x, (*u, *l))
+        if self.smooth is None:
+            def xdot(x, u, l):
+                return gen_xdot(x, (*u, *l))
+        else:
+            velocities, sm = self._velocities, self.smooth
+            (g1, g2), extra = sm.volts_per_torque, sm.extra
+
+            def xdot(x, u, l):
+                w = velocities(x)
+                return gen_xdot(x, (u[0] - g1 * extra(0, w[0]), u[1] - g2 * extra(1, w[1]), *l))
 
         if rows == list(range(len(self._obs.output_names))):
             def outputs(x, u):
