@@ -15,6 +15,9 @@ runs in the offline simulation loop and inside the ROS node.
 - ``computed_torque``: θ̈* = θ̈d + kv(θ̇d − θ̇) + kp(θd − θ) (eq 6.4), τ =
   R̂⁻¹(θ, θ̇, θ̈*) (eq 6.3), V = ra/k2·τ + k2·θ̇ (eq 6.36); kp [1/s²], kv [1/s].
 
+The two model-based laws may add friction compensation (the smooth Coulomb
+levels on θ̇d's sign) and integral action with anti-windup (``_ModelBased``).
+
 Every controller is made on an :class:`dd2lm_sim.arm_model.ArmModel` built
 once (:func:`dd2lm_sim.arm_model.build_arm_model`) and shared: its
 parameters give the default ±v_max, and the model-based laws run its
@@ -125,6 +128,7 @@ class _ModelBased(Controller):
     """
 
     integral_units = ("", "")  # of ki, i_max
+    default_i_max = 0.0
 
     def __init__(self, model, kp=None, kv=None, v_max: float | None = None,
                  friction: str = "viscous", coulomb: bool = False, coulomb_width: float = 0.05,
@@ -144,12 +148,9 @@ class _ModelBased(Controller):
         B = model.params.friction.B
         self._slope = (B[0] - b[0], B[1] - b[1])   # [N·m·s/rad] the model's viscous term -> B
         self.ki = G.pair("ki", ki)
-        self.i_max = G.pair("i_max", self.default_i_max() if i_max is None else i_max)
+        self.i_max = G.pair("i_max", self.default_i_max if i_max is None else i_max)
         self._z = [0.0, 0.0]                       # ∫e dt [rad·s]
         self._t = None
-
-    def default_i_max(self) -> float:
-        raise NotImplementedError
 
     def reset(self) -> None:
         super().reset()
@@ -195,9 +196,7 @@ class FeedForward(_ModelBased):
     name = "feedforward"
     defaults = G.TABLE_6_1_INDEPENDENT
     integral_units = ("V/(rad*s)", "V")
-
-    def default_i_max(self) -> float:
-        return 0.1 * self.v_max   # [V]
+    default_i_max = 2.4   # [V], a tenth of the amplifiers' 24 V
 
     def law(self, t, state, ref):
         u = self.inverse_voltage(ref.q, ref.v, ref.a)
@@ -219,13 +218,11 @@ class ComputedTorque(_ModelBased):
     defaults = G.SIMULATED_COMPUTED_TORQUE
     gain_units = ("1/s^2", "1/s")  # (on the acceleration)
     integral_units = ("1/s^3", "rad/s^2")
+    default_i_max = 5.0   # [rad/s²]
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._a = np.zeros(2)
-
-    def default_i_max(self) -> float:
-        return 5.0   # [rad/s²]
 
     def law(self, t, state, ref):
         q, v = state.q, state.v
@@ -276,7 +273,9 @@ def make_controller(name: str, model, **gains) -> Controller:
     ``model`` is an :class:`~dd2lm_sim.arm_model.ArmModel`, shared by every
     controller made on it. ``gains`` are ``kp``, ``kv`` (one number or a joint
     pair), ``v_max`` [V] and, for the model-based ones, ``friction`` (none,
-    viscous, stiction) of the inverse model.
+    viscous, stiction) of the inverse model, ``coulomb`` and ``coulomb_width``
+    [rad/s] (friction compensation), ``ki`` and ``i_max`` (integral action; units
+    in the class's ``integral_units``).
     """
     try:
         cls = CONTROLLERS[name][1]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, Sequence
 
 import yaml
 
@@ -258,15 +258,23 @@ def read_yaml(path: str | Path) -> Any:
         raise ParamError(f"{path}: invalid YAML: {exc}") from exc
 
 
-def load_params(path: str | Path | None = None,
+def load_params(path: str | Path | Sequence[str | Path] | None = None,
                 overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Params:
     """Load and validate the arm's parameters from a ROS parameter file.
 
-    ``overrides`` is a mapping or ``KEY=VALUE`` strings (see
+    ``path`` is one file (None: config/dd2lm.yaml) or a sequence: a base file
+    then overlays, merged in order (an overlay holds only the keys it
+    changes, in the same format, e.g. what ``dd2lm identify --write-params``
+    writes). ``overrides`` is a mapping or ``KEY=VALUE`` strings (see
     :func:`parse_overrides`); they are validated like the file.
     """
-    path = Path(path) if path is not None else DEFAULT_PARAMS_FILE
-    params = params_from_mapping(ros_parameters(read_yaml(path), str(path)), str(path))
+    paths = [path] if path is None or isinstance(path, (str, Path)) else list(path)
+    paths = [Path(p) if p is not None else DEFAULT_PARAMS_FILE for p in paths] or [DEFAULT_PARAMS_FILE]
+    merged: dict[str, Any] = {}
+    for p in paths:
+        _deep_merge(merged, ros_parameters(read_yaml(p), str(p)))
+    source = str(paths[0]) if len(paths) == 1 else " + ".join(str(p) for p in paths)
+    params = params_from_mapping(merged, source)
     if overrides:
         if not isinstance(overrides, Mapping):
             overrides = parse_overrides(overrides)

@@ -9,9 +9,11 @@ from dd2lm_control import interface
 
 
 def add_param_args(parser: argparse.ArgumentParser) -> None:
-    """Add ``--params F`` and repeatable ``--set KEY=VALUE``."""
-    parser.add_argument("--params", metavar="F", default=None,
-                        help="arm parameter file (default: config/dd2lm.yaml)")
+    """Add ``--params F [OVERLAY ...]`` (a base file, then overlays merged in order) and
+    repeatable ``--set KEY=VALUE``."""
+    parser.add_argument("--params", metavar="F", nargs="+", action="extend", default=None,
+                        help="arm parameter file, then overlays merged in order (e.g. what identify "
+                             "--write-params wrote; default: config/dd2lm.yaml)")
     parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
                         dest="overrides", help="override one parameter, e.g. --set b1=0 (repeatable)")
 

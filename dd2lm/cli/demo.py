@@ -1,8 +1,9 @@
 """``dd2lm demo``: the main job (`make demo`).
 
 Runs the ROS 2 stack on the simulated arm — the nonlinear observer and
-computed torque with the bond-graph inverse model on the demanding profile
-(config/stack/computed_torque.yaml), one process per node at 1 kHz, in
+computed torque with the bond-graph inverse model on the demanding profile,
+both with the friction identified from the arm's own identification runs
+(config/stack/computed_torque_friction.yaml), one process per node at 1 kHz, in
 lockstep by default (deterministic: the plant steps when each command has
 arrived) or ``--real-time`` — records the bag, writes the plots and prints
 the run summary.
@@ -14,11 +15,11 @@ import sys
 import time
 from pathlib import Path
 
-from dd2lm.cli.stack import add_domain_arg
+from dd2lm.cli.stack import add_domain_arg, add_overlay_arg
 from dd2lm_control import interface
 from dd2lm_sim.params import DEFAULT_PARAMS_FILE
 
-CONFIG = DEFAULT_PARAMS_FILE.parent / "stack" / "computed_torque.yaml"
+CONFIG = DEFAULT_PARAMS_FILE.parent / "stack" / "computed_torque_friction.yaml"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,6 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="output directory for bag, plots and summary (default: runs/demo-<time>)")
     p.add_argument("--real-time", action="store_true",
                    help="run against the wall clock instead of in lockstep")
+    add_overlay_arg(p)
     add_domain_arg(p)
     p.set_defaults(func=run)
 
@@ -67,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"dd2lm demo: {Path(args.config).name}, {duration:.2f} s, {mode}; output in {out}", flush=True)
     stack_args = argparse.Namespace(config=args.config, duration=duration, rate=args.rate,
                                     bag=str(out / "bag"), lockstep=not args.real_time,
-                                    domain_id=args.domain_id)
+                                    domain_id=args.domain_id, params_overlay=args.params_overlay)
     summary, result = run_and_summarize(stack_args, stream=sys.stdout)
     if (out / "bag").exists():
         try:

@@ -36,6 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--velocity", choices=("measured", "angle"), default="measured",
                    help="velocity signal: the measured one (tachometer) or the differentiated angle "
                         "(for a noisy tachometer, as the thesis did for joint 2; default: %(default)s)")
+    p.add_argument("--write-params", metavar="OVERLAY", default=None,
+                   help="write the identified keys as a parameter overlay (config/dd2lm.yaml's format; "
+                        "an existing overlay keeps its other keys)")
     p.add_argument("--motion-topic", default=interface.JOINT_STATES, help="JointState topic (default: %(default)s)")
     p.add_argument("--voltage-topic", default=interface.APPLIED_VOLTAGE,
                    help="Float64MultiArray voltage topic (default: %(default)s)")
@@ -66,6 +69,10 @@ def run(args: argparse.Namespace) -> int:
                                                args.velocity)
     result = fit(prepared, motor, args.method, args.joint, thr,
                  args.svf_pole)
+    written = {}
+    if args.write_params:
+        from dd2lm_control.identification.overlay import write_overlay
+        written = write_overlay(args.write_params, result, str(args.bag), NAMES[result.method])
     plots = []
     if args.plot:
         from dd2lm_control.identification.plots import plot_identification
@@ -75,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         out = result.as_dict()
         out.update(bag=str(args.bag), k2=motor.k2, k3=motor.k3, ra=motor.ra, parameters_from=source,
-                   plots=plots)
+                   plots=plots, written=written, overlay=args.write_params)
         print(json.dumps(out, indent=2))
         return 0
     r = result
@@ -94,6 +101,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  (k2 = {motor.k2:g} N*m/A, k3 = {motor.k3:g} V*s/rad, ra = {motor.ra:g} ohm, from {source})")
     for f in flagged.values():
         print(f"  non-physical {f['parameter']} = {f['value']:.3g}: {f['reason']}")
+    if written:
+        print(f"  wrote {', '.join(f'{k} = {v:.5g}' for k, v in written.items())} to {args.write_params}")
     for p in plots:
         print(f"  wrote {p}")
     return 0

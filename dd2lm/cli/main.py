@@ -21,6 +21,7 @@ SUBCOMMANDS = (
     "dd2lm.cli.derive",
     "dd2lm.cli.draw",
     "dd2lm.cli.identify",
+    "dd2lm.cli.friction_pipeline",
     "dd2lm.cli.validate",
     "dd2lm.cli.report",
     "dd2lm.cli.animate",

@@ -20,8 +20,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lockstep", action="store_true",
                    help="step the simulated arm only when each command has arrived (sim time, "
                         "deterministic)")
+    add_overlay_arg(p)
     add_domain_arg(p)
     p.set_defaults(func=run)
+
+
+def add_overlay_arg(p: argparse.ArgumentParser) -> None:
+    """``--params-overlay F [F ...]``: parameter overlays of the model nodes (also dd2lm demo)."""
+    p.add_argument("--params-overlay", nargs="+", action="extend", default=[], metavar="F",
+                   help="parameter overlays (config/dd2lm.yaml's format, e.g. from identify "
+                        "--write-params) the controller and observer read after the stack file and "
+                        "its launcher block's params_overlay; the hardware node keeps the arm's own")
 
 
 def add_domain_arg(p: argparse.ArgumentParser) -> None:
@@ -49,13 +58,15 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
 
     try:
         domain, source = requested_domain(args.domain_id)
-        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep, domain)
+        plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep, domain,
+                         getattr(args, "params_overlay", ()))
     except StackError as exc:
         raise ValueError(str(exc)) from exc
     result = run_stack(plan, during, started=lambda stack: announce(stack, source, stream))
     rate = plan.rate_hz
     summary = {"config": str(plan.config), "mode": "lockstep" if plan.lockstep else "real_time",
-               "nominal_rate_hz": float(rate), "domain_id": result.domain_id, "nodes": plan.nodes}
+               "nominal_rate_hz": float(rate), "domain_id": result.domain_id, "nodes": plan.nodes,
+               "params_overlay": [str(f) for f in plan.overlays]}
     try:
         summary.update(summarize(result.bag, float(rate)))
     except BagError as exc:

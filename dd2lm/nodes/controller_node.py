@@ -43,10 +43,13 @@ from dd2lm_control.interface import format_label
 from dd2lm_sim.arm_model import BACKENDS
 from dd2lm_sim.friction import FRICTION_MODELS
 from dd2lm_sim.params import Params
-from dd2lm_sim.schema import choice, group, number, numbers
+from dd2lm_sim.schema import choice, flag, group, integer, number, numbers
 from dd2lm_sim.signals import JointState
 
 NAME = interface.CONTROLLER_NODE
+#: default of cross_check_every: one evaluation (both models, ~0.1-0.2 ms) per 100 samples is
+#: < 0.5 % of a 1 kHz tick on average, and it runs after the command is published
+CROSS_CHECK_EVERY = 100
 TOPIC = {"state": interface.JOINT_STATES, "ref": interface.REFERENCE, "observed": interface.OBSERVED_JOINT_STATES}
 READ = {"state": read_joint_state, "ref": read_reference, "observed": read_joint_state}
 
@@ -54,12 +57,21 @@ READ = {"state": read_joint_state, "ref": read_reference, "observed": read_joint
 def _gains(name: str, law) -> type:
     """The schema of one law's gains ``<law>.kp``, ``<law>.kv``, defaults and units from its class."""
     kp_unit, kv_unit = law.gain_units
-    return make_dataclass(f"{law.__name__}Gains", [
+    fields = [
         ("kp", tuple, numbers(f"{name}: position gains (joint1, joint2)", kp_unit, 0.0, 1e6,
                               length=2, default=law.defaults["kp"])),
         ("kv", tuple, numbers(f"{name}: velocity gains (joint1, joint2)", kv_unit, 0.0, 1e6,
                               length=2, default=law.defaults["kv"])),
-    ], frozen=True)
+    ]
+    if hasattr(law, "integral_units"):  # the model-based laws: integral action with anti-windup
+        ki_unit, i_unit = law.integral_units
+        fields += [
+            ("ki", tuple, numbers(f"{name}: integral gains on the position error (joint1, joint2); "
+                                  "0 is none", ki_unit, 0.0, 1e6, length=2, default=(0.0, 0.0))),
+            ("i_max", tuple, numbers(f"{name}: bound of the integral term (anti-windup clamp)", i_unit,
+                                     0.0, 1e6, length=2, default=(law.default_i_max,) * 2)),
+        ]
+    return make_dataclass(f"{law.__name__}Gains", fields, frozen=True)
 
 
 #: Every law of :data:`dd2lm_control.controllers.CONTROLLERS` with its gains.
@@ -78,6 +90,16 @@ class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
     velocity_filter_hz: float = number("Butterworth low-pass cut-off on the feedback velocity; "
                                        "0 is no filter", "Hz", 0.0, 5000.0, default=0.0)
     model_friction: str = choice("friction law in the inverse model", FRICTION_MODELS, default="viscous")
+    coulomb_compensation: bool = flag("model-based laws add the Coulomb levels f1/f2 on the desired "
+                                      "velocity's sign (and B for b)", default=False)
+    coulomb_width: float = number("zero-crossing width of the Coulomb compensation", "rad/s", 1e-6, 100.0,
+                                  default=0.05)
+    cross_check_every: int = integer("evaluate the other backend's inverse model every N samples and "
+                                     "report the largest torque discrepancy on /diagnostics; 0 is off",
+                                     "samples", 0, 1000000, default=CROSS_CHECK_EVERY)
+    cross_check_threshold: float = number("torque discrepancy between the two inverse models above which "
+                                          "/diagnostics says ERROR", "N*m", 1e-12, 1e3, default=1e-6,
+                                          lo_open=True)
     blend: float = number("time constant of the bumpless switch's decaying offset", "s", 1e-4, 100.0,
                           default=0.2)
     v_max: float = number("controller output clamp", "V", 0.1, 1000.0, default=24.0)
@@ -94,9 +116,22 @@ def build_switch(p: ControllerParameters):
     laws = {}
     for name in CONTROLLERS:
         gains = getattr(p.gains, name)
-        extra = {"friction": p.model_friction} if name in ("feedforward", "computed_torque") else {}
+        extra = {}
+        if hasattr(gains, "ki"):
+            extra = {"friction": p.model_friction, "coulomb": p.coulomb_compensation,
+                     "coulomb_width": p.coulomb_width, "ki": gains.ki, "i_max": gains.i_max}
         laws[name] = make_controller(name, model, kp=gains.kp, kv=gains.kv, v_max=p.v_max, **extra)
     return BumplessSwitch(laws, p.controller, blend=p.blend)
+
+
+def build_cross_check(p: ControllerParameters, model):
+    """The run-time cross-check of ``model`` (the laws' ArmModel) against the other backend."""
+    from dd2lm_control.cores.model_check import OTHER, ModelCrossCheck
+    from dd2lm_sim.arm_model import build_arm_model
+
+    other = build_arm_model(p.arm, backend=OTHER[p.model_backend]) if p.cross_check_every else None
+    return ModelCrossCheck(model, other, p.cross_check_every, p.cross_check_threshold, p.model_friction
+                           if p.model_friction != "stiction" else "viscous")
 
 
 class ControllerNode(stack_node_base()):
@@ -115,6 +150,7 @@ class ControllerNode(stack_node_base()):
         self.params = p = declare(self, self.PARAMETERS, argv)
         try:
             self.switch = build_switch(p)
+            self.cross_check = build_cross_check(p, next(iter(self.switch.controllers.values())).model)
             self.velocity = FeedbackVelocity(p.velocity_source, p.velocity_filter_hz, p.rate_hz)
         except ValueError as exc:
             raise NodeExit(f"{self.get_fully_qualified_name()}: {exc}") from exc
@@ -146,6 +182,28 @@ class ControllerNode(stack_node_base()):
         self._retry = retry_timer(self, self._look_again)  # lockstep: a state waits for them
         self.watch = attach(self, (TOPIC[s] for s in self.matcher.streams), p.input_timeout,
                             counters=self.matcher.counters, periods=self.periods)
+        self._check_level = None
+        if p.cross_check_every:
+            from diagnostic_msgs.msg import DiagnosticArray
+            from rclpy.clock import Clock, ClockType
+            self.pub_diag = self.create_publisher(DiagnosticArray, interface.DIAGNOSTICS,
+                                                  qos.profile(interface.diagnostics_qos()))
+            self.create_timer(1.0, self._report_check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _report_check(self):
+        """The cross-check's status ``<node>: model cross-check`` on /diagnostics."""
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        r = self.cross_check.report()
+        self._check_level = r.level
+        level = DiagnosticStatus.ERROR if r.level == "ERROR" else DiagnosticStatus.OK
+        status = DiagnosticStatus(level=level, name=f"{self.get_name()}: model cross-check", message=r.message,
+                                  values=[KeyValue(key=k, value=v) for k, v in r.values.items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(msg)
+        if level == DiagnosticStatus.ERROR:
+            self.get_logger().error(r.message, throttle_duration_sec=10.0)
 
     def _set(self, new: ControllerParameters, changed: set[str]) -> None:
         if "controller" in changed:
@@ -191,6 +249,10 @@ class ControllerNode(stack_node_base()):
         u = self.switch.update(match.t, JointState(match.state.q, v), match.ref)
         self._last_msg = volts_bytes(u, format_label(state_stamp_ns=match.stamp))
         self.pub.publish(self._last_msg)
+        # after the command is out: the other model's torque at this sample, every N samples
+        if self.cross_check.sample(match.state.q, v, match.ref.a) is not None \
+                and self.cross_check.level != self._check_level:
+            self._report_check()   # a new level is said at once
 
 
 def main() -> int:

@@ -34,10 +34,10 @@ from dd2lm_control.cores import REPEAT
 from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.cores.observer_steps import ObserverSteps
 from dd2lm_control.interface import parse_label, stamp_field
-from dd2lm_control.observer import FORMS, INTEGRATORS
-from dd2lm_sim.friction import FRICTION_MODELS
+from dd2lm_control.observer import FORMS, FRICTIONS, INTEGRATORS
+from dd2lm_control.observer.form import SMOOTH_WIDTH
 from dd2lm_sim.params import Params
-from dd2lm_sim.schema import choice, numbers, text
+from dd2lm_sim.schema import choice, number, numbers, text
 
 NAME = interface.OBSERVER_NODE
 
@@ -51,8 +51,10 @@ class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
     outputs: str = text("fed-back outputs, comma separated (th1, th2, w1, w2, wa1, wa2)",
                         default="th1,th2,w1")
     integrator: str = choice("integration per sample", INTEGRATORS, default="euler")
-    model_friction: str = choice("friction law in the observer model", FRICTION_MODELS,
-                                 default="viscous")
+    model_friction: str = choice("friction law in the observer model (smooth: the stiction law's "
+                                 "levels with a tanh zero crossing)", FRICTIONS, default="viscous")
+    friction_width: float = number("zero-crossing width of the smooth friction law", "rad/s", 1e-6, 100.0,
+                                   default=SMOOTH_WIDTH)
     arm: Params = arm_group()
 
 
@@ -60,7 +62,7 @@ def build_observer(p: ObserverParameters):
     """The observer of the node's parameters."""
     from dd2lm_control.observer import Observer, observer_form
 
-    return Observer(observer_form(p.arm, p.form, p.model_friction), poles=p.poles,
+    return Observer(observer_form(p.arm, p.form, p.model_friction, width=p.friction_width), poles=p.poles,
                     outputs=p.outputs, integrator=p.integrator)
 
 

@@ -8,7 +8,12 @@ environment's ``ROS_DOMAIN_ID``), discovery limited to localhost unless the
 environment says otherwise. Every node reads
 ``config/dd2lm.yaml``, the stack file, and a file of the launcher's own
 settings (rate, lockstep, bag, how many subscribers the hardware node waits
-for), in that order.
+for), in that order; the nodes that run the arm's model (controller,
+observer) read the run's parameter overlays after the stack file: those the
+stack file's ``launcher`` block names (``params_overlay``, paths relative to
+the stack file), then ``--params-overlay``. The hardware node never does: in
+simulation its parameters are the arm itself, which an identification only
+estimates.
 
 The hardware node is a managed (lifecycle) node: a lifecycle manager
 (:mod:`dd2lm.stack.lifecycle`, a process beside the nodes) configures and
@@ -74,6 +79,13 @@ class Plan:
     run_dir: Path | None = None
     nodes: list[str] = field(default_factory=list)
     velocity_source: str = "measured"
+    overlays: list[Path] = field(default_factory=list)   # the model nodes' parameter overlays
+
+
+#: The stack file's block for the launcher (no node has this name): ``params_overlay``.
+LAUNCHER_BLOCK = "launcher"
+#: The nodes that run the arm's model and read the overlays.
+MODEL_NODES = (CONTROLLER_NODE, OBSERVER_NODE)
 
 
 @dataclass
@@ -104,7 +116,9 @@ def node_block(doc: dict, node: str) -> dict:
 
 def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
               bag: str | Path | None = None, lockstep: bool = False,
-              domain_id: int | None = None) -> Plan:
+              domain_id: int | None = None, overlays=()) -> Plan:
+    """The run of stack file ``config``; ``overlays``: parameter overlays of the model nodes,
+    after those the file's ``launcher`` block names."""
     config = Path(config)
     if not config.is_file():
         raise StackError(f"stack config {config} does not exist")
@@ -127,8 +141,15 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
     if source == "observed":
         nodes.append(OBSERVER_NODE)
     nodes += [CONTROLLER_NODE, HW_NODE]
+    named = node_block(doc, LAUNCHER_BLOCK).get("params_overlay") or []
+    if isinstance(named, str) or not isinstance(named, list):
+        raise StackError(f"{config}: launcher.params_overlay = {named!r} must be a list of files")
+    files = [(config.parent / f).resolve() for f in named] + [Path(f).resolve() for f in overlays]
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise StackError(f"parameter overlay {missing[0]} does not exist")
     return Plan(config, float(duration), rate_hz, Path(bag) if bag else None, lockstep,
-                domain_id, nodes=nodes, velocity_source=str(source))
+                domain_id, nodes=nodes, velocity_source=str(source), overlays=files)
 
 
 DOMAIN_MAX = 232  # the largest ROS_DOMAIN_ID Fast DDS's port mapping allows
@@ -284,7 +305,8 @@ class Stack:
     def launch(self, name: str, log_name: str | None = None) -> None:
         """Start node ``name`` as its own process (again, after a kill) with the run's
         parameter files, behind ``self.prefixes[name]`` (e.g. ``ip netns exec NS``)."""
-        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), self.run_dir / "launcher.yaml"]
+        overlays = self.plan.overlays if name in MODEL_NODES else []
+        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), *overlays, self.run_dir / "launcher.yaml"]
         cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", MODULES[name], "--ros-args"]
         for f in files:
             cmd += ["--params-file", str(f)]
