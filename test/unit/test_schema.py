@@ -78,7 +78,7 @@ def test_node_choices_come_from_the_registries():
     from dd2lm.nodes.trajectory_node import TrajectoryParameters
     from dd2lm_control.controllers import CONTROLLERS
     from dd2lm_control.cores.feedback import VELOCITY_SOURCES
-    from dd2lm_control.observer import FORMS, INTEGRATORS
+    from dd2lm_control.observer import FORMS, FRICTIONS, INTEGRATORS
     from dd2lm_control.trajectories import PROFILES
     from dd2lm_hw.backends import BACKENDS as DAQ_BACKENDS
     from dd2lm_sim.arm_model import BACKENDS
@@ -91,7 +91,7 @@ def test_node_choices_come_from_the_registries():
     assert c == {"controller": tuple(CONTROLLERS), "model_backend": tuple(BACKENDS),
                  "velocity_source": tuple(VELOCITY_SOURCES), "model_friction": FRICTION_MODELS}
     o = choices(ObserverParameters)
-    assert o == {"form": FORMS, "integrator": INTEGRATORS, "model_friction": FRICTION_MODELS}
+    assert o == {"form": FORMS, "integrator": INTEGRATORS, "model_friction": FRICTIONS}   # the observer's laws
     assert choices(TrajectoryParameters) == {"profile": tuple(PROFILES)}
     h = choices(HwParameters)
     assert h["backend"] == tuple(DAQ_BACKENDS) and h["sim_backend"] == tuple(BACKENDS)
