@@ -82,7 +82,8 @@ class RunConfig:
 
     # --- what the tools ask -------------------------------------------------------------------
     def controller(self) -> dict:
-        """``{"controller": name, "kp", "kv", "v_max", "friction", "backend"}`` (the keys known),
+        """``{"controller": name, "kp", "kv", "v_max", "friction", "backend"}`` (the keys known; the
+        model-based laws also ``coulomb``, ``coulomb_width``, ``ki``, ``i_max``),
         or {} when the run names no controller."""
         c = self.node(interface.CONTROLLER_NODE)
         if c.get("controller"):
@@ -94,8 +95,12 @@ class RunConfig:
             for key, src in (("v_max", "v_max"), ("backend", "model_backend")):
                 if src in c:
                     out[key] = c[src]
-            if name in ("feedforward", "computed_torque") and "model_friction" in c:
-                out["friction"] = c["model_friction"]
+            if name in ("feedforward", "computed_torque"):
+                for key, src in (("friction", "model_friction"), ("coulomb", "coulomb_compensation"),
+                                 ("coulomb_width", "coulomb_width"), ("ki", f"{name}.ki"),
+                                 ("i_max", f"{name}.i_max")):
+                    if src in c:
+                        out[key] = c[src]
             return out
         cfg = self.offline.get("controller")
         if isinstance(cfg, dict) and cfg.get("controller"):

@@ -51,7 +51,8 @@ def controller_for(args, rec, model):
     if not name:
         raise ValueError(f"{rec.source}: the config topic names no controller (no controller node "
                          "record, no run record with one); pass --controller NAME")
-    keys = ("kp", "kv", "v_max") + (("friction",) if name in ("feedforward", "computed_torque") else ())
+    model_based = ("friction", "coulomb", "coulomb_width", "ki", "i_max")
+    keys = ("kp", "kv", "v_max") + (model_based if name in ("feedforward", "computed_torque") else ())
     gains = {k: cfg[k] for k in keys if k in cfg and name == cfg.get("controller")}
     for key in ("kp", "kv"):
         value = getattr(args, key)

@@ -47,9 +47,10 @@ from dd2lm_sim.schema import choice, flag, group, integer, number, numbers
 from dd2lm_sim.signals import JointState
 
 NAME = interface.CONTROLLER_NODE
-#: default of cross_check_every: one evaluation (both models, ~0.1-0.2 ms) per 100 samples is
-#: < 0.5 % of a 1 kHz tick on average, and it runs after the command is published
-CROSS_CHECK_EVERY = 100
+#: default of cross_check_every: one evaluation (both inverse models) is ~18 µs of CPU
+#: (bench.model_check_cost), so one per 10 samples is ~0.2 % of a 1 kHz tick (target < 5 %);
+#: it runs after the command is published, off the command's path
+CROSS_CHECK_EVERY = 10
 TOPIC = {"state": interface.JOINT_STATES, "ref": interface.REFERENCE, "observed": interface.OBSERVED_JOINT_STATES}
 READ = {"state": read_joint_state, "ref": read_reference, "observed": read_joint_state}
 

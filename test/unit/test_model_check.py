@@ -46,12 +46,12 @@ def test_every_n_samples_and_off(params, model):
 
 
 def test_the_controller_node_default_schedules_it(params):
-    """The node's default (every 100 samples) and its parameters build the check on the other backend."""
+    """The node's default (every 10 samples) and its parameters build the check on the other backend."""
     from dd2lm.nodes.controller_node import CROSS_CHECK_EVERY, ControllerParameters, build_cross_check
     from dd2lm_sim.schema import build
 
     p = build(ControllerParameters, {"controller": "computed_torque"}, "test")
-    assert p.cross_check_every == CROSS_CHECK_EVERY == 100
+    assert p.cross_check_every == CROSS_CHECK_EVERY == 10
     model = build_arm_model(p.arm, p.model_backend)
     check = build_cross_check(p, model)
-    assert check.other.backend == "pinocchio" and check.every == 100
+    assert check.other.backend == "pinocchio" and check.every == 10
