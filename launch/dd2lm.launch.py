@@ -2,7 +2,9 @@
 
 Arguments: ``config`` (a stack file, default config/stack/computed_torque.yaml),
 ``arm`` (default config/dd2lm.yaml), ``rate_hz`` (default: the file's),
-``lockstep`` (true/false), ``bag`` (directory; default runs/<time>). The same
+``lockstep`` (true/false), ``bag`` (directory; default runs/<time>),
+``params_overlay`` (comma-separated parameter overlays for the controller and
+observer, after those the stack file's launcher block names). The same
 nodes and parameters as ``dd2lm stack`` (which this machine uses, having no
 ``ros2 launch``), from the same planning code; the run lasts until Ctrl-C,
 and the stack shuts down when the hardware node exits.
@@ -34,7 +36,7 @@ def _transition(node, transition_id):
 
 
 def _nodes(context):
-    from dd2lm.stack.launcher import launcher_settings, make_plan
+    from dd2lm.stack.launcher import MODEL_NODES, launcher_settings, make_plan
     from dd2lm_control.interface import HW_NODE, NAMESPACE
 
     share = Path(FindPackageShare("dd2lm").perform(context))
@@ -43,7 +45,8 @@ def _nodes(context):
     arm = Path(arg("arm") or share / "config" / "dd2lm.yaml")
     rate = float(arg("rate_hz")) if arg("rate_hz") else None
     bag = Path(arg("bag") or f"runs/{time.strftime('%Y%m%d-%H%M%S')}")
-    plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true")
+    overlays = [f for f in arg("params_overlay").split(",") if f]
+    plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true", overlays=overlays)
     settings = launcher_settings(plan, bag, Path())
     hw = settings[f"{NAMESPACE}/{HW_NODE}"]["ros__parameters"]
     hw.update(duration=0.0, ready_file="", autostart=False)  # run until stopped; managed here
@@ -53,7 +56,9 @@ def _nodes(context):
     for name in plan.nodes:
         kind = LifecycleNode if name == HW_NODE else Node
         actions.append(kind(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
-                            parameters=[str(arm), str(config), str(settings_file)], output="screen",
+                            parameters=[str(arm), str(config),
+                                        *(map(str, plan.overlays) if name in MODEL_NODES else ()),
+                                        str(settings_file)], output="screen",
                             on_exit=Shutdown() if name == HW_NODE else None))
     hw_node = actions[-1]
     return actions + [
@@ -73,5 +78,7 @@ def generate_launch_description():
         DeclareLaunchArgument("rate_hz", default_value="", description="sample rate [Hz]"),
         DeclareLaunchArgument("lockstep", default_value="false", description="lockstep sim time"),
         DeclareLaunchArgument("bag", default_value="", description="bag directory"),
+        DeclareLaunchArgument("params_overlay", default_value="",
+                              description="comma-separated parameter overlays of the controller and observer"),
         OpaqueFunction(function=_nodes),
     ])

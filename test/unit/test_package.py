@@ -124,17 +124,18 @@ def _transition_of(emit) -> int:
     return event.kwargs["transition_id"]
 
 
-@pytest.mark.parametrize("config, lockstep", [("computed_torque", "true"), ("pd_velocity_ff", "false")])
+@pytest.mark.parametrize("config, lockstep", [("computed_torque", "true"), ("pd_velocity_ff", "false"),
+                                              ("computed_torque_friction", "true")])
 def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transitions(monkeypatch, tmp_path,
                                                                                   config, lockstep):
     from lifecycle_msgs.msg import Transition
 
-    from dd2lm.stack.launcher import make_plan
+    from dd2lm.stack.launcher import MODEL_NODES, make_plan
 
     defaults, actions = evaluate_launch_file(monkeypatch, {
         "config": str(ROOT / "config" / "stack" / f"{config}.yaml"), "lockstep": lockstep,
         "bag": str(tmp_path / "bag")})
-    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag"}
+    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag", "params_overlay"}
     nodes = [a for a in actions if type(a).__name__ in ("Node", "LifecycleNode")]
     plan = make_plan(ROOT / "config" / "stack" / f"{config}.yaml", 1.0, lockstep=lockstep == "true")
     assert [n.kwargs["name"] for n in nodes] == plan.nodes
@@ -143,8 +144,11 @@ def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transition
         assert (k["package"], k["namespace"]) == ("dd2lm", interface.NAMESPACE)
         assert (ROOT / "setup.py").read_text().count(f'"{k["executable"]} = dd2lm.nodes.') == 1
         assert k.get("remappings") is None  # the topics are the interface's own names
-        arm, stack, settings = map(Path, k["parameters"])
+        arm, stack, *overlays, settings = map(Path, k["parameters"])
         assert arm == ROOT / "config" / "dd2lm.yaml" and stack.name == f"{config}.yaml"
+        # the stack file's overlays go to the model nodes only (computed_torque_friction's identified friction)
+        assert overlays == (plan.overlays if k["name"] in MODEL_NODES else [])
+        assert bool(overlays) is (config == "computed_torque_friction" and k["name"] in MODEL_NODES)
         block = yaml.safe_load(settings.read_text())[f"{interface.NAMESPACE}/{k['name']}"]["ros__parameters"]
         assert block["lockstep"] is (lockstep == "true")
         managed = k["name"] == interface.HW_NODE

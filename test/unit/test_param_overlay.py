@@ -67,3 +67,33 @@ def test_identify_write_params_and_params_take_several_files(tmp_path, capsys):
     add_param_args(parser)
     args = parser.parse_args(["--params", str(DEFAULT_PARAMS_FILE), str(overlay), "--set", "f2_2=0.02"])
     assert params_from_args(args) == p.replace(f2_2=0.02)
+
+
+def test_the_stack_gives_the_overlays_to_the_model_nodes_only(tmp_path, monkeypatch):
+    """`dd2lm stack --params-overlay F` and the stack file's launcher block: the controller and the
+    observer read them after the stack file; the hardware node (the simulated arm) never does."""
+    import subprocess
+
+    from dd2lm.stack import launcher
+    from dd2lm_control import interface
+
+    stack_file = launcher.DEFAULT_PARAMS_FILE.parent / "stack" / "computed_torque_friction.yaml"
+    extra = tmp_path / "extra.yaml"
+    write_overlay(extra, _result(2, 0.0, 0.02, 0.02), "b", "svf")
+    plan = launcher.make_plan(stack_file, 1.0, domain_id=7, overlays=[extra])
+    shipped = (stack_file.parent.parent / "identified" / "dd2lm_friction.yaml").resolve()
+    assert plan.overlays == [shipped, extra.resolve()]
+    commands = {}
+    monkeypatch.setattr(subprocess, "Popen", lambda cmd, **kw: commands.setdefault(cmd[2], cmd))
+    plan.run_dir = tmp_path / "run"
+    stack = launcher.Stack(plan)
+    for name in plan.nodes:
+        stack.launch(name)
+    files = {m: [c[i + 1] for i, w in enumerate(c) if w == "--params-file"] for m, c in commands.items()}
+    model = files[launcher.MODULES[interface.CONTROLLER_NODE]]
+    assert model[:2] == [str(launcher.DEFAULT_PARAMS_FILE), str(stack_file.resolve())]
+    assert model[2:4] == [str(shipped), str(extra.resolve())]
+    assert files[launcher.MODULES[interface.OBSERVER_NODE]] == model
+    assert not {str(shipped), str(extra.resolve())} & set(files[launcher.MODULES[interface.HW_NODE]])
+    with pytest.raises(launcher.StackError, match="overlay .*missing.yaml does not exist"):
+        launcher.make_plan(stack_file, 1.0, overlays=[tmp_path / "missing.yaml"])
