@@ -33,6 +33,7 @@ RMS_BOUND = {
     "feedforward": (0.02, 0.05),                # ~0.008, 0.03: the inverse model does the work
     "computed_torque": (0.03, 0.10),            # ~0.012, 0.045 (bond-graph inverse model)
     "computed_torque_pinocchio": (0.03, 0.10),  # ~0.012, 0.045 (demanding profile, ±0.8 rad)
+    "computed_torque_friction": (0.01, 0.01),   # ~0.005, 0.004 (7.6 s): identified friction compensated
     "observer_pd": (0.22, 0.20),                # ~0.16, 0.14
 }
 _RUNS: dict = {}
@@ -79,7 +80,8 @@ def test_lockstep_run_of_each_stack_file(name, tmp_path_factory):
     result, summary, msgs = lockstep_run(name, tmp_path_factory)
     ticks = int(round(DURATION * RATE)) + 1
     observed = interface.OBSERVER_NODE in result.plan.nodes
-    assert observed == (name in ("computed_torque", "computed_torque_pinocchio", "observer_pd"))
+    assert observed == (name in ("computed_torque", "computed_torque_pinocchio", "computed_torque_friction",
+                                 "observer_pd"))
     # every topic at the expected count (a lockstep start may repeat its first sample)
     assert len(unique_stamps(msgs[interface.topic_name(interface.JOINT_STATES)])) == ticks
     # references: one for every tick, on the sample grid, and at most 2 bursts ahead
@@ -104,6 +106,10 @@ def test_lockstep_run_of_each_stack_file(name, tmp_path_factory):
     assert int(counts["commands"]) == ticks
     assert int(counts["stand_in_commands"]) == int(counts["without_stand_in"]) == 0
     assert int(counts["uncommanded_states"]) == 0
+    # the controller's model cross-check ran (every 10 samples by default) and the two inverse
+    # models agreed, on record in the bag
+    check = last_values(msgs[interface.DIAGNOSTICS], "dd2lm_controller: model cross-check")
+    assert int(check["checks"]) >= 1 and float(check["largest_discrepancy_nm"]) < 1e-9
     # lockstep: every tick after the first applies the command for the previous tick's state
     assert summary["on_time_fraction"] == 1.0 and summary["gaps"] == 0
     assert [mode for _, _, mode, _ in applied[1:]] == ["command"] * (ticks - 1)
