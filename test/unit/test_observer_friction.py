@@ -50,7 +50,8 @@ def test_bondgraph_friction_changes_the_equations_and_the_gain(params):
 @pytest.mark.parametrize("friction", ["stiction", "coulomb"])
 @pytest.mark.parametrize("form", ["bondgraph", "appendix-b"])
 def test_a_law_the_form_cannot_hold_is_refused(params, form, friction):
-    with pytest.raises(ValueError, match=f"observer friction = '{friction}'.*none or viscous"):
+    held = "none, viscous, smooth" if form == "bondgraph" else "none or viscous"   # the laws each form holds
+    with pytest.raises(ValueError, match=f"observer friction = '{friction}'.*{held}"):
         observer_form(params, form, friction)
 
 
