@@ -68,7 +68,8 @@ def test_the_install_space_has_the_executables_package_files_and_data(install):
     assert (install / "share" / "ament_index" / "resource_index" / "packages" / "dd2lm").is_file()
     assert (share / "launch" / "dd2lm.launch.py").read_text() == (ROOT / "launch" / "dd2lm.launch.py").read_text()
     for rel in ("config/dd2lm.yaml", "config/models/dd2lm.yaml", "config/foxglove/dd2lm.json",
-                *(f"config/stack/{p.name}" for p in (ROOT / "config" / "stack").glob("*.yaml"))):
+                *(f"config/stack/{p.name}" for p in (ROOT / "config" / "stack").glob("*.yaml")),
+                *(f"config/identified/{p.name}" for p in (ROOT / "config" / "identified").glob("*.yaml"))):
         assert (share / rel).read_bytes() == (ROOT / rel).read_bytes(), rel
 
 
