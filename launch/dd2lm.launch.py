@@ -5,7 +5,8 @@ Arguments: ``config`` (a stack file, default config/stack/computed_torque.yaml),
 ``lockstep`` (true/false), ``bag`` (directory; default runs/<time>), ``compose``
 (true/false: the trajectory, observer and controller nodes in one process,
 ``dd2lm_composed``, on one executor; the hardware node and the recorder
-stay apart). The same
+stay apart), ``params_overlay`` (comma-separated parameter overlays for the
+controller and observer, after those the stack file's launcher block names). The same
 nodes and parameters as ``dd2lm stack`` (which this machine uses, having no
 ``ros2 launch``), from the same planning code; the run lasts until Ctrl-C,
 and the stack shuts down when the hardware node exits.
@@ -37,7 +38,7 @@ def _transition(node, transition_id):
 
 
 def _nodes(context):
-    from dd2lm.stack.launcher import COMPOSED, launcher_settings, make_plan
+    from dd2lm.stack.launcher import COMPOSED, MODEL_NODES, launcher_settings, make_plan
     from dd2lm_control.interface import HW_NODE, NAMESPACE
 
     share = Path(FindPackageShare("dd2lm").perform(context))
@@ -46,24 +47,30 @@ def _nodes(context):
     arm = Path(arg("arm") or share / "config" / "dd2lm.yaml")
     rate = float(arg("rate_hz")) if arg("rate_hz") else None
     bag = Path(arg("bag") or f"runs/{time.strftime('%Y%m%d-%H%M%S')}")
-    plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true",
+    overlays = [f for f in arg("params_overlay").split(",") if f]
+    plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true", overlays=overlays,
                      compose=arg("compose").lower() == "true")
     settings = launcher_settings(plan, bag, Path())
     hw = settings[f"{NAMESPACE}/{HW_NODE}"]["ros__parameters"]
     hw.update(duration=0.0, ready_file="", autostart=False)  # run until stopped; managed here
     settings_file = Path(f"/tmp/dd2lm-launch-{time.time_ns()}.yaml")
     settings_file.write_text(yaml.safe_dump(settings))
-    files = [str(arm), str(config), str(settings_file)]
+
+    def files_for(members):
+        """The parameter files of a process running ``members``: the overlays for the model nodes."""
+        overlays = map(str, plan.overlays) if set(members) & set(MODEL_NODES) else ()
+        return [str(arm), str(config), *overlays, str(settings_file)]
+
     actions = []
     for name, members in plan.processes().items():
         if name == COMPOSED:  # no name=: a __node:= rename would apply to every node in it
             actions.append(Node(package="dd2lm", executable=COMPOSED, namespace=NAMESPACE,
-                                arguments=["--nodes", ",".join(members)], parameters=files,
+                                arguments=["--nodes", ",".join(members)], parameters=files_for(members),
                                 output="screen"))
             continue
         kind = LifecycleNode if name == HW_NODE else Node
         actions.append(kind(package="dd2lm", executable=f"{name}_node", name=name, namespace=NAMESPACE,
-                            parameters=files, output="screen",
+                            parameters=files_for([name]), output="screen",
                             on_exit=Shutdown() if name == HW_NODE else None))
     hw_node = actions[-1]
     return actions + [
@@ -85,5 +92,7 @@ def generate_launch_description():
         DeclareLaunchArgument("bag", default_value="", description="bag directory"),
         DeclareLaunchArgument("compose", default_value="false",
                               description="trajectory, observer and controller in one process"),
+        DeclareLaunchArgument("params_overlay", default_value="",
+                              description="comma-separated parameter overlays of the controller and observer"),
         OpaqueFunction(function=_nodes),
     ])

@@ -8,7 +8,12 @@ environment's ``ROS_DOMAIN_ID``), discovery limited to localhost unless the
 environment says otherwise. Every node reads
 ``config/dd2lm.yaml``, the stack file, and a file of the launcher's own
 settings (rate, lockstep, bag, how many subscribers the hardware node waits
-for), in that order. With ``compose`` (``dd2lm stack --compose``) the
+for), in that order; the nodes that run the arm's model (controller,
+observer) read the run's parameter overlays after the stack file: those the
+stack file's ``launcher`` block names (``params_overlay``, paths relative to
+the stack file), then ``--params-overlay``. The hardware node never does: in
+simulation its parameters are the arm itself, which an identification only
+estimates. With ``compose`` (``dd2lm stack --compose``) the
 trajectory, observer and controller nodes run in one process
 (:mod:`dd2lm.nodes.composed`, process name :data:`COMPOSED`), with the same
 names, files and topics; the hardware node and the recorder stay apart.
@@ -81,6 +86,7 @@ class Plan:
     nodes: list[str] = field(default_factory=list)
     velocity_source: str = "measured"
     compose: bool = False            # trajectory, observer, controller in one process
+    overlays: list[Path] = field(default_factory=list)   # the model nodes' parameter overlays
 
     def processes(self) -> dict[str, list[str]]:
         """Process name -> the nodes it runs: one each, or with ``compose`` the
@@ -95,6 +101,11 @@ class Plan:
             else:
                 out[n] = [n]
         return out
+
+#: The stack file's block for the launcher (no node has this name): ``params_overlay``.
+LAUNCHER_BLOCK = "launcher"
+#: The nodes that run the arm's model and read the overlays.
+MODEL_NODES = (CONTROLLER_NODE, OBSERVER_NODE)
 
 
 @dataclass
@@ -125,7 +136,9 @@ def node_block(doc: dict, node: str) -> dict:
 
 def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
               bag: str | Path | None = None, lockstep: bool = False,
-              domain_id: int | None = None, compose: bool = False) -> Plan:
+              domain_id: int | None = None, overlays=(), compose: bool = False) -> Plan:
+    """The run of stack file ``config``; ``overlays``: parameter overlays of the model nodes,
+    after those the file's ``launcher`` block names; ``compose``: see :meth:`Plan.processes`."""
     config = Path(config)
     if not config.is_file():
         raise StackError(f"stack config {config} does not exist")
@@ -148,8 +161,15 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
     if source == "observed":
         nodes.append(OBSERVER_NODE)
     nodes += [CONTROLLER_NODE, HW_NODE]
+    named = node_block(doc, LAUNCHER_BLOCK).get("params_overlay") or []
+    if isinstance(named, str) or not isinstance(named, list):
+        raise StackError(f"{config}: launcher.params_overlay = {named!r} must be a list of files")
+    files = [(config.parent / f).resolve() for f in named] + [Path(f).resolve() for f in overlays]
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise StackError(f"parameter overlay {missing[0]} does not exist")
     return Plan(config, float(duration), rate_hz, Path(bag) if bag else None, lockstep,
-                domain_id, nodes=nodes, velocity_source=str(source), compose=compose)
+                domain_id, nodes=nodes, velocity_source=str(source), compose=compose, overlays=files)
 
 
 DOMAIN_MAX = 232  # the largest ROS_DOMAIN_ID Fast DDS's port mapping allows
@@ -305,10 +325,13 @@ class Stack:
     def launch(self, name: str, log_name: str | None = None) -> None:
         """Start node ``name`` as its own process (again, after a kill) with the run's
         parameter files, behind ``self.prefixes[name]`` (e.g. ``ip netns exec NS``); ``name``
-        :data:`COMPOSED` starts the plan's composed nodes in one process."""
-        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), self.run_dir / "launcher.yaml"]
+        :data:`COMPOSED` starts the plan's composed nodes in one process. The model nodes
+        (and a composed process holding one) read the overlays too."""
+        members = self.plan.processes()[COMPOSED] if name == COMPOSED else [name]
+        overlays = self.plan.overlays if set(members) & set(MODEL_NODES) else []
+        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), *overlays, self.run_dir / "launcher.yaml"]
         if name == COMPOSED:
-            module = ["dd2lm.nodes.composed", "--nodes", ",".join(self.plan.processes()[COMPOSED])]
+            module = ["dd2lm.nodes.composed", "--nodes", ",".join(members)]
         else:
             module = [MODULES[name]]
         cmd = list(self.prefixes.get(name, [])) + [sys.executable, "-m", *module, "--ros-args"]

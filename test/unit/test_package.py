@@ -127,17 +127,19 @@ def _transition_of(emit) -> int:
 @pytest.mark.parametrize("config, lockstep, compose", [("computed_torque", "true", "false"),
                                                      ("pd_velocity_ff", "false", "false"),
                                                      ("computed_torque", "false", "true"),
-                                                     ("pd_velocity_ff", "true", "true")])
+                                                     ("pd_velocity_ff", "true", "true"),
+                                                     ("computed_torque_friction", "true", "false"),
+                                                     ("computed_torque_friction", "false", "true")])
 def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transitions(monkeypatch, tmp_path,
                                                                                   config, lockstep, compose):
     from lifecycle_msgs.msg import Transition
 
-    from dd2lm.stack.launcher import COMPOSABLE, COMPOSED, make_plan
+    from dd2lm.stack.launcher import COMPOSABLE, COMPOSED, MODEL_NODES, make_plan
 
     defaults, actions = evaluate_launch_file(monkeypatch, {
         "config": str(ROOT / "config" / "stack" / f"{config}.yaml"), "lockstep": lockstep,
         "bag": str(tmp_path / "bag"), "compose": compose})
-    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag", "compose"}
+    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag", "compose", "params_overlay"}
     assert defaults["compose"] == "false"
     nodes = [a for a in actions if type(a).__name__ in ("Node", "LifecycleNode")]
     plan = make_plan(ROOT / "config" / "stack" / f"{config}.yaml", 1.0, lockstep=lockstep == "true")
@@ -150,7 +152,7 @@ def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transition
         assert (ROOT / "setup.py").read_text().count(f'"{COMPOSED} = dd2lm.nodes.composed:main"') == 1
         members = [n for n in plan.nodes if n in COMPOSABLE]
         assert k["arguments"] == ["--nodes", ",".join(members)]
-        assert (interface.OBSERVER_NODE in members) is (config == "computed_torque")
+        assert (interface.OBSERVER_NODE in members) is config.startswith("computed_torque")
         assert [n.kwargs["name"] for n in nodes if n is not process] == [
             n for n in plan.nodes if n not in COMPOSABLE]
         assert nodes.index(process) == 1  # where the trajectory node starts per process
@@ -161,10 +163,15 @@ def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transition
         k = node.kwargs
         assert (k["package"], k["namespace"]) == ("dd2lm", interface.NAMESPACE)
         assert k.get("remappings") is None  # the topics are the interface's own names
-        arm, stack, settings = map(Path, k["parameters"])
+        arm, stack, *overlays, settings = map(Path, k["parameters"])
         assert arm == ROOT / "config" / "dd2lm.yaml" and stack.name == f"{config}.yaml"
+        members = [k["name"]] if node not in composed else k["arguments"][1].split(",")
+        # the stack file's overlays go to the model nodes only (computed_torque_friction's identified friction)
+        model = bool(set(members) & set(MODEL_NODES))
+        assert overlays == (plan.overlays if model else [])
+        assert bool(overlays) is (config == "computed_torque_friction" and model)
         doc = yaml.safe_load(settings.read_text())
-        for name in ([k["name"]] if node not in composed else k["arguments"][1].split(",")):
+        for name in members:
             block = doc[f"{interface.NAMESPACE}/{name}"]["ros__parameters"]
             assert block["lockstep"] is (lockstep == "true")
         if node in composed:
