@@ -107,7 +107,8 @@ def test_nodes_started_at_mismatched_rates_say_so(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID=str(d))
     stack = tmp_path / "stack.yaml"
     stack.write_text("/dd2lm/dd2lm_controller:\n  ros__parameters:\n    controller: pd_velocity_ff\n")
-    runs = {"dd2lm.nodes.hw_node": [], "dd2lm.nodes.controller_node": ["-p", "rate_hz:=250.0"],
+    runs = {"dd2lm.nodes.hw_node": ["-p", "autostart:=true"],  # (a managed node: no manager here)
+            "dd2lm.nodes.controller_node": ["-p", "rate_hz:=250.0"],
             "dd2lm.nodes.trajectory_node": ["-p", "rate_hz:=250.0"]}
     procs, logs = {}, {}
     probe = LiveProbe(d)
@@ -125,7 +126,8 @@ def test_nodes_started_at_mismatched_rates_say_so(tmp_path):
         end = time.monotonic() + 120
         while set(found) != set(want) and time.monotonic() < end:
             for _, s in list(probe.diagnostics):
-                if s.name in want and want[s.name] in values(s).get("rate_mismatch", "").split(","):
+                stale = (s.level if isinstance(s.level, int) else ord(s.level)) == 3  # (start-up: an input not yet in)
+                if s.name in want and not stale and want[s.name] in values(s).get("rate_mismatch", "").split(","):
                     found.setdefault(s.name, s)
             time.sleep(0.2)
         assert set(found) == set(want), ({n: values(s) for n, s in found.items()},
