@@ -117,8 +117,9 @@ def generate_module(exprs: ExpressionSet, cache_key: str = "", defaults: Mapping
     return "\n".join(out) + "\n"
 
 
-_VALUES_SOURCE = '''def _values(params):
-    """Parameter values as floats in PARAMETERS order; errors name the parameter."""
+# The generated modules' ``_values(params)``: the same checks of the parameters given, then
+# each value as a float (scalar code) or as a float or an array of them (array code).
+_VALUES_GIVEN = '''
     if params is None:
         params = DEFAULT_PARAMETERS
     if hasattr(params, "keys"):
@@ -133,7 +134,10 @@ _VALUES_SOURCE = '''def _values(params):
                              f"{', '.join(PARAMETERS)}")
     out = []
     for name, value in zip(PARAMETERS, values):
-        try:
+        try:'''
+
+_VALUES_SOURCE = '''def _values(params):
+    """Parameter values as floats in PARAMETERS order; errors name the parameter."""''' + _VALUES_GIVEN + '''
             value = float(value)
         except (TypeError, ValueError):
             raise ValueError(f"{FORM}: parameter {name} = {value!r} is not a number") from None
@@ -145,22 +149,7 @@ _VALUES_SOURCE = '''def _values(params):
 
 _ARRAY_VALUES_SOURCE = '''def _values(params):
     """Parameter values in PARAMETERS order, each a float or a float array (one value per arm);
-    errors name the parameter."""
-    if params is None:
-        params = DEFAULT_PARAMETERS
-    if hasattr(params, "keys"):
-        missing = [n for n in PARAMETERS if n not in params]
-        if missing:
-            raise ValueError(f"{FORM}: missing parameter(s) {', '.join(missing)}; needs {', '.join(PARAMETERS)}")
-        values = [params[n] for n in PARAMETERS]
-    else:
-        values = list(params)
-        if len(values) != len(PARAMETERS):
-            raise ValueError(f"{FORM}: {len(values)} parameter values given, needs {len(PARAMETERS)}: "
-                             f"{', '.join(PARAMETERS)}")
-    out = []
-    for name, value in zip(PARAMETERS, values):
-        try:
+    errors name the parameter."""''' + _VALUES_GIVEN + '''
             value = asarray(value, dtype=float)
         except (TypeError, ValueError):
             raise ValueError(f"{FORM}: parameter {name} = {value!r} is not a number or an array of numbers") from None
