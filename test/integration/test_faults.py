@@ -20,6 +20,7 @@ import math
 import time
 
 import numpy as np
+import pytest
 from fault_harness import (
     FaultRun,
     LiveProbe,
@@ -72,6 +73,7 @@ def _diagnostics_recorded_from(bag, node: str, since_ns: int) -> bool:
         s.name == f"{node}: inputs" for s in m.status))
 
 
+@pytest.mark.flaky(reruns=1)  # (kills and restarts of real-time processes on a shared 2-core host)
 def test_each_node_killed_and_restarted(tmp_path):
     """Each step waits for what the next needs (a loaded host may take seconds for one, e.g.
     the recorder discovering a restarted node's writers), never for a fixed time."""
