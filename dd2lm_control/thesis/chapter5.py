@@ -246,20 +246,14 @@ def _plot_511(ctx, replays):
     path = ctx.figure("fig-5.11-poles-34hz.png")
     if path is None:
         return None
-    from dd2lm_control.plotting import pyplot, save
+    from dd2lm_control.plotting import pyplot
 
     fig, ax = pyplot().subplots(figsize=(8, 4))
     first = next(iter(replays.values()))
     ax.plot(first[0].t - first[0].t[0], first[1], "k-", lw=1.2, label="actual")
     for pole, (rp, _) in replays.items():
         ax.plot(rp.t - rp.t[0], rp.v_obs[:, 1], lw=0.9, label=f"observed, poles {pole:g}")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("link 2 velocity [rad/s]")
-    ax.set_title("fig 5.11: test 7 replayed through the Euler observer at 34 Hz")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
-    save(fig, path)
-    return path.name
+    return _finish_link2_velocity(fig, ax, "fig 5.11: test 7 replayed through the Euler observer at 34 Hz", path)
 
 
 def _peak_link1(r) -> float:
@@ -424,15 +418,22 @@ def _plot_527(ctx, r, fast, slow):
     path = ctx.figure("fig-5.27-test3-observer.png")
     if path is None:
         return None
-    from dd2lm_control.plotting import pyplot, save
+    from dd2lm_control.plotting import pyplot
 
     fig, ax = pyplot().subplots(figsize=(8, 4))
     ax.plot(r.t, r.v[:, 1], "k-", lw=1.0, label="actual")
     ax.plot(slow.t - slow.t[0], slow.v_obs[:, 1], "C1-", lw=0.9, label="implemented: Euler, poles −10")
     ax.plot(fast.t - fast.t[0], fast.v_obs[:, 1], "C2-", lw=0.9, label="simulated: RK4, poles −40")
+    return _finish_link2_velocity(fig, ax, "fig 5.27: test 3, observed second velocity at 34 Hz", path)
+
+
+def _finish_link2_velocity(fig, ax, title: str, path) -> str:
+    """Axes, title, legend and grid of a link-2 velocity figure; saved to ``path``, its name."""
+    from dd2lm_control.plotting import save
+
     ax.set_xlabel("time [s]")
     ax.set_ylabel("link 2 velocity [rad/s]")
-    ax.set_title("fig 5.27: test 3, observed second velocity at 34 Hz")
+    ax.set_title(title)
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     save(fig, path)
