@@ -3,7 +3,8 @@
 Subscriptions are raw (the CDR bytes as they came off the wire), written with
 :meth:`dd2lm_control.bag.BagWriter.write_raw`, so recording costs no
 deserialisation. The subscriptions are polled (:mod:`.inbox`): every
-``poll_period`` the recorder takes everything waiting. At 1 kHz, waking for
+``poll_period`` the recorder takes everything waiting, from the spin loop itself
+(:meth:`StackNode.service`), not from an executor timer, which can stop firing. At 1 kHz, waking for
 each of the five messages of a tick cost more CPU than the writing; a poll
 wakes once per batch, and the readers' history (``interface.RECORDER_DEPTH``)
 holds far more than one poll's worth. Topics: the stack's (:data:`dd2lm_control.interface.TOPICS`),
@@ -125,10 +126,6 @@ class RecorderNode(stack_node_base()):
         self.publish_config()
         ns = self.get_namespace() if self.get_namespace() != "/" else interface.NAMESPACE
         self.writer = SplitBagWriter(p.bag, namespace=ns, split_period=p.split_period)
-        from rclpy.clock import Clock, ClockType
-
-        self.create_timer(min(0.25, p.split_period), self.writer.roll_if_due,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.counts: dict[str, int] = {}
         self.tf = FrameRecorder(self.writer)
         self._open = True
@@ -137,7 +134,15 @@ class RecorderNode(stack_node_base()):
             profile = qos.profile(_reader_qos(name))
             box = self.inbox().subscribe(_ros_type(msgtype), interface.topic_name(name, ns), profile)
             self.boxes.append((name, msgtype, box))
-        self.create_timer(p.poll_period, self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.service_period = p.poll_period
+        self._next_poll = 0.0
+
+    def service(self, now: float) -> None:
+        """Poll every ``poll_period`` and close a split that is due (see the module's text)."""
+        if now >= self._next_poll:
+            self._next_poll = now + self.params.poll_period
+            self.poll()
+            self.writer.roll_if_due()
 
     def poll(self) -> int:
         """Write every message waiting in the subscriptions, in reception order; their count."""

@@ -8,13 +8,18 @@ executor's per-callback overhead saturates a core on this machine. Before
 spinning, the objects of the start-up are frozen out of the garbage
 collector (``gc.freeze``): a full collection over them paused a node for
 20-45 ms. The automatic collector is then off, and its schedule is kept by
-the spin loop between callbacks (:func:`collect_when_due`).
+the spin loop between callbacks (:func:`collect_when_due`). Periodic work that
+must never be lost goes in a node's :meth:`StackNode.service`, which the spin
+loop itself calls at least every ``service_period``: the EventsExecutor's
+timers can stop firing (rclcpp issues 2803, 2889), and a recorder that stopped
+polling overflowed its readers' history mid-run.
 """
 from __future__ import annotations
 
 import gc
 import signal
 import sys
+import time
 from typing import Callable, Sequence
 
 #: How often the spin loop returns to Python to look at the stop flag [s].
@@ -43,6 +48,12 @@ def stack_node_base():
         _inbox = None
         _config_again = False
         trace = None  # the node's StageTrace (:mod:`.trace`), written after close
+        service_period = POLL  # [s] the spin loop calls :meth:`service` at least this often
+
+        def service(self, now: float) -> None:
+            """Called by the spin loop after every callback and at least every
+            ``service_period`` [s] (``now``: monotonic time [s]); periodic work goes here,
+            not on an executor timer."""
 
         def check_period(self, name: str, stamp: int | None) -> None:
             """Feed ``periods`` a sample of input ``name`` stamped ``stamp`` [ns]; log when
@@ -181,9 +192,13 @@ def run_nodes(makers: Sequence[Callable[[Sequence[str]], object]], name: str,
     for node in nodes:
         executor.add_node(node)
     failed = 0
+    wait = min([POLL] + [node.service_period for node in nodes])
     try:
         while not stop and not any(node.finished for node in nodes):
-            executor.spin_once(timeout_sec=POLL)  # (returns after each callback)
+            executor.spin_once(timeout_sec=wait)  # (returns after each callback)
+            now = time.monotonic()
+            for node in nodes:
+                node.service(now)
             collect_when_due()
         for node in nodes:
             node.drain(executor)

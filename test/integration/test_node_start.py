@@ -94,7 +94,6 @@ def test_an_unknown_p_parameter_fails_at_start_naming_it():
             "this node has: ") in r.stderr
 
 
-@pytest.mark.flaky(reruns=1)  # (three real-time processes on a shared 2-core host)
 def test_nodes_started_at_mismatched_rates_say_so(tmp_path):
     """The hardware node at 1000 Hz, controller and trajectory node started by hand at 250 Hz:
     each of the three warns in its log and on /diagnostics that its input comes at another

@@ -45,9 +45,6 @@ def count_from_labels(applied) -> tuple[int, int, int]:
     return expected, on_time, len(counted)
 
 
-# A real-time 1 kHz run on a shared 2-core host: one rerun when a stall of the host made the
-# recorder (at normal priority) drop samples; the counts compared are the same either way.
-@pytest.mark.flaky(reruns=1)
 def test_real_time_run_reports_the_on_time_fraction_of_its_own_bag(tmp_path):
     args = argparse.Namespace(config=str(STACK / "computed_torque.yaml"), duration=10.0, rate=RATE,
                               bag=str(tmp_path / "bag"), lockstep=False, domain_id=None)
