@@ -136,3 +136,48 @@ def test_cut_or_corrupted_bytes_never_raise(wire, kind, data):
         raw[i] = b
     read(bytes(raw[:cut]))  # None or a value: never an exception
     read(bytes(raw))
+
+
+ARMS = [("shoulder",), ("joint1", "joint2", "joint3"), ("base_yaw", "j2", "elbow_pitch", "w")]
+
+
+@pytest.mark.parametrize("names", ARMS)
+def test_an_arm_of_n_joints_round_trips_through_rclpy(names):
+    """A wire sized from the model's joint names: what it writes rclpy reads, and what rclpy
+    writes (its own padding, the general path) it reads back; other names are dropped."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from trajectory_msgs.msg import JointTrajectory
+
+    from dd2lm.ros.wire import JointWire
+    from dd2lm_sim.signals import Reference
+    arm, n = JointWire(names), len(names)
+    q, v, a = np.linspace(-1.0, 1.0, n), np.linspace(2.0, -3.0, n), np.linspace(50.0, -7.0, n)
+    msg = _rclpy_msg(arm.joint_state_bytes(42_000_000_017, q, v), JointState)
+    assert tuple(msg.name) == names and list(msg.position) == q.tolist() and list(msg.velocity) == v.tolist()
+    for raw in (arm.joint_state_bytes(42_000_000_017, q, v), _rclpy_bytes(msg)):
+        stamp, state = arm.read_joint_state(raw)
+        assert stamp == 42_000_000_017 and state.q.tolist() == q.tolist() and state.v.tolist() == v.tolist()
+        assert arm.joint_state_angles(raw) == (stamp, tuple(q.tolist()))
+    assert JointWire(names[::-1] + ("extra",)).read_joint_state(_rclpy_bytes(msg)) is None
+    data = arm.reference_bytes(9, Reference(q, v, a))
+    traj = _rclpy_msg(data, JointTrajectory)
+    assert tuple(traj.joint_names) == names and list(traj.points[0].accelerations) == a.tolist()
+    for raw in (data, _rclpy_bytes(traj)):
+        stamp, ref = arm.read_reference(raw)
+        assert stamp == 9 and (ref.q.tolist(), ref.v.tolist(), ref.a.tolist()) == (q.tolist(), v.tolist(), a.tolist())
+    volts = arm.volts_bytes(v, "state_stamp_ns=9")
+    assert list(_rclpy_msg(volts, Float64MultiArray).data) == v.tolist()
+    assert arm.read_volts(volts) == ("state_stamp_ns=9", tuple(v.tolist()))
+
+
+def test_the_dd2lm_wire_writes_the_bytes_it_always_wrote(wire):
+    """The n-joint layout at n = 2 writes the DD2lm's messages byte for byte as the fixed
+    2-joint layout did (its bytes, recorded before the generalisation)."""
+    from dd2lm_sim.signals import Reference
+    z = np.array([0.1, -0.2])
+    assert wire.joint_state_bytes(123456789012, z, z * 3).hex() == (
+        "000100007b000000140c3a1b010000000000000002000000070000006a6f696e74310000070000006a6f696e74320000020000009a9999999999b93f9a9999999999c9bf0200000000000000343333333333d33f343333333333e3bf00000000")
+    assert wire.reference_bytes(123456789012, Reference(z, z * 2, z * 3)).hex() == (
+        "000100007b000000140c3a1b010000000000000002000000070000006a6f696e74310000070000006a6f696e743200000100000002000000000000009a9999999999b93f9a9999999999c9bf02000000000000009a9999999999c93f9a9999999999d9bf0200000000000000343333333333d33f343333333333e3bf000000000000000000000000")
+    assert wire.volts_bytes(z, "abc").hex() == "0001000001000000040000006162630002000000020000000000000002000000000000009a9999999999b93f9a9999999999c9bf"
