@@ -1,7 +1,9 @@
 """The dd2lm stack on a real ROS 2 install: ``ros2 launch dd2lm dd2lm.launch.py``.
 
 Arguments: ``config`` (a stack file, default config/stack/computed_torque.yaml),
-``arm`` (default config/dd2lm.yaml), ``rate_hz`` (default: the file's),
+``arm`` (the arm's parameter file; default: the stack file's launcher.params_file, else
+config/dd2lm.yaml), ``model`` (the arm's bond-graph model file; default: the stack file's
+launcher.model_file, else the DD2lm's), ``rate_hz`` (default: the file's),
 ``lockstep`` (true/false), ``bag`` (directory; default runs/<time>), ``compose``
 (true/false: the trajectory, observer and controller nodes in one process,
 ``dd2lm_composed``, on one executor; the hardware node and the recorder
@@ -44,12 +46,12 @@ def _nodes(context):
     share = Path(FindPackageShare("dd2lm").perform(context))
     arg = lambda name: LaunchConfiguration(name).perform(context)  # noqa: E731
     config = Path(arg("config") or share / "config" / "stack" / "computed_torque.yaml")
-    arm = Path(arg("arm") or share / "config" / "dd2lm.yaml")
     rate = float(arg("rate_hz")) if arg("rate_hz") else None
     bag = Path(arg("bag") or f"runs/{time.strftime('%Y%m%d-%H%M%S')}")
     overlays = [f for f in arg("params_overlay").split(",") if f]
     plan = make_plan(config, 1.0, rate, bag, arg("lockstep").lower() == "true", overlays=overlays,
-                     compose=arg("compose").lower() == "true")
+                     compose=arg("compose").lower() == "true", params_file=arg("arm") or None,
+                     model_file=arg("model") or None)
     settings = launcher_settings(plan, bag, Path())
     hw = settings[f"{NAMESPACE}/{HW_NODE}"]["ros__parameters"]
     hw.update(duration=0.0, ready_file="", autostart=False)  # run until stopped; managed here
@@ -59,7 +61,7 @@ def _nodes(context):
     def files_for(members):
         """The parameter files of a process running ``members``: the overlays for the model nodes."""
         overlays = map(str, plan.overlays) if set(members) & set(MODEL_NODES) else ()
-        return [str(arm), str(config), *overlays, str(settings_file)]
+        return [str(plan.params_file), str(config), *overlays, str(settings_file)]
 
     actions = []
     for name, members in plan.processes().items():
@@ -87,6 +89,7 @@ def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument("config", default_value="", description="stack parameter file"),
         DeclareLaunchArgument("arm", default_value="", description="arm parameter file"),
+        DeclareLaunchArgument("model", default_value="", description="arm bond-graph model file"),
         DeclareLaunchArgument("rate_hz", default_value="", description="sample rate [Hz]"),
         DeclareLaunchArgument("lockstep", default_value="false", description="lockstep sim time"),
         DeclareLaunchArgument("bag", default_value="", description="bag directory"),

@@ -24,6 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="run the trajectory, observer and controller nodes in one process on one "
                         "executor (the hardware node and the recorder stay apart); same nodes, "
                         "topics, parameters and bag")
+    p.add_argument("--model", default=None, metavar="FILE",
+                   help="the arm's bond-graph model file (e.g. config/models/three_link.yaml); "
+                        "default: the stack file's launcher.model_file, else the DD2lm's")
+    p.add_argument("--params", default=None, metavar="FILE",
+                   help="the arm's parameter file (e.g. config/three_link.yaml); default: the "
+                        "stack file's launcher.params_file, else config/dd2lm.yaml")
     add_overlay_arg(p)
     add_domain_arg(p)
     p.set_defaults(func=run)
@@ -64,14 +70,18 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
         domain, source = requested_domain(args.domain_id)
         plan = make_plan(args.config, args.duration, args.rate, args.bag, args.lockstep, domain,
                          overlays=getattr(args, "params_overlay", ()),
-                         compose=getattr(args, "compose", False))
+                         compose=getattr(args, "compose", False),
+                         params_file=getattr(args, "params", None),
+                         model_file=getattr(args, "model", None))
     except StackError as exc:
         raise ValueError(str(exc)) from exc
     result = run_stack(plan, during, started=lambda stack: announce(stack, source, stream))
     rate = plan.rate_hz
     summary = {"config": str(plan.config), "mode": "lockstep" if plan.lockstep else "real_time",
                "nominal_rate_hz": float(rate), "domain_id": result.domain_id, "nodes": plan.nodes,
-               "processes": plan.processes(), "params_overlay": [str(f) for f in plan.overlays]}
+               "processes": plan.processes(), "params_overlay": [str(f) for f in plan.overlays],
+               "params_file": str(plan.params_file),
+               "model_file": str(plan.model_file) if plan.model_file else None}
     try:
         summary.update(summarize(result.bag, float(rate)))
     except BagError as exc:

@@ -67,7 +67,8 @@ def _ros_type(msgtype: str):
 
 class FrameRecorder:
     """``/tf`` and ``/tf_static`` for the bag from ``robot_description`` and ``joint_states``
-    (raw CDR); joint states that came before the URDF wait for it (up to ``PENDING``)."""
+    (raw CDR, read for the URDF's joints in its order); joint states that came before the URDF
+    wait for it (up to ``PENDING``)."""
     PENDING = 100_000
 
     def __init__(self, writer):
@@ -78,14 +79,16 @@ class FrameRecorder:
         self.written = 0
 
     def description(self, t_ns: int, data: bytes) -> None:
-        from dd2lm.ros.wire import CdrReader
+        from dd2lm.ros.wire import CdrReader, JointWire
         from dd2lm_control.tf_frames import ArmFrames, tf_message_bytes
 
         if self.frames is not None:
             return
         try:
             self.frames = ArmFrames(CdrReader(data).string().decode())
+            self.wire = JointWire(self.frames.joint_names)
         except Exception:  # noqa: BLE001 (a URDF we cannot read: the bag just has no /tf)
+            self.frames = None
             return
         self.writer.write_raw(interface.TF_STATIC, t_ns * 1e-9, interface.TF_TYPE,
                               tf_message_bytes(t_ns, self.frames.static))
@@ -94,13 +97,11 @@ class FrameRecorder:
             self.state(t, raw)
 
     def state(self, t_ns: int, data: bytes) -> None:
-        from dd2lm.ros.wire import joint_state_angles
-
         if self.frames is None:
             if len(self.pending) < self.PENDING:
                 self.pending.append((t_ns, data))
             return
-        parsed = joint_state_angles(data)
+        parsed = self.wire.joint_state_angles(data)
         if parsed is None or parsed[0] == self.last_stamp:  # (a lockstep start repeats sample 0)
             return
         self.last_stamp, q = parsed

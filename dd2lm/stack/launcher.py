@@ -87,6 +87,8 @@ class Plan:
     velocity_source: str = "measured"
     compose: bool = False            # trajectory, observer, controller in one process
     overlays: list[Path] = field(default_factory=list)   # the model nodes' parameter overlays
+    params_file: Path = DEFAULT_PARAMS_FILE  # the arm's parameter file (every node reads it)
+    model_file: Path | None = None   # the arm's bond-graph model file (None: the DD2lm's)
 
     def processes(self) -> dict[str, list[str]]:
         """Process name -> the nodes it runs: one each, or with ``compose`` the
@@ -102,7 +104,9 @@ class Plan:
                 out[n] = [n]
         return out
 
-#: The stack file's block for the launcher (no node has this name): ``params_overlay``.
+#: The stack file's block for the launcher (no node has this name): ``params_overlay``,
+#: ``params_file`` (the arm's parameters; default config/dd2lm.yaml) and ``model_file`` (its
+#: bond-graph model; default the DD2lm's), paths relative to the stack file.
 LAUNCHER_BLOCK = "launcher"
 #: The nodes that run the arm's model and read the overlays.
 MODEL_NODES = (CONTROLLER_NODE, OBSERVER_NODE)
@@ -136,9 +140,12 @@ def node_block(doc: dict, node: str) -> dict:
 
 def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
               bag: str | Path | None = None, lockstep: bool = False,
-              domain_id: int | None = None, overlays=(), compose: bool = False) -> Plan:
+              domain_id: int | None = None, overlays=(), compose: bool = False,
+              params_file: str | Path | None = None, model_file: str | Path | None = None) -> Plan:
     """The run of stack file ``config``; ``overlays``: parameter overlays of the model nodes,
-    after those the file's ``launcher`` block names; ``compose``: see :meth:`Plan.processes`."""
+    after those the file's ``launcher`` block names; ``compose``: see :meth:`Plan.processes`;
+    ``params_file``, ``model_file``: the arm's files, instead of those the ``launcher`` block
+    names (default: the DD2lm's)."""
     config = Path(config)
     if not config.is_file():
         raise StackError(f"stack config {config} does not exist")
@@ -161,15 +168,28 @@ def make_plan(config: str | Path, duration: float, rate_hz: float | None = None,
     if source == "observed":
         nodes.append(OBSERVER_NODE)
     nodes += [CONTROLLER_NODE, HW_NODE]
-    named = node_block(doc, LAUNCHER_BLOCK).get("params_overlay") or []
+    block = node_block(doc, LAUNCHER_BLOCK)
+    named = block.get("params_overlay") or []
     if isinstance(named, str) or not isinstance(named, list):
         raise StackError(f"{config}: launcher.params_overlay = {named!r} must be a list of files")
     files = [(config.parent / f).resolve() for f in named] + [Path(f).resolve() for f in overlays]
     missing = [str(f) for f in files if not f.is_file()]
     if missing:
         raise StackError(f"parameter overlay {missing[0]} does not exist")
+    arm_files = {}
+    for key, given in (("params_file", params_file), ("model_file", model_file)):
+        named = block.get(key)
+        if given is None and named is not None and not isinstance(named, str):
+            raise StackError(f"{config}: launcher.{key} = {named!r} must be a file name")
+        path = Path(given).resolve() if given is not None else (
+            (config.parent / named).resolve() if named else None)
+        if path is not None and not path.is_file():
+            raise StackError(f"{key} {path} does not exist")
+        arm_files[key] = path
     return Plan(config, float(duration), rate_hz, Path(bag) if bag else None, lockstep,
-                domain_id, nodes=nodes, velocity_source=str(source), compose=compose, overlays=files)
+                domain_id, nodes=nodes, velocity_source=str(source), compose=compose, overlays=files,
+                params_file=arm_files["params_file"] or DEFAULT_PARAMS_FILE,
+                model_file=arm_files["model_file"])
 
 
 DOMAIN_MAX = 232  # the largest ROS_DOMAIN_ID Fast DDS's port mapping allows
@@ -213,6 +233,10 @@ def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
         if name != RECORDER_NODE:
             doc[f"{NAMESPACE}/{name}"]["ros__parameters"]["rate_hz"] = float(plan.rate_hz)
     doc[f"{NAMESPACE}/{RECORDER_NODE}"]["ros__parameters"]["bag"] = str(bag)
+    if plan.model_file is not None:  # every node that sizes itself from the arm's model
+        for name in plan.nodes:
+            if name != RECORDER_NODE:
+                doc[f"{NAMESPACE}/{name}"]["ros__parameters"]["model_file"] = str(plan.model_file)
     return doc
 
 
@@ -329,7 +353,8 @@ class Stack:
         (and a composed process holding one) read the overlays too."""
         members = self.plan.processes()[COMPOSED] if name == COMPOSED else [name]
         overlays = self.plan.overlays if set(members) & set(MODEL_NODES) else []
-        files = [DEFAULT_PARAMS_FILE, self.plan.config.resolve(), *overlays, self.run_dir / "launcher.yaml"]
+        files = [self.plan.params_file, self.plan.config.resolve(), *overlays,
+                 self.run_dir / "launcher.yaml"]
         if name == COMPOSED:
             module = ["dd2lm.nodes.composed", "--nodes", ",".join(members)]
         else:

@@ -139,7 +139,8 @@ def test_launch_file_declares_the_nodes_parameter_files_and_lifecycle_transition
     defaults, actions = evaluate_launch_file(monkeypatch, {
         "config": str(ROOT / "config" / "stack" / f"{config}.yaml"), "lockstep": lockstep,
         "bag": str(tmp_path / "bag"), "compose": compose})
-    assert set(defaults) == {"config", "arm", "rate_hz", "lockstep", "bag", "compose", "params_overlay"}
+    assert set(defaults) == {"config", "arm", "model", "rate_hz", "lockstep", "bag", "compose",
+                             "params_overlay"}
     assert defaults["compose"] == "false"
     nodes = [a for a in actions if type(a).__name__ in ("Node", "LifecycleNode")]
     plan = make_plan(ROOT / "config" / "stack" / f"{config}.yaml", 1.0, lockstep=lockstep == "true")
