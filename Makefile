@@ -13,10 +13,11 @@ venv: $(STAMP)
 $(STAMP): requirements/lock.txt setup.py setup.cfg scripts/make_venv.sh
 	PYTHON=$(PYTHON) scripts/make_venv.sh $(VENV)
 
-# Unit tests on both cores (pytest-xdist), then the ROS 2 integration tests one at a time
-# (they time real processes).
+# Unit tests on both cores (pytest-xdist; a module marked xdist_group runs on one worker, so
+# its module fixture runs once), then the ROS 2 integration tests one at a time (they time
+# real processes).
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 -m "not integration" test
+	$(PY) -m pytest -q -n 2 --dist loadgroup -m "not integration" test
 	$(PY) -m pytest -q -m integration test
 
 # The ROS 2 stack: observer + computed torque, demanding profile; DEMO_ARGS=--real-time for wall-clock.

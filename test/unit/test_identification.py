@@ -16,6 +16,8 @@ from dd2lm_control.identification import (
     record_from_bag,
 )
 
+pytestmark = pytest.mark.xdist_group("identification")  # its module fixtures run once
+
 # Joint 1 with the first link only (I = m1·l1²/3) and joint 2 with link 2, table 4.4 friction.
 JOINT1 = Joint(I=0.36 * 0.34 ** 2 / 3, B=0.005, f1=0.04, f2=0.055, k2=0.23, ra=3.4)
 JOINT2 = Joint(I=0.33 * 0.355 ** 2 / 3, B=0.0, f1=0.015, f2=0.015, k2=0.044, ra=5.0)

@@ -3,7 +3,8 @@
 The expected verdict of every row is checked in (``thesis_verdicts.json``):
 a reproduced row that differs now fails with its id and numbers; a row that
 starts to reproduce, or a new row, fails until the file says so. All rows
-run once, in two processes (module-scoped fixture), without figures.
+run once, in two processes (module-scoped fixture), without figures; the module
+is one xdist group, so under ``make test`` one worker runs them, not both.
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import pytest
 from dd2lm.cli.main import main
 
 EXPECTED = json.loads((Path(__file__).with_name("thesis_verdicts.json")).read_text())
+pytestmark = pytest.mark.xdist_group("thesis")
 FIELDS = ("id", "source", "quantity", "thesis", "project", "tolerance", "verdict", "reason")
 
 
