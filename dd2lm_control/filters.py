@@ -6,14 +6,14 @@ Coefficients come from :func:`scipy.signal.butter` as second-order sections;
 :meth:`ButterworthLowPass.step` runs them one sample at a time (transposed
 direct form II, the recursion :func:`scipy.signal.sosfilt` uses) so a 1 kHz
 loop pays no per-call scipy overhead, and :meth:`filter` runs a block
-through ``sosfilt`` with the same state.
+through ``sosfilt`` with the same state. (scipy.signal is imported where a filter is
+designed, not with this module: it costs a node about a second of start-up.)
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from scipy import signal
 
 #: Tachometer filter of §3.3 and the observer's anti-aliasing filter of §5.4.1 [Hz].
 TACHOMETER_CUTOFF_HZ = 10.0
@@ -32,6 +32,7 @@ class ButterworthLowPass:
         if int(order) < 1 or int(channels) < 1:
             raise ValueError(f"order = {order} and channels = {channels} must be >= 1")
         self.cutoff_hz, self.fs, self.order = float(cutoff_hz), float(fs), int(order)
+        from scipy import signal
         self.sos = signal.butter(self.order, self.cutoff_hz, btype="low", fs=self.fs, output="sos")
         self.channels = int(channels)
         # state per section and channel: shape (sections, 2, channels), as sosfilt's zi with axis=0
@@ -42,6 +43,7 @@ class ButterworthLowPass:
         if value is None:
             self.zi[:] = 0.0
         else:
+            from scipy import signal
             steady = signal.sosfilt_zi(self.sos)  # (sections, 2) for a unit step
             self.zi[:] = steady[:, :, None] * np.broadcast_to(np.asarray(value, float), (self.channels,))
 
@@ -59,5 +61,6 @@ class ButterworthLowPass:
 
     def filter(self, x) -> np.ndarray:
         """Filter a block of shape (samples, channels), continuing from the state."""
+        from scipy import signal
         y, self.zi = signal.sosfilt(self.sos, np.asarray(x, float), axis=0, zi=self.zi)
         return y
