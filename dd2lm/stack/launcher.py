@@ -422,18 +422,27 @@ class Stack:
 
     def stop(self) -> dict[str, int | None]:
         """SIGINT every node still running: the lifecycle manager first (it deactivates the
-        hardware node), then the hardware node, the recorder last."""
-        order = [n for n in (MANAGER, HW_NODE, CONTROLLER_NODE, OBSERVER_NODE, TRAJECTORY_NODE, COMPOSED)
-                 if n in self.procs] + [RECORDER_NODE]
-        for name in order:
-            proc = self.procs[name]
-            self.stopping.add(name)
-            if proc.poll() is None:
-                if name == RECORDER_NODE:
-                    time.sleep(0.3)  # let the last messages arrive
-                proc.send_signal(signal.SIGINT)
+        hardware node: 0 V), then the hardware node and the model nodes together (each waits,
+        as it closes, for the recorder to acknowledge what it published, so they wait side by
+        side, not one after another), the recorder last."""
+        stages = [[n for n in (MANAGER,) if n in self.procs],
+                  [n for n in (HW_NODE, CONTROLLER_NODE, OBSERVER_NODE, TRAJECTORY_NODE, COMPOSED)
+                   if n in self.procs],
+                  [RECORDER_NODE]]
+        for names in stages:
+            if names == [RECORDER_NODE]:
+                time.sleep(0.3)  # let the last messages arrive
+            asked = []
+            for name in names:
+                self.stopping.add(name)
+                if self.procs[name].poll() is None:
+                    self.procs[name].send_signal(signal.SIGINT)
+                    asked.append(name)
+            deadline = time.monotonic() + STOP_TIMEOUT
+            for name in asked:
+                proc = self.procs[name]
                 try:
-                    proc.wait(STOP_TIMEOUT)
+                    proc.wait(max(0.0, deadline - time.monotonic()))
                 except subprocess.TimeoutExpired:
                     proc.kill()
                     proc.wait()
