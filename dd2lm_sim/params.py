@@ -16,7 +16,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import yaml
 
 from dd2lm_sim import schema
-from dd2lm_sim.schema import ParamError, flag, group, integer, number
+from dd2lm_sim.schema import (JointAliases, ParamError, flag, group, integer, joint_integers,
+                              joint_numbers, number, shared_number)
 from dd2lm_sim.paths import config_dir
 
 __all__ = ["DEFAULT_PARAMS_FILE", "GROUPS", "ParamError", "Params", "apply_overrides", "bind_values",
@@ -47,125 +48,78 @@ class ArmParams:
     rotor_inertia: bool = flag("add the rotor inertias to the links")
 
 
+def _per_joint(key: str, unit: str, template: str, hi: float, positive: bool = True,
+               names: tuple[str, ...] | None = None) -> Any:
+    """The per-joint list ``key``: each value in (0, hi] (``positive``) or [0, hi] [unit]; one
+    joint's value is also named ``KEY_{j}`` (or ``names``: the DD2lm's names) or, in a per-joint
+    block, ``joint{j}.KEY``."""
+    names = names or (f"{key}_{{j}}",)
+    return joint_numbers(template, unit, 0.0, hi, lo_open=positive,
+                         aliases=(*names, f"joint{{j}}.{key}"))
+
+
 @dataclass(frozen=True)
-class MotorParams:
-    """D.c. motor constants; k2 is both torque and back-emf constant in SI."""
-    k2_1: float = _positive("N*m/A", "motor 1 torque constant", 100.0)
-    k2_2: float = _positive("N*m/A", "motor 2 torque constant", 100.0)
-    ra_1: float = _positive("ohm", "motor 1 armature resistance", 1e4)
-    ra_2: float = _positive("ohm", "motor 2 armature resistance", 1e4)
-    la_1: float = _positive("H", "motor 1 armature inductance", 10.0)
-    la_2: float = _positive("H", "motor 2 armature inductance", 10.0)
+class MotorParams(JointAliases):
+    """D.c. motor constants per joint; k2 is both torque and back-emf constant in SI."""
+    k2: tuple[float, ...] = _per_joint("k2", "N*m/A", "motor {j} torque constant", 100.0)
+    ra: tuple[float, ...] = _per_joint("ra", "ohm", "motor {j} armature resistance", 1e4)
+    la: tuple[float, ...] = _per_joint("la", "H", "motor {j} armature inductance", 10.0)
     inductance: bool = flag("model armature inductance as a state")
 
-    @property
-    def k2(self) -> tuple[float, float]:
-        return (self.k2_1, self.k2_2)
-
-    @property
-    def ra(self) -> tuple[float, float]:
-        return (self.ra_1, self.ra_2)
-
-    @property
-    def la(self) -> tuple[float, float]:
-        return (self.la_1, self.la_2)
-
 
 @dataclass(frozen=True)
-class FrictionParams:
-    """Joint friction: linear viscous b, and the stiction model of eq 4.3."""
-    b1: float = _nonneg("N*m*s/rad", "joint 1 viscous friction (linear model)", 100.0)
-    b2: float = _nonneg("N*m*s/rad", "joint 2 viscous friction (linear model)", 100.0)
-    B_1: float = _nonneg("N*m*s/rad", "joint 1 viscous slope (stiction model)", 100.0)
-    f1_1: float = _nonneg("N*m", "joint 1 Coulomb level for w > 0", 100.0)
-    f2_1: float = _nonneg("N*m", "joint 1 Coulomb level for w < 0", 100.0)
-    B_2: float = _nonneg("N*m*s/rad", "joint 2 viscous slope (stiction model)", 100.0)
-    f1_2: float = _nonneg("N*m", "joint 2 Coulomb level for w > 0", 100.0)
-    f2_2: float = _nonneg("N*m", "joint 2 Coulomb level for w < 0", 100.0)
-
-    @property
-    def b(self) -> tuple[float, float]:
-        return (self.b1, self.b2)
-
-    @property
-    def B(self) -> tuple[float, float]:
-        return (self.B_1, self.B_2)
-
-    @property
-    def f1(self) -> tuple[float, float]:
-        return (self.f1_1, self.f1_2)
-
-    @property
-    def f2(self) -> tuple[float, float]:
-        return (self.f2_1, self.f2_2)
+class FrictionParams(JointAliases):
+    """Joint friction per joint: linear viscous b, and the stiction model of eq 4.3."""
+    b: tuple[float, ...] = _per_joint("b", "N*m*s/rad", "joint {j} viscous friction (linear model)",
+                                      100.0, positive=False, names=("b{j}", "b_{j}"))
+    B: tuple[float, ...] = _per_joint("B", "N*m*s/rad", "joint {j} viscous slope (stiction model)",
+                                      100.0, positive=False)
+    f1: tuple[float, ...] = _per_joint("f1", "N*m", "joint {j} Coulomb level for w > 0", 100.0,
+                                       positive=False)
+    f2: tuple[float, ...] = _per_joint("f2", "N*m", "joint {j} Coulomb level for w < 0", 100.0,
+                                       positive=False)
 
 
 @dataclass(frozen=True)
 class AmplifierParams:
-    """EM100B servo amplifier in constant-voltage-gain mode."""
-    v_max: float = _positive("V", "output voltage limit (symmetric)", 1000.0)
-    i_cont: float = _positive("A", "continuous current limit", 1000.0)
-    i_peak: float = _positive("A", "peak current limit", 1000.0)
-    t_peak: float = _nonneg("s", "time the peak current may be held", 1000.0)
-    gain: float = _positive("V/V", "motor volts per DAC volt", 1000.0)
+    """Servo amplifiers (the DD2lm's EM100B) in constant-voltage-gain mode: each value one
+    number for every joint's amplifier or a list, one per joint (read it per joint with
+    ``np.broadcast_to(value, (n,))``)."""
+    v_max: float | tuple[float, ...] = shared_number("output voltage limit (symmetric)", "V", 0.0,
+                                                     1000.0, lo_open=True)
+    i_cont: float | tuple[float, ...] = shared_number("continuous current limit", "A", 0.0, 1000.0,
+                                                      lo_open=True)
+    i_peak: float | tuple[float, ...] = shared_number("peak current limit", "A", 0.0, 1000.0,
+                                                      lo_open=True)
+    t_peak: float | tuple[float, ...] = shared_number("time the peak current may be held", "s", 0.0,
+                                                      1000.0)
+    gain: float | tuple[float, ...] = shared_number("motor volts per DAC volt", "V/V", 0.0, 1000.0,
+                                                    lo_open=True)
 
 
 @dataclass(frozen=True)
-class SensorParams:
-    """Potentiometer and tachometer calibration (table 3.1) and ripple (appendix A)."""
-    pot_gain_1: float = _positive("rad/V", "potentiometer 1 gain", 1e3)
-    pot_gain_2: float = _positive("rad/V", "potentiometer 2 gain", 1e3)
-    tach_gain_1: float = _positive("V/(rad/s)", "tachometer 1 gain", 1e3)
-    tach_gain_2: float = _positive("V/(rad/s)", "tachometer 2 gain", 1e3)
-    tach_ripple_1: float = _nonneg("", "tachometer 1 ripple (pk-pk fraction at 500 rpm)", 1.0)
-    tach_ripple_2: float = _nonneg("", "tachometer 2 ripple (pk-pk fraction at 500 rpm)", 1.0)
-    tach_segments_1: int = integer("tachometer 1 commutator segments (ripple cycles per rev)",
-                                   "", 1, 1000)
-    tach_segments_2: int = integer("tachometer 2 commutator segments (ripple cycles per rev)",
-                                   "", 1, 1000)
-    tach_noise_1: float = _nonneg("V", "tachometer 1 white noise std per sample", 10.0)
-    tach_noise_2: float = _nonneg("V", "tachometer 2 white noise std per sample", 10.0)
-    pot_noise_1: float = _nonneg("V", "potentiometer 1 white noise std per sample", 10.0)
-    pot_noise_2: float = _nonneg("V", "potentiometer 2 white noise std per sample", 10.0)
-    vmon_divider_1: float = _positive("V/V", "motor 1 voltage monitor: ADC volts per motor volt",
-                                        1.0)
-    vmon_divider_2: float = _positive("V/V", "motor 2 voltage monitor: ADC volts per motor volt",
-                                        1.0)
-
-    @property
-    def pot_gain(self) -> tuple[float, float]:
-        return (self.pot_gain_1, self.pot_gain_2)
-
-    @property
-    def tach_gain(self) -> tuple[float, float]:
-        return (self.tach_gain_1, self.tach_gain_2)
-
-    @property
-    def tach_ripple(self) -> tuple[float, float]:
-        return (self.tach_ripple_1, self.tach_ripple_2)
-
-    @property
-    def tach_segments(self) -> tuple[int, int]:
-        return (self.tach_segments_1, self.tach_segments_2)
-
-    @property
-    def tach_noise(self) -> tuple[float, float]:
-        return (self.tach_noise_1, self.tach_noise_2)
-
-    @property
-    def pot_noise(self) -> tuple[float, float]:
-        return (self.pot_noise_1, self.pot_noise_2)
-
-    @property
-    def vmon_divider(self) -> tuple[float, float]:
-        return (self.vmon_divider_1, self.vmon_divider_2)
+class SensorParams(JointAliases):
+    """Potentiometer and tachometer calibration (table 3.1) and ripple (appendix A), per joint."""
+    pot_gain: tuple[float, ...] = _per_joint("pot_gain", "rad/V", "potentiometer {j} gain", 1e3)
+    tach_gain: tuple[float, ...] = _per_joint("tach_gain", "V/(rad/s)", "tachometer {j} gain", 1e3)
+    tach_ripple: tuple[float, ...] = _per_joint(
+        "tach_ripple", "", "tachometer {j} ripple (pk-pk fraction at 500 rpm)", 1.0, positive=False)
+    tach_segments: tuple[int, ...] = joint_integers(
+        "tachometer {j} commutator segments (ripple cycles per rev)", "", 1, 1000,
+        aliases=("tach_segments_{j}", "joint{j}.tach_segments"))
+    tach_noise: tuple[float, ...] = _per_joint(
+        "tach_noise", "V", "tachometer {j} white noise std per sample", 10.0, positive=False)
+    pot_noise: tuple[float, ...] = _per_joint(
+        "pot_noise", "V", "potentiometer {j} white noise std per sample", 10.0, positive=False)
+    vmon_divider: tuple[float, ...] = _per_joint(
+        "vmon_divider", "V/V", "motor {j} voltage monitor: ADC volts per motor volt", 1.0)
 
 
 @dataclass(frozen=True)
-class DaqParams:
+class DaqParams(JointAliases):
     """Data-acquisition board ranges and resolutions (table 3.1)."""
-    adc_range_1: float = _positive("V", "motor 1 ADC input range (symmetric)", 100.0)
-    adc_range_2: float = _positive("V", "motor 2 ADC input range (symmetric)", 100.0)
+    adc_range: tuple[float, ...] = _per_joint("adc_range", "V", "motor {j} ADC input range (symmetric)",
+                                              100.0)
     adc_bits: int = integer("ADC resolution", "bit", 1, 32)
     dac_range: float = _positive("V", "DAC output range (symmetric)", 100.0)
     dac_bits: int = integer("DAC resolution", "bit", 1, 32)
@@ -174,10 +128,6 @@ class DaqParams:
     aa_cutoff: float = _positive("Hz", "anti-aliasing filter pass-band edge", 1e5)
     aa_ripple: float = _positive("dB", "anti-aliasing filter pass-band ripple", 10.0)
     aa_attenuation: float = _positive("dB", "anti-aliasing filter stop-band attenuation", 200.0)
-
-    @property
-    def adc_range(self) -> tuple[float, float]:
-        return (self.adc_range_1, self.adc_range_2)
 
 
 @dataclass(frozen=True)
@@ -189,6 +139,11 @@ class Params:
     amplifier: AmplifierParams = group(AmplifierParams)
     sensors: SensorParams = group(SensorParams)
     daq: DaqParams = group(DaqParams)
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints (the length of every per-joint list)."""
+        return len(self.motor.k2)
 
     def replace(self, **overrides: Any) -> "Params":
         """Return a copy with overrides applied (keys as in :func:`apply_overrides`)."""
@@ -203,14 +158,45 @@ GROUPS: dict[str, type] = schema.groups(Params)
 
 
 def params_from_mapping(data: Mapping[str, Any], source: str = "parameters") -> Params:
-    """Build :class:`Params` from ``{group: {key: value}}``; every key is required."""
+    """Build :class:`Params` from ``{group: {key: value}}``; every key is required. A per-joint
+    key is a list (``k2: [0.23, 0.044, 0.02]``), or given joint by joint (``k2_1: 0.23``, the
+    DD2lm's names, or per-joint blocks ``joint1: {k2: 0.23, ra: 3.4}``)."""
     flat = {}
     for name in GROUPS:
         raw = data.get(name)
         if not isinstance(raw, Mapping):
             raise ParamError(f"{source}: missing parameter group '{name}'")
-        flat.update({f"{name}.{key}": value for key, value in raw.items()})
+        flat.update(_flat(raw, f"{name}."))
     return schema.build(Params, flat, source)
+
+
+def _flat(block: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+    """``{a: {b: 1}}`` as ``{prefix + "a.b": 1}`` (per-joint blocks to dotted names)."""
+    out: dict[str, Any] = {}
+    for key, value in block.items():
+        if isinstance(value, Mapping):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _drop_shadowed(into: dict[str, Any], new: Mapping[str, Any]) -> None:
+    """Before ``new`` is merged into ``into``: a per-joint list that ``new`` gives whole
+    replaces the joint-by-joint values ``into`` has of it."""
+    for name, cls in GROUPS.items():
+        old, given = into.get(name), new.get(name)
+        if not isinstance(old, dict) or not isinstance(given, Mapping):
+            continue
+        whole = {key for key in given if schema.alias(cls, key) is None}
+        for flat_key in list(_flat(old, "")):
+            hit = schema.alias(cls, flat_key)
+            if hit is not None and hit[0].name in whole:
+                parts = flat_key.split(".")
+                block = old
+                for part in parts[:-1]:
+                    block = block[part]
+                del block[parts[-1]]
 
 
 def ros_parameters(document: Any, source: str) -> dict[str, Any]:
@@ -230,6 +216,7 @@ def ros_parameters(document: Any, source: str) -> dict[str, Any]:
         params = block["ros__parameters"]
         if not isinstance(params, Mapping):
             raise ParamError(f"{source}: {node}.ros__parameters must be a mapping")
+        _drop_shadowed(merged, params)
         _deep_merge(merged, params)
     return merged
 
@@ -272,7 +259,9 @@ def load_params(path: str | Path | Sequence[str | Path] | None = None,
     paths = [Path(p) if p is not None else DEFAULT_PARAMS_FILE for p in paths] or [DEFAULT_PARAMS_FILE]
     merged: dict[str, Any] = {}
     for p in paths:
-        _deep_merge(merged, ros_parameters(read_yaml(p), str(p)))
+        layer = ros_parameters(read_yaml(p), str(p))
+        _drop_shadowed(merged, layer)
+        _deep_merge(merged, layer)
     source = str(paths[0]) if len(paths) == 1 else " + ".join(str(p) for p in paths)
     params = params_from_mapping(merged, source)
     if overrides:
@@ -297,18 +286,20 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
 
 
 def resolve_key(key: str) -> tuple[str, str]:
-    """Map ``b1`` or ``friction.b1`` to ``('friction', 'b1')``."""
-    names = [spec.name for spec in schema.specs(Params)]
+    """Map ``b1`` or ``friction.b1`` to ``('friction', 'b1')`` (a per-joint list's name, ``b``,
+    or one joint's, ``b1``, ``b_1``, ``joint1.b``)."""
+    names = [spec.name for spec in schema.leaves(Params)]
     if "." in key:
         group_name, _, leaf = key.partition(".")
         if group_name not in GROUPS:
             raise ParamError(f"unknown parameter group '{group_name}' in '{key}'; "
                              f"known: {', '.join(GROUPS)}")
-        if key not in names:
+        if key not in names and schema.alias(Params, key) is None:
             raise ParamError(f"unknown parameter '{key}'; known: "
                              f"{', '.join(n for n in names if n.startswith(group_name + '.'))}")
         return group_name, leaf
     hits = [n.partition(".")[0] for n in names if n.partition(".")[2] == key]
+    hits += [g for g in GROUPS if schema.alias(Params, f"{g}.{key}") is not None]
     if not hits:
         raise ParamError(f"unknown parameter '{key}'")
     return hits[0], key

@@ -21,6 +21,7 @@ still checked.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -73,7 +74,7 @@ def descriptor(spec: Spec):
     text = spec.description + (f" [{spec.unit}]" if spec.unit else "")
     d = ParameterDescriptor(description=text, read_only=spec.read_only,
                             additional_constraints=f"must be {spec.allowed()}")
-    if spec.kind in ("double", "double_array"):
+    if spec.kind in ("double", "double_array", "integer_array"):
         d.dynamic_typing = True  # accept YAML integers; the validator checks type and range
     if spec.kind == "double" and spec.lo is not None and spec.hi is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
@@ -196,6 +197,45 @@ def unknown_in_files(files: Iterable[Path], fqn: str, known: set[str]) -> list[t
     return unknown
 
 
+class Names:
+    """The parameter names of a schema, for ``in``: its declared names, its per-joint lists'
+    names (``motor.k2``) and their per-joint aliases (``motor.k2_3``, ``motor.joint3.k2``)."""
+
+    def __init__(self, parameters: type):
+        self.parameters = parameters
+        self.names = {s.name for s in schema.specs(parameters)} | {s.name for s in schema.leaves(parameters)}
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.names or schema.alias(self.parameters, str(name)) is not None
+
+    def __iter__(self):
+        return iter(self.names)
+
+
+def _declared(parameters: type, given: dict) -> list[Spec]:
+    """The specs to declare, for the names ``given`` (the node's overrides): a per-joint list is
+    declared whole (``motor.k2``) when given so, else joint by joint (``motor.k2_1``, ... as
+    :func:`dd2lm_sim.schema.specs` lists them, and any other joint given, ``motor.k2_3``)."""
+    whole = {s.name for s in schema.leaves(parameters) if s.joints == "list" and s.name in given}
+    out, names = [], set()
+    for spec in schema.specs(parameters):
+        hit = schema.alias(parameters, spec.name)
+        if hit is not None and hit[0].name in whole:
+            if hit[0].name not in names:
+                out.append(hit[0])
+                names.add(hit[0].name)
+            continue
+        out.append(spec)
+        names.add(spec.name)
+    for name, value in given.items():
+        hit = schema.alias(parameters, name)
+        if hit is not None and name not in names:
+            out.append(dataclasses.replace(hit[0].element(hit[1]), name=name,
+                                           default=getattr(value, "value", 0.0)))
+            names.add(name)
+    return out
+
+
 def declare(node, parameters: type, argv: Iterable[str]) -> Any:
     """Declare the schema ``parameters`` on ``node``; return its validated object.
 
@@ -209,9 +249,9 @@ def declare(node, parameters: type, argv: Iterable[str]) -> Any:
     )
 
     where = node.get_fully_qualified_name()
-    specs = schema.specs(parameters)
-    known = {s.name for s in specs}
-    has = "; this node has: " + ", ".join(s.name for s in specs if "." not in s.name)
+    known = Names(parameters)
+    specs = _declared(parameters, node._parameter_overrides)  # noqa: SLF001 (the given names)
+    has = "; this node has: " + ", ".join(s.name for s in schema.specs(parameters) if "." not in s.name)
     bad = unknown_in_files(params_files(argv), where, known)
     if bad:
         path, key = bad[0]
@@ -242,7 +282,7 @@ def on_set(node, apply: Callable[[Any, set[str]], None] | None = None) -> None:
     from rcl_interfaces.msg import SetParametersResult
 
     where = node.get_fully_qualified_name()
-    known = {s.name for s in schema.specs(type(node.params))}
+    known = Names(type(node.params))
 
     def callback(parameters):
         changes = {p.name: p.value for p in parameters if p.name in known}

@@ -117,9 +117,13 @@ def test_node_parameter_values_are_validated_by_name(node, value):
             continue
         # accepted: of the declared type and inside the declared range
         if s.kind == "double":
-            assert isinstance(out, float) and math.isfinite(out)
-            assert (s.lo is None or out > s.lo or (out == s.lo and not s.lo_open)) \
-                and (s.hi is None or out <= s.hi)
+            # a value shared by the joints (amplifier.*) may be one per joint
+            values = out if s.joints == "shared" and isinstance(out, tuple) else (out,)
+            assert values
+            for x in values:
+                assert isinstance(x, float) and math.isfinite(x)
+                assert (s.lo is None or x > s.lo or (x == s.lo and not s.lo_open)) \
+                    and (s.hi is None or x <= s.hi)
         elif s.kind == "string" and s.choices:
             assert out in s.choices
 

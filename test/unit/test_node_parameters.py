@@ -160,3 +160,31 @@ def test_help_lists_every_parameter_with_its_range_and_default_and_starts_nothin
         assert "  command_timeout: a number in [0, 10] s; default 0, settable\n" in out
         assert "  motor.ra_1: a number in (0, 10000] ohm; default 3.4\n" in out
         assert "  joint_min: a list of 2 numbers in [-100, 100] rad; default [-3.14159, -2.8], settable" in out
+
+
+def test_a_node_declares_the_three_link_arm_from_its_lists_and_the_dd2lm_joint_by_joint():
+    import rclpy
+
+    from dd2lm.nodes.observer_node import ObserverParameters
+    from dd2lm.ros.parameters import declare
+    from dd2lm_sim.paths import config_dir
+
+    for path, n, names in ((config_dir() / "three_link.yaml", 3, ("motor.k2", "friction.f1")),
+                           (config_dir() / "dd2lm.yaml", 2, ("motor.k2_1", "friction.f1_2"))):
+        argv = ["x", "--ros-args", "--params-file", str(path), "-p", "motor.ra_3:=9.0"]
+        if n == 2:
+            argv = argv[:-2]
+        context = rclpy.Context()
+        rclpy.init(args=argv, context=context)
+        try:
+            node = rclpy.create_node("dd2lm_observer", namespace="/dd2lm", context=context)
+            p = declare(node, ObserverParameters, argv).arm
+            assert p.n_joints == n and all(node.has_parameter(name) for name in names)
+            if n == 3:
+                assert p.motor.ra == (3.4, 5.0, 9.0) and p.amplifier.i_peak == (10.0, 10.0, 3.0)
+                assert not node.has_parameter("motor.k2_1")
+            else:
+                assert p.motor.ra == (3.4, 5.0) and not node.has_parameter("motor.k2")
+            node.destroy_node()
+        finally:
+            rclpy.shutdown(context=context)

@@ -38,7 +38,7 @@ def write(tmp_path, mutate):
     (lambda p: p["arm"].update(rotor_inertia=1), r"'arm.rotor_inertia' = 1 is invalid \(wrong type\): must be true or false"),
     (lambda p: p["daq"].update(adc_bits=12.5), r"'daq.adc_bits' = 12.5 is invalid \(not an integer\): must be an integer in \[1, 32\] bit"),
     (lambda p: p["friction"].update(b1=float("nan")), r"'friction.b1' = nan is invalid \(not finite\)"),
-    (lambda p: p["friction"].update(bb=1.0), r"unknown parameter 'friction.bb'; known: friction.b1, "),
+    (lambda p: p["friction"].update(bb=1.0), r"unknown parameter 'friction.bb'; known: friction.b \(or friction.b1, \.\.\.\), "),
     (lambda p: p.pop("sensors"), r"missing parameter group 'sensors'"),
 ])
 def test_rejections_name_the_key_and_range(tmp_path, mutate, expected):
