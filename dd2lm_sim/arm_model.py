@@ -17,6 +17,8 @@ k2 and ra.
 """
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path
 from typing import Callable
 
@@ -24,7 +26,7 @@ import numpy as np
 
 from dd2lm_sim.friction import check_model, friction_torque
 from dd2lm_sim.motor import torque_from_voltage, voltage_from_torque
-from dd2lm_sim.params import Params
+from dd2lm_sim.params import ParamError, Params
 
 
 def _pinocchio(params: Params, model_file):
@@ -118,6 +120,37 @@ def _pinocchio_mass_bias(arm):
     return via_pinocchio
 
 
+#: model-file parameter names (``k2_3``, ``ra_3``, ``b_3``: from-urdf's, and the DD2lm's ``b1``)
+#: that must equal a per-joint parameter when the file gives them as numbers
+_MOTOR_NAMES = re.compile(r"^(k2|ra|b)_?([1-9][0-9]*)$")
+_MOTOR_KEYS = {"k2": ("motor", "k2", "N*m/A"), "ra": ("motor", "ra", "ohm"), "b": ("friction", "b", "N*m*s/rad")}
+
+
+def check_parameters(params: Params, n: int, names, sources, model_file=None) -> None:
+    """The parameters fit the model: one value per joint of every per-joint key, and the model
+    file's numeric motor constants and viscous friction (``k2_j``, ``ra_j``, ``b_j``) equal the
+    parameters' (one source of truth: a file that binds them, ``k2_1: motor.k2_1``, agrees by
+    construction). A mismatch is a ParamError naming both values."""
+    source = str(model_file) if model_file is not None else "the model"
+    if params.n_joints != n:
+        raise ParamError(f"{source} has {n} joints ({', '.join(names)}) but the parameters have "
+                         f"{params.n_joints} values per joint (motor.k2 has {params.n_joints}): give "
+                         f"the arm's own parameter file (--params, e.g. config/three_link.yaml for "
+                         f"config/models/three_link.yaml)")
+    for name, value in sources.items():
+        hit = _MOTOR_NAMES.match(name)
+        if isinstance(value, str) or value is None or hit is None or int(hit.group(2)) > n:
+            continue
+        group, key, unit = _MOTOR_KEYS[hit.group(1)]
+        j = int(hit.group(2))
+        ours = getattr(getattr(params, group), key)[j - 1]
+        if not math.isclose(float(value), ours, rel_tol=1e-12, abs_tol=0.0):
+            raise ParamError(f"{source}: model parameter '{name}' = {float(value):g} {unit} but the "
+                             f"parameters' {group}.{key} of joint {j} ({names[j - 1]}) = {ours:g} "
+                             f"{unit}: the model file and the parameter file must agree (give the "
+                             f"same value, or bind it in the model file: '{name}: {group}.{key}_{j}')")
+
+
 class ArmModel:
     """Inverse and forward dynamics of the arm with motors (eq 6.34–6.36).
 
@@ -132,8 +165,21 @@ class ArmModel:
         self.rigid = rigid
         self.backend = backend
         self.model_file = model_file
+        #: number of joints and their names (the model file's ``joints:``; the DD2lm's joint1, joint2)
+        self.n_joints = int(getattr(rigid, "n_joints", 2))
+        self.joint_names = tuple(getattr(rigid, "joint_names", ("joint1", "joint2")))
+        check_parameters(params, self.n_joints, self.joint_names,
+                         getattr(rigid, "parameter_sources", {}), model_file)
         self.k2 = np.asarray(params.motor.k2)
         self.ra = np.asarray(params.motor.ra)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia matrix M(q) [kg·m²], n×n."""
+        own = getattr(self.rigid, "mass_matrix", None)
+        if own is not None:
+            return np.asarray(own(q), float)
+        m11, m12, m22, _, _ = scalar_mass_bias(self.rigid)(float(q[0]), float(q[1]), 0.0, 0.0)
+        return np.array([[m11, m12], [m12, m22]])
 
     def whole(self, friction: str) -> bool:
         """Whether the backend models the motors and ``friction`` itself (the bond graph's R:b)."""

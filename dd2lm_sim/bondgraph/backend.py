@@ -37,6 +37,11 @@ class BondGraphArm:
         #: ∂y/∂a and y(a = 0) of the rigid inverse model, the plant's hot path
         self.state_mass_bias = self._rinv.fns.mass_bias
         self._joints = len(self._inv.state_names) // 2       # inverse states: angles, then velocities
+        #: the model file's joints: their number and names (``joints:`` entries)
+        self.n_joints = self._joints
+        self.joint_names = self._inv.joint_names or tuple(f"joint{j}" for j in range(1, self._joints + 1))
+        #: the model file's parameters: name -> "group.key" (bound to the parameters) or a number
+        self.parameter_sources = dict(self._inv.module.PARAMETER_SOURCES)
         self._inv_y = self._inv.fns.y
         self._motor_voltages = self._inv.fns.motor_voltages
         self._motor_torques = self._inv.fns.motor_torques
@@ -51,12 +56,13 @@ class BondGraphArm:
 
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia matrix M(q) [kg·m²]."""
-        m11, m12, m22, _, _ = self.state_mass_bias((float(q[0]), float(q[1]), 0.0, 0.0))
-        return np.array([[m11, m12], [m12, m22]])
+        n = self._joints
+        return upper_to_matrix(self.state_mass_bias(tuple(_floats(q)) + (0.0,) * n), n)
 
     def bias(self, q, v) -> np.ndarray:
         """Coriolis and centrifugal torques c(q, q̇) [N·m]."""
-        return np.array(self.state_mass_bias(tuple(_floats(q) + _floats(v)))[3:])
+        n = self._joints
+        return np.array(self.state_mass_bias(tuple(_floats(q) + _floats(v)))[n * (n + 1) // 2:])
 
     def forward(self, q, v, tau) -> np.ndarray:
         """Rigid-body joint accelerations for torques tau [rad/s²]."""
@@ -86,6 +92,17 @@ class BondGraphArm:
         """The joint torques [N·m] of the file's actuators for motor voltages u [V] at joint
         velocities v."""
         return np.array(self._motor_torques((0.0,) * self._joints + tuple(_floats(v)), _floats(u)))
+
+
+def upper_to_matrix(values, n: int) -> np.ndarray:
+    """The symmetric n×n matrix of the first n(n+1)/2 ``values``, its upper triangle by rows."""
+    m = np.empty((n, n))
+    k = 0
+    for i in range(n):
+        for j in range(i, n):
+            m[i, j] = m[j, i] = values[k]
+            k += 1
+    return m
 
 
 def _plain(v):

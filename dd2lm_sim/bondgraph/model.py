@@ -88,6 +88,7 @@ class Joint:
     velocity: str
     actuator: str | None = None       # element next to ``velocity`` that drives it
     friction: tuple[str, ...] = ()    # R elements removed in the friction-free variant
+    name: str = ""                    # the joint's name (JointState.name; URDF joint name)
 
 
 @dataclass(frozen=True)
@@ -356,7 +357,10 @@ def _joints(model, raw) -> tuple[Joint, ...]:
         for r in fric:
             if model.elements.get(r, Element("", "")).kind != "R":
                 raise _fail(model.source, f"{where}: friction '{r}' is not an R element")
-        joints.append(Joint(angle, vel, None if act is None else str(act), fric))
+        name = str(spec.get("name") or f"joint{i + 1}")
+        if any(j.name == name for j in joints):
+            raise _fail(model.source, f"{where}: name '{name}' is used by an earlier joint")
+        joints.append(Joint(angle, vel, None if act is None else str(act), fric, name))
     return tuple(joints)
 
 

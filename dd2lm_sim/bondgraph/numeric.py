@@ -58,6 +58,19 @@ VARIANT = ("numeric: + joint_velocity_jacobian, state_from_joint, rigid_inverse 
 CAUSAL_ABOVE_JOINTS = 3
 
 
+def joint_names(content: bytes) -> tuple[str, ...]:
+    """The joints' names of a model file's content: each ``joints:`` entry's ``name``, else
+    ``joint1``, ``joint2``, ... (read without sympy; the model loader checks the file)."""
+    import yaml
+
+    try:
+        joints = (yaml.safe_load(content) or {}).get("joints") or ()
+    except (yaml.YAMLError, AttributeError):
+        joints = ()
+    return tuple(str(j.get("name") or f"joint{i}") if isinstance(j, dict) else f"joint{i}"
+                 for i, j in enumerate(joints, 1))
+
+
 def code_mode(content: bytes, mode: str | None = None) -> str:
     """The code mode of a model file's forms: ``mode`` if given, else by its number of joints."""
     if mode is not None:
@@ -241,7 +254,7 @@ def _floats(v) -> list:
 class NumericForm:
     """A bound generated form; x states, u inputs as in ``state_names``/``input_names``."""
 
-    def __init__(self, module, values: dict[str, float]):
+    def __init__(self, module, values: dict[str, float], joint_names: tuple[str, ...] = ()):
         self.module = module
         self.name = module.FORM
         self.values = values
@@ -249,6 +262,9 @@ class NumericForm:
         self.state_names = tuple(module.VECTORS["x"])
         self.input_names = tuple(module.VECTORS.get("u", ()))
         self.output_names = tuple(module.LABELS.get("y", ()))
+        #: the model file's joints (names from its ``joints:`` entries)
+        self.joint_names = tuple(joint_names)
+        self.n_joints = len(self.joint_names)
         self._E_needs_u = module.FUNCTIONS["E"] == ("x", "u")
         self._explicit = "xdot" in module.FUNCTIONS
         n = len(self.state_names)
@@ -329,7 +345,8 @@ def load_form(form_name: str, params=None, model_path=None, overrides=None,
     ``mode``: ``expanded`` or ``causal`` code (default: causal above
     :data:`CAUSAL_ABOVE_JOINTS` joints)."""
     module = generated_form_module(form_name, model_path, directory, mode)
-    return NumericForm(module, parameter_values(module, params, overrides))
+    return NumericForm(module, parameter_values(module, params, overrides),
+                       joint_names(model_bytes(model_path)[1]))
 
 
 def load_array_functions(form_name: str, params_list, model_path=None, directory: Path | None = None):
