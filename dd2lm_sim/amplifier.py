@@ -46,14 +46,21 @@ def amplifier_output(demand: float, back_emf: float, ra: float, i_lim: float,
     return demand
 
 
-class CurrentReserve:
-    """The capacitor reserve of one amplifier channel (see module docstring)."""
+def joint_value(value, joint: int) -> float:
+    """An amplifier parameter for ``joint`` (from 0): one number for every joint, or a list."""
+    return float(value) if isinstance(value, (int, float)) else float(value[joint])
 
-    def __init__(self, params: Params):
+
+class CurrentReserve:
+    """The capacitor reserve of one amplifier channel, that of ``joint`` (from 0; see module
+    docstring)."""
+
+    def __init__(self, params: Params, joint: int = 0):
         amp = params.amplifier
-        self.i_peak = max(amp.i_peak, amp.i_cont)
-        self.i_cont = amp.i_cont
-        self.capacity = (self.i_peak - self.i_cont) * amp.t_peak
+        i_peak, i_cont = joint_value(amp.i_peak, joint), joint_value(amp.i_cont, joint)
+        self.i_peak = max(i_peak, i_cont)
+        self.i_cont = i_cont
+        self.capacity = (self.i_peak - self.i_cont) * joint_value(amp.t_peak, joint)
         self.reset()
 
     def reset(self) -> None:

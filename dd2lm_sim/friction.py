@@ -60,13 +60,16 @@ class JointFriction:
         return self.f_pos if direction > 0 else -self.f_neg
 
 
-def joint_frictions(models, params: Params) -> tuple[JointFriction, JointFriction]:
-    """Per-joint friction laws from one model name or a pair, e.g. ("stiction", "viscous")."""
+def joint_frictions(models, params: Params, n: int | None = None) -> tuple[JointFriction, ...]:
+    """Per-joint friction laws from one model name or one per joint, e.g. ("stiction",
+    "viscous"), for ``n`` joints (default: the parameters' number)."""
+    n = params.n_joints if n is None else n
     if isinstance(models, str):
-        models = (models, models)
+        models = (models,) * n
     models = tuple(models)
-    if len(models) != 2:
-        raise ValueError(f"friction must be one model name or a pair, got {models!r}")
+    if len(models) != n:
+        what = "a pair" if n == 2 else f"{n} names, one per joint"
+        raise ValueError(f"friction must be one model name or {what}, got {models!r}")
     f = params.friction
     out = []
     for j, name in enumerate(models):
@@ -77,4 +80,4 @@ def joint_frictions(models, params: Params) -> tuple[JointFriction, JointFrictio
             out.append(JointFriction("viscous", f.b[j]))
         else:
             out.append(JointFriction("stiction", f.B[j], f.f1[j], f.f2[j]))
-    return out[0], out[1]
+    return tuple(out)

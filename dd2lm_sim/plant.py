@@ -16,6 +16,7 @@ amplifier and friction are the model's parameters.
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -24,30 +25,33 @@ from dd2lm_sim.amplifier import CurrentReserve, NoCurrentLimit
 from dd2lm_sim.arm_model import ArmModel, state_mass_bias
 from dd2lm_sim.friction import joint_frictions
 from dd2lm_sim.integrators import check_integrator, fixed_step, ivp_segment
-from dd2lm_sim.plant_equations import Layout, make_equations
+from dd2lm_sim.plant_equations import Layout, make_equations, make_equations_n
 
 _MAX_EVENTS_PER_STEP = 50
 _VELOCITY_TOL = 1e-10  # rad/s: a located velocity zero is this close
 
 
 class Plant:
-    """State (q, q̇) of the two links driven by the amplifiers' demanded voltages.
+    """State (q, q̇) of the n links driven by the amplifiers' demanded voltages.
 
-    ``model``: the :class:`~dd2lm_sim.arm_model.ArmModel` (its rigid body and
-    parameters; the bond-graph backend is the fast path, pinocchio the
-    cross-check); ``friction``: one model name or a pair per joint;
+    ``model``: the :class:`~dd2lm_sim.arm_model.ArmModel` (its rigid body, joints
+    and parameters; the bond-graph backend is the fast path, pinocchio the
+    cross-check); ``friction``: one model name or one per joint;
     ``integrator``: ``euler``, ``rk4`` or ``solve_ivp``; ``substeps``: fixed
     steps per ``step`` call (raised automatically to keep h ≤ ``max_step``
     [s], and h ≤ la/(4·ra) when inductance is modelled; solve_ivp picks its
     own); ``track_energy``: integrate the energy terms (see :attr:`energy`);
     ``ivp_options``: keyword arguments for scipy's ``solve_ivp``;
     ``amplifier``: False drives the armature with the demand itself, no
-    voltage or current limit (a recorded armature voltage, as validation does).
+    voltage or current limit (a recorded armature voltage, as validation does);
+    ``generic``: use the n-joint equations for two joints too (the DD2lm's
+    unrolled two-joint equations are the default there; this is their cross-check).
+    Vectors (q, v, demands) have one value per joint, joint 1 first.
     """
 
     def __init__(self, model: ArmModel, friction="viscous", integrator: str = "rk4",
                  substeps: int = 1, track_energy: bool = False, ivp_options: dict | None = None,
-                 max_step: float | None = None, amplifier: bool = True):
+                 max_step: float | None = None, amplifier: bool = True, generic: bool = False):
         if not isinstance(substeps, int) or substeps < 1:
             raise ValueError(f"substeps = {substeps!r} must be an integer >= 1")
         if max_step is not None and not 0.0 < max_step < math.inf:
@@ -55,44 +59,52 @@ class Plant:
         params = model.params
         self.model = model
         self.params = params
-        self.frictions = joint_frictions(friction, params)
+        self.n_joints = n = model.n_joints
+        self.joint_names = model.joint_names
+        self.frictions = joint_frictions(friction, params, n)
         self.integrator = check_integrator(integrator)
         self.substeps = substeps
         self.amplifier = bool(amplifier)
-        self.layout = Layout(params.motor.inductance, track_energy)
+        self.layout = Layout(params.motor.inductance, track_energy, n)
         self._mass_bias = state_mass_bias(model.rigid)
-        self._rhs, self._electrical, self._holding = make_equations(
+        amp = params.amplifier
+        shared = all(isinstance(getattr(amp, k), float) for k in ("v_max", "i_cont", "i_peak", "t_peak"))
+        equations = make_equations if n == 2 and shared and not generic else make_equations_n
+        self._rhs, self._electrical, self._holding = equations(
             params, self.frictions, self._mass_bias, self.layout,
-            v_max=params.amplifier.v_max if self.amplifier else math.inf)
+            v_max=amp.v_max if self.amplifier else math.inf)
         self._last_dt, self._n = None, 1
         self._step = (fixed_step(integrator, self.layout.size)
                       if integrator != "solve_ivp" else None)
-        self._sticky = tuple(j for j in (0, 1) if self.frictions[j].sticks)
+        self._sticky = tuple(j for j in range(n) if self.frictions[j].sticks)
+        self._diag = [j * n - j * (j - 1) // 2 for j in range(n)]   # M[j][j] in mass_bias's order
         m = params.motor
         # the electrical time constants la/ra (0.26 ms for motor 2) are stiff for
         # explicit steps: keep h ≤ τe/4 (RK4 error per step ~ (h/τe)⁵/120)
-        self._h_max = 0.25 * min(m.la_1 / m.ra_1, m.la_2 / m.ra_2) if m.inductance else math.inf
+        self._h_max = 0.25 * min(la / ra for la, ra in zip(m.la, m.ra)) if m.inductance else math.inf
         if max_step is not None:
             self._h_max = min(self._h_max, float(max_step))
         self.ivp_options = {"method": "RK45", "rtol": 1e-9, "atol": 1e-12, **(ivp_options or {})}
-        self.reserves = ((CurrentReserve(params), CurrentReserve(params)) if self.amplifier
-                         else (NoCurrentLimit(), NoCurrentLimit()))
+        self.reserves = tuple(CurrentReserve(params, j) if self.amplifier else NoCurrentLimit()
+                              for j in range(n))
         self.reset()
 
     # ----------------------------------------------------------------- state
-    def reset(self, q=(0.0, 0.0), v=(0.0, 0.0), t: float = 0.0) -> None:
-        """Put the links at q [rad] with velocities v [rad/s], motors unpowered."""
-        q, v = _pair(q, "q"), _pair(v, "v")
+    def reset(self, q=None, v=None, t: float = 0.0) -> None:
+        """Put the links at q [rad] with velocities v [rad/s] (default: zeros), motors unpowered."""
+        n = self.n_joints
+        q = (0.0,) * n if q is None else _vector(q, "q", n)
+        v = (0.0,) * n if v is None else _vector(v, "v", n)
         x = [0.0] * self.layout.size
-        x[0:4] = [q[0], q[1], v[0], v[1]]
+        x[0:2 * n] = [*q, *v]
         for r in self.reserves:
             r.reset()
-        x[self.layout.reserve:self.layout.reserve + 2] = [r.charge for r in self.reserves]
+        x[self.layout.reserve:self.layout.reserve + n] = [r.charge for r in self.reserves]
         self._x = x
         self._t = float(t)
-        self._u = (0.0, 0.0)
+        self._u = (0.0,) * n
         self._stuck = [f.sticks and v[j] == 0.0 for j, f in enumerate(self.frictions)]
-        self._dir = [0 if v[j] == 0.0 else (1 if v[j] > 0 else -1) for j in range(2)]
+        self._dir = [0 if v[j] == 0.0 else (1 if v[j] > 0 else -1) for j in range(n)]
         self._energy0 = self._stored_energy()
         self._update_mode()
 
@@ -103,13 +115,13 @@ class Plant:
 
     @property
     def q(self) -> np.ndarray:
-        """Joint angles [rad] (q2 relative to link 1)."""
-        return np.array(self._x[0:2])
+        """Joint angles [rad] (each relative to the previous link)."""
+        return np.array(self._x[0:self.n_joints])
 
     @property
     def v(self) -> np.ndarray:
         """Joint velocities [rad/s]."""
-        return np.array(self._x[2:4])
+        return np.array(self._x[self.n_joints:2 * self.n_joints])
 
     @property
     def state(self) -> list:
@@ -119,19 +131,26 @@ class Plant:
     @property
     def current(self) -> np.ndarray:
         """Armature currents [A]."""
-        return np.array(self._electrical(self._x, self._m)[2:4])
+        return np.array(self._electrical(self._x, self._m)[self.n_joints:])
 
     @property
     def applied_voltage(self) -> np.ndarray:
         """Armature voltages the amplifiers apply now [V] (after both limits)."""
-        return np.array(self._electrical(self._x, self._m)[0:2])
+        return np.array(self._electrical(self._x, self._m)[0:self.n_joints])
 
     def applied_voltage_for(self, demand) -> np.ndarray:
         """Armature voltages [V] the amplifiers apply at the present state under ``demand``
         [V] (both limits): what the voltage monitors show as soon as a new demand is
         output, before the arm has moved (:attr:`applied_voltage` is under the demand of
         the last :meth:`step`, at its end)."""
-        return np.array(self._electrical(self._x, _pair(demand, "demand") + self._m_rest)[0:2])
+        demand = _vector(demand, "demand", self.n_joints)
+        return np.array(self._electrical(self._x, demand + self._m_rest)[0:self.n_joints])
+
+    def acceleration_for(self, demand) -> np.ndarray:
+        """Joint accelerations [rad/s²] at the present state under ``demand`` [V] (the joints
+        stuck now held)."""
+        n = self.n_joints
+        return np.array(self._rhs(self._x, _vector(demand, "demand", n) + self._m_rest)[n:2 * n])
 
     @property
     def current_limit(self) -> np.ndarray:
@@ -139,7 +158,7 @@ class Plant:
         return np.array([r.limit for r in self.reserves])
 
     @property
-    def stuck(self) -> tuple[bool, bool]:
+    def stuck(self) -> tuple[bool, ...]:
         """Whether each joint is held at rest by stiction."""
         return tuple(self._stuck)
 
@@ -149,16 +168,22 @@ class Plant:
         return np.array(self._holding(self._x, self._m))
 
     def kinetic_energy(self) -> float:
-        """Kinetic energy of the links [J]."""
-        m11, m12, m22, _, _ = self._mass_bias((self._x[0], self._x[1], 0.0, 0.0))
-        v1, v2 = self._x[2], self._x[3]
-        return 0.5 * (m11 * v1 * v1 + 2.0 * m12 * v1 * v2 + m22 * v2 * v2)
+        """Kinetic energy of the links [J], ½·q̇ᵀM(q)q̇."""
+        n, x = self.n_joints, self._x
+        mb = self._mass_bias(tuple(x[0:n]) + (0.0,) * n)
+        v = x[n:2 * n]
+        total, k = 0.0, 0
+        for i in range(n):
+            for j in range(i, n):
+                total += mb[k] * v[i] * v[j] if i == j else 2.0 * mb[k] * v[i] * v[j]
+                k += 1
+        return 0.5 * total
 
     def _stored_energy(self) -> float:
         e = self.kinetic_energy()
         if self.layout.inductance:
-            m = self.params.motor
-            e += 0.5 * (m.la_1 * self._x[4] ** 2 + m.la_2 * self._x[5] ** 2)
+            ic = self.layout.current
+            e += 0.5 * sum(la * self._x[ic + j] ** 2 for j, la in enumerate(self.params.motor.la))
         return e
 
     @property
@@ -181,7 +206,7 @@ class Plant:
             good = False
         if not good:
             raise ValueError(f"dt = {dt!r} must be a finite time > 0 s")
-        self._u = _pair(demand, "demand")
+        self._u = _vector(demand, "demand", self.n_joints)
         self._m = self._u + self._m_rest
         t_end = self._t + dt
         if self.integrator == "solve_ivp":
@@ -198,15 +223,13 @@ class Plant:
     def _mode(self, stuck, direction) -> tuple:
         """The mode tuple for stuck flags and sliding directions (see plant_equations)."""
         f = self.frictions
-        return self._u + (stuck[0], stuck[1],
-                          0.0 if stuck[0] else f[0].coulomb(direction[0]),
-                          0.0 if stuck[1] else f[1].coulomb(direction[1]),
-                          self.reserves[0].limit, self.reserves[1].limit,
-                          self.reserves[0].ready, self.reserves[1].ready)
+        return (self._u + tuple(stuck)
+                + tuple(0.0 if s else fj.coulomb(d) for s, fj, d in zip(stuck, f, direction))
+                + tuple(r.limit for r in self.reserves) + tuple(r.ready for r in self.reserves))
 
     def _update_mode(self) -> None:
         self._m = self._mode(self._stuck, self._dir)
-        self._m_rest = self._m[2:]
+        self._m_rest = self._m[self.n_joints:]
 
     def _release(self, must_move: int | None = None) -> None:
         """Choose which joints at rest stay stuck and which way the others slide.
@@ -216,10 +239,11 @@ class Plant:
         of eq 4.3 all together: a stuck joint's holding torque lies in
         [−f2, f1]; a released joint slides in direction d with Coulomb term
         f(d) and does not accelerate the other way, d·q̈j ≥ 0. Releasing one joint changes
-        the torque on the other through M(q), so the joints are not decided one
-        at a time: every combination (stuck, +, −) is tried, sticking first,
-        and the consistent one — unique, since M is positive definite — taken;
-        round-off at a boundary takes the least inconsistent.
+        the torque on the others through M(q), so the joints are not decided one
+        at a time: every combination (stuck, +, −) of the k joints at rest (3^k)
+        is tried, the most stuck first, and the consistent one — unique, since M
+        is positive definite — taken; round-off at a boundary takes the least
+        inconsistent.
         """
         at_rest = [j for j in self._sticky if self._stuck[j] or j == must_move]
         if not at_rest:
@@ -230,14 +254,15 @@ class Plant:
             if all(-f[j].f_neg <= hold[j] <= f[j].f_pos for j in at_rest):
                 return
         x, best, best_bad = self._x, None, math.inf
+        n = self.n_joints
         forced = at_rest.index(must_move) if must_move is not None else None
         for choice in _rest_modes(len(at_rest), forced):
             stuck, direction = list(self._stuck), list(self._dir)
             for j, d in zip(at_rest, choice):
                 stuck[j], direction[j] = d == 0, d
             m = self._mode(stuck, direction)
-            hold = self._holding(x, m) if (stuck[0] or stuck[1]) else (0.0, 0.0)
-            acc = self._rhs(x, m)[2:4] if any(choice) else None
+            hold = self._holding(x, m) if any(stuck) else (0.0,) * n
+            acc = self._rhs(x, m)[n:2 * n] if any(choice) else None
             bad = 0.0
             for j, d in zip(at_rest, choice):
                 f = self.frictions[j]
@@ -254,8 +279,8 @@ class Plant:
         self._update_mode()
 
     def _inertia(self, x: list, j: int) -> float:
-        m11, _, m22, _, _ = self._mass_bias((x[0], x[1], 0.0, 0.0))
-        return m11 if j == 0 else m22
+        n = self.n_joints
+        return self._mass_bias(tuple(x[0:n]) + (0.0,) * n)[self._diag[j]]
 
     def _settle(self, x: list) -> None:
         """Accept state x: clamp the reserves and switch current limits."""
@@ -273,20 +298,21 @@ class Plant:
             self._update_mode()
 
     def _stick(self, x: list, j: int) -> None:
-        x[2 + j] = 0.0
+        x[self.n_joints + j] = 0.0
         self._stuck[j] = True
         self._dir[j] = 0
         self._update_mode()
 
     def _crossings(self, x1: list) -> list:
         """The sliding stiction joints whose velocity reached zero over the step."""
+        n = self.n_joints
         return [j for j in self._sticky
-                if not self._stuck[j] and self._dir[j] * x1[2 + j] <= 0.0]
+                if not self._stuck[j] and self._dir[j] * x1[n + j] <= 0.0]
 
     def _advance_fixed(self, h: float) -> None:
         remaining = h
         for _ in range(_MAX_EVENTS_PER_STEP):
-            if self._stuck[0] or self._stuck[1]:
+            if True in self._stuck:
                 self._release()
             x0 = self._x
             x1 = self._step(self._rhs, x0, remaining, self._m)
@@ -311,17 +337,18 @@ class Plant:
         A joint released at rest this step starts at zero velocity: the root
         is then sought for d·q̇j(h)/h, whose value at h → 0 is d·q̇j'(0) > 0,
         so the start is not mistaken for the stop."""
-        from_rest = x0[2 + j] == 0.0
+        k = self.n_joints + j          # joint j's velocity in the state list
+        from_rest = x0[k] == 0.0
         lo = 0.0
-        glo = d * (self._rhs(x0, self._m)[2 + j] if from_rest else x0[2 + j])
-        hi, ghi, xhi = h, d * x1[2 + j] / (h if from_rest else 1.0), x1
+        glo = d * (self._rhs(x0, self._m)[k] if from_rest else x0[k])
+        hi, ghi, xhi = h, d * x1[k] / (h if from_rest else 1.0), x1
         side = 0
         for _ in range(60):
             hm = (lo * ghi - hi * glo) / (ghi - glo)
             if not lo < hm < hi:  # a flat start (released with zero acceleration): bisect
                 hm = 0.5 * (lo + hi)
             xm = self._step(self._rhs, x0, hm, self._m)
-            vm = d * xm[2 + j]
+            vm = d * xm[k]
             gm = vm / hm if from_rest else vm
             if gm <= 0.0:
                 hi, ghi, xhi = hm, gm, xm
@@ -392,7 +419,7 @@ class Plant:
                     add("break", j, lambda y, j=j, f=f: self._holding(y, self._m)[j] + f.f_neg,
                         -1)
             else:
-                add("stop", j, lambda y, j=j: y[2 + j], -self._dir[j])
+                add("stop", j, lambda y, k=self.n_joints + j: y[k], -self._dir[j])
         ir = self.layout.reserve
         for j, r in enumerate(self.reserves):
             if r.capacity <= 0.0:
@@ -406,20 +433,22 @@ class Plant:
 
 def _rest_modes(n: int, forced: int | None):
     """Stick/slip choices (0 stuck, ±1 sliding) for n joints at rest, most stuck
-    first; the joint at index ``forced`` is never stuck."""
-    choices = [(0,), (1,), (-1,)] if n == 1 else [
-        (0, 0), (0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+    first (then in the order stuck, +, − per joint); the joint at index ``forced``
+    is never stuck."""
+    choices = sorted(itertools.product((0, 1, -1), repeat=n), key=lambda c: n - c.count(0))
     return [c for c in choices if forced is None or c[forced] != 0]
 
 
-def _pair(value, name: str) -> tuple[float, float]:
+def _vector(value, name: str, n: int) -> tuple[float, ...]:
+    """``value`` as n finite floats (one per joint), or a ValueError naming it."""
     try:
-        if len(value) != 2:
+        if len(value) != n:
             raise ValueError
-        a = float(value[0])
-        b = float(value[1])
+        out = tuple(float(x) for x in value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be two numbers (joint1, joint2), got {value!r}") from None
-    if not (-math.inf < a < math.inf and -math.inf < b < math.inf):
-        raise ValueError(f"{name} = ({a}, {b}) must be finite")
-    return a, b
+        joints = ", ".join(f"joint{j}" for j in range(1, n + 1))
+        count = {1: "one", 2: "two", 3: "three"}.get(n, str(n))
+        raise ValueError(f"{name} must be {count} numbers ({joints}), got {value!r}") from None
+    if not all(-math.inf < x < math.inf for x in out):
+        raise ValueError(f"{name} = {out} must be finite")
+    return out

@@ -1,13 +1,17 @@
 """The plant's state equations as plain scalar Python (the simulator's hot path).
 
-State list ``x`` (see :class:`Layout`): q1, q2 [rad], q̇1, q̇2 [rad/s], then
-the armature currents i1, i2 [A] when inductance is modelled, the amplifier
-charge reserves Q1, Q2 [A·s], and, when energy is tracked, the integrals
-E_in = ∫Σ u·i dt, E_res = ∫Σ ra·i² dt, E_fric = ∫Σ τf·ω dt [J].
+State list ``x`` (see :class:`Layout`) for n joints: q1..qn [rad], q̇1..q̇n
+[rad/s], then the armature currents i1..in [A] when inductance is modelled,
+the amplifier charge reserves Q1..Qn [A·s], and, when energy is tracked, the
+integrals E_in = ∫Σ u·i dt, E_res = ∫Σ ra·i² dt, E_fric = ∫Σ τf·ω dt [J].
 
-Mode tuple ``m`` (constant over a step): (u1, u2 demanded voltages [V],
-stuck1, stuck2, coulomb1, coulomb2 [N·m] Coulomb terms of the sliding
-joints, ilim1, ilim2 current limits [A], ready1, ready2 reserve flags).
+Mode tuple ``m`` (constant over a step): (u1..un demanded voltages [V],
+stuck1..n, coulomb1..n [N·m] Coulomb terms of the sliding joints, ilim1..n
+current limits [A], ready1..n reserve flags).
+
+:func:`make_equations` is the two-joint code (the DD2lm, unrolled: the
+benchmarked path); :func:`make_equations_n` the same equations for any n
+(the stuck joints' rows dropped from M(q)·q̈ = τ, solved by Cholesky).
 
 Electrics per motor (eq 4.2): u − ra·i − k2·ω − la·di/dt = 0 with ω the
 relative joint velocity; motor torque k2·i; mechanics M(q)·q̈ + c(q, q̇) =
@@ -16,6 +20,7 @@ own row of the dynamics.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from dd2lm_sim.amplifier import amplifier_output
@@ -23,25 +28,26 @@ from dd2lm_sim.amplifier import amplifier_output
 
 @dataclass(frozen=True)
 class Layout:
-    """Indices into the state list."""
+    """Indices into the state list of ``n`` joints."""
     inductance: bool
     track_energy: bool
+    n: int = 2
 
     @property
     def current(self) -> int | None:
-        return 4 if self.inductance else None
+        return 2 * self.n if self.inductance else None
 
     @property
     def reserve(self) -> int:
-        return 6 if self.inductance else 4
+        return 3 * self.n if self.inductance else 2 * self.n
 
     @property
     def energy(self) -> int | None:
-        return self.reserve + 2 if self.track_energy else None
+        return self.reserve + self.n if self.track_energy else None
 
     @property
     def size(self) -> int:
-        return self.reserve + 2 + (3 if self.track_energy else 0)
+        return self.reserve + self.n + (3 if self.track_energy else 0)
 
 
 def make_equations(params, frictions, mass_bias, layout: Layout, v_max: float | None = None):
@@ -154,6 +160,124 @@ def make_equations(params, frictions, mass_bias, layout: Layout, v_max: float | 
             out = [v1, v2, a1, a2, r1, r2]
         if track_energy:
             out += [ua1 * i1 + ua2 * i2, ra1 * i1 * i1 + ra2 * i2 * i2, fr1 * v1 + fr2 * v2]
+        return out
+
+    return rhs, electrical, holding
+
+
+def _per_joint(value, n: int) -> list[float]:
+    """One amplifier value (shared) or a list of n, as n floats."""
+    return [float(value)] * n if isinstance(value, (int, float)) else [float(x) for x in value]
+
+
+def make_equations_n(params, frictions, mass_bias, layout: Layout, v_max=None):
+    """:func:`make_equations` for ``layout.n`` joints: ``mass_bias`` returns M(q)'s upper
+    triangle by rows, then c(q, q̇); ``v_max`` [V] one value or one per joint (math.inf: no
+    limit). The amplifier's values may be one per joint. Same arithmetic as the two-joint
+    code up to the order of the sums (tested to 1e-12 against it)."""
+    n = layout.n
+    amp = params.amplifier
+    k2, ra, la = list(params.motor.k2), list(params.motor.ra), list(params.motor.la)
+    vmax = _per_joint(amp.v_max if v_max is None else v_max, n)
+    i_cont = _per_joint(amp.i_cont, n)
+    cap = [max(p - c, 0.0) * t for p, c, t in zip(_per_joint(amp.i_peak, n), i_cont,
+                                                  _per_joint(amp.t_peak, n))]
+    slope = [f.slope for f in frictions]
+    inductance, track_energy = layout.inductance, layout.track_energy
+    ir, ic = layout.reserve, layout.current
+    J = range(n)
+    tri = n * (n + 1) // 2
+    diag = [i * n - i * (i - 1) // 2 for i in J]          # M[i][i] in the upper triangle by rows
+
+    def index(i, j):
+        return diag[i] + (j - i) if j >= i else diag[j] + (i - j)
+
+    pairs = [[index(i, j) for j in J] for i in J]
+
+    def electrical(x, m):
+        out_u, out_i = [], []
+        for j in J:
+            e = k2[j] * x[n + j]
+            ua = amplifier_output(m[j], e, ra[j], m[3 * n + j], vmax[j])
+            out_u.append(ua)
+            out_i.append(x[ic + j] if inductance else (ua - e) / ra[j])
+        return (*out_u, *out_i)
+
+    def solve(mb, t, free):
+        """q̈ of the free joints from M_ff·a_f = t_f (Cholesky), 0.0 for the others."""
+        a = [0.0] * n
+        k = len(free)
+        if not k:
+            return a
+        L = [[0.0] * k for _ in range(k)]
+        for r in range(k):
+            for c in range(r + 1):
+                acc = mb[pairs[free[r]][free[c]]]
+                for p in range(c):
+                    acc -= L[r][p] * L[c][p]
+                L[r][c] = math.sqrt(acc) if r == c else acc / L[c][c]
+        y = [0.0] * k
+        for r in range(k):
+            acc = t[free[r]]
+            for p in range(r):
+                acc -= L[r][p] * y[p]
+            y[r] = acc / L[r][r]
+        for r in range(k - 1, -1, -1):
+            acc = y[r]
+            for p in range(r + 1, k):
+                acc -= L[p][r] * a[free[p]]
+            a[free[r]] = acc / L[r][r]
+        return a
+
+    def holding(x, m):
+        stuck = m[n:2 * n]
+        if not any(stuck):
+            return (0.0,) * n
+        el = electrical(x, m)
+        mb = mass_bias(tuple(x[:2 * n]))
+        t = [k2[j] * el[n + j] - mb[tri + j] for j in J]
+        free = [j for j in J if not stuck[j]]
+        a = solve(mb, [t[j] - slope[j] * x[n + j] - m[2 * n + j] for j in J], free)
+        return tuple((t[j] - sum(mb[pairs[j][f]] * a[f] for f in free)) if stuck[j] else 0.0
+                     for j in J)
+
+    def applied(x, m):
+        """Armature voltages and currents as the two-joint rhs clamps them (the voltage
+        limit wins over the current band)."""
+        us, cur = [], []
+        for j in J:
+            e = k2[j] * x[n + j]
+            lo = e - ra[j] * m[3 * n + j]
+            hi = e + ra[j] * m[3 * n + j]
+            v = vmax[j]
+            ua = m[j] if m[j] < v else v
+            if ua < -v:
+                ua = -v
+            if ua < lo:
+                ua = lo if lo < v else v
+            elif ua > hi:
+                ua = hi if hi > -v else -v
+            us.append(ua)
+            cur.append(x[ic + j] if inductance else (ua - e) / ra[j])
+        return us, cur
+
+    def rhs(x, m):
+        el, cur = applied(x, m)
+        mb = mass_bias(tuple(x[:2 * n]))
+        fr = [slope[j] * x[n + j] + m[2 * n + j] for j in J]
+        t = [k2[j] * cur[j] - fr[j] - mb[tri + j] for j in J]
+        a = solve(mb, t, [j for j in J if not m[n + j]])
+        out = list(x[n:2 * n]) + a
+        if inductance:
+            out += [(el[j] - ra[j] * cur[j] - k2[j] * x[n + j]) / la[j] for j in J]
+        for j in J:
+            r = i_cont[j] - (cur[j] if cur[j] >= 0.0 else -cur[j])
+            if m[4 * n + j] and r > 0.0 and x[ir + j] >= cap[j]:
+                r = 0.0
+            out.append(r)
+        if track_energy:
+            out += [sum(el[j] * cur[j] for j in J), sum(ra[j] * cur[j] * cur[j] for j in J),
+                    sum(fr[j] * x[n + j] for j in J)]
         return out
 
     return rhs, electrical, holding
