@@ -48,7 +48,8 @@ class CommandGuard:
     """Validate, time out, clamp and range-stop the voltage commands.
 
     Times are in seconds on the hardware node's clock. ``joint_min``/``joint_max``
-    [rad] disable the range stop when ``None``.
+    [rad] disable the range stop when ``None``. ``n_joints``: volts per command (the
+    model's joints; ``v_max`` [V] one limit for all or one per joint).
     """
     command_timeout: float
     v_max: float = 24.0
@@ -56,11 +57,15 @@ class CommandGuard:
     joint_min: Sequence[float] | None = None
     joint_max: Sequence[float] | None = None
     stats: GuardStats = field(default_factory=GuardStats)
+    n_joints: int = 2
 
     def __post_init__(self):
         if not self.command_timeout > 0:
             raise ValueError(f"command_timeout = {self.command_timeout} must be > 0 s")
-        self._volts = (0.0, 0.0)
+        if not isinstance(self.n_joints, int) or self.n_joints < 1:
+            raise ValueError(f"n_joints = {self.n_joints!r} must be an integer >= 1")
+        self._volts = (0.0,) * self.n_joints
+        self._v_max = np.broadcast_to(np.asarray(self.v_max, float), (self.n_joints,)).copy()
         self._stamp: int | None = None
         self._received_at: float | None = None
         self._shutdown = False
@@ -72,7 +77,7 @@ class CommandGuard:
             self.reject(reason)
             return False
         self.stats.accepted += 1
-        self._volts = (float(values[0]), float(values[1]))
+        self._volts = tuple(float(x) for x in values)
         self._stamp = state_stamp_ns
         self._received_at = now
         return True
@@ -87,8 +92,8 @@ class CommandGuard:
             n = len(values)
         except TypeError:
             return "not a sequence"
-        if n != 2:
-            return f"wrong length {n} (expected 2 volts)"
+        if n != self.n_joints:
+            return f"wrong length {n} (expected {self.n_joints} volts)"
         for i, x in enumerate(values):
             try:
                 x = float(x)
@@ -102,23 +107,30 @@ class CommandGuard:
 
     def decide(self, now: float, q: Sequence[float] | None = None) -> Decision:
         """The output for the tick at ``now`` given the measured angles ``q`` [rad]."""
+        n = self.n_joints
         if self._shutdown:
-            return Decision(np.zeros(2), "shutdown", None)
+            return Decision(np.zeros(n), "shutdown", None)
         if q is not None and self._outside_range(q):
             self.stats.limit_ticks += 1
-            return Decision(np.zeros(2), "joint_limit", None)
+            return Decision(np.zeros(n), "joint_limit", None)
         if self._received_at is None:
-            return Decision(np.zeros(2), "no_command", None)
+            return Decision(np.zeros(n), "no_command", None)
         # A tiny tolerance keeps "3 periods" from flipping on float round-off.
         if now - self._received_at > self.command_timeout * (1 + 1e-9):
             self.stats.timeout_ticks += 1
-            return Decision(np.zeros(2), "timeout", None)
-        a, b = self._volts  # (two floats: scalar arithmetic is the cheap path at 1 kHz)
-        vm = self.v_max
-        ca, cb = min(max(a, -vm), vm), min(max(b, -vm), vm)
-        saturated = ca != a or cb != b
+            return Decision(np.zeros(n), "timeout", None)
+        if n == 2 and isinstance(self.v_max, (int, float)):
+            a, b = self._volts  # (two floats: scalar arithmetic is the cheap path at 1 kHz)
+            vm = self.v_max
+            ca, cb = min(max(a, -vm), vm), min(max(b, -vm), vm)
+            saturated = ca != a or cb != b
+            self.stats.saturated_ticks += saturated
+            return Decision(np.array((ca, cb)), "command", self._stamp, saturated)
+        volts = np.array(self._volts)
+        clamped = np.clip(volts, -self._v_max, self._v_max)
+        saturated = bool(np.any(clamped != volts))
         self.stats.saturated_ticks += saturated
-        return Decision(np.array((ca, cb)), "command", self._stamp, saturated)
+        return Decision(clamped, "command", self._stamp, saturated)
 
     def _outside_range(self, q) -> bool:
         if self.joint_min is None or self.joint_max is None:

@@ -1,15 +1,16 @@
-"""A simulated pair of MPV901A data-acquisition boards wired to the simulated arm.
+"""A simulated set of MPV901A data-acquisition boards wired to the simulated arm (n joints).
 
 It exposes analogue channels exactly as a board driver does, so the hardware
 interface treats the simulated and the real arm alike; conversion to SI
 units lives in :mod:`dd2lm_hw.calibration`.
 
-Inputs (volts, in :data:`INPUT_CHANNELS` order): ``pot1, tach1, pot2,
-tach2`` (:mod:`dd2lm_sim.sensors`) and ``vmon1, vmon2``, the applied motor
-voltages through the monitor dividers (§3.5.1: "scaled down using a
-potential divider"). Motor 1's channels use the ±adc_range_1 (10 V) board,
-motor 2's the ±adc_range_2 (2.5 V) board (table 3.1), 12-bit each.
-Outputs ``ao1, ao2``: 12-bit DACs over ±dac_range; the amplifier demand is
+Inputs (volts, in :func:`input_channels` order; the DD2lm's
+:data:`INPUT_CHANNELS`): ``pot1, tach1, pot2, tach2, ...`` (:mod:`dd2lm_sim.sensors`)
+and ``vmon1, vmon2, ...``, the applied motor voltages through the monitor
+dividers (§3.5.1: "scaled down using a potential divider"). Motor j's channels
+use the ±adc_range_j board (the DD2lm: 10 V for motor 1, 2.5 V for motor 2,
+table 3.1), 12-bit each; every value per joint is the parameters'.
+Outputs ``ao1, ao2, ...``: 12-bit DACs over ±dac_range; the amplifier demand is
 amplifier.gain × the DAC voltage. ``read_monitor`` converts the two monitor
 channels again after an output was written: the amplifiers respond at once
 (their dynamics are not modelled), so it shows the armature voltage the new
@@ -35,18 +36,28 @@ import numpy as np
 from dd2lm_sim.params import Params
 from dd2lm_sim.sensors import AntiAliasFilter, Converter, tach_ripple
 
-INPUT_CHANNELS = ("pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2")
-OUTPUT_CHANNELS = ("ao1", "ao2")
-_FILTERED = slice(0, 4)  # pot and tach channels (appendix C)
+
+
+def input_channels(n: int) -> tuple[str, ...]:
+    """The input channels of n joints: pot1, tach1, ..., potn, tachn, vmon1, ..., vmonn."""
+    return tuple(c for j in range(1, n + 1) for c in (f"pot{j}", f"tach{j}")) + tuple(
+        f"vmon{j}" for j in range(1, n + 1))
+
+
+def output_channels(n: int) -> tuple[str, ...]:
+    """The output channels of n joints: ao1, ..., aon."""
+    return tuple(f"ao{j}" for j in range(1, n + 1))
+
+
+INPUT_CHANNELS = input_channels(2)
+OUTPUT_CHANNELS = output_channels(2)
 #: Longest step [s] the analogue anti-aliasing filter is simulated with.
 AA_MAX_STEP = 1e-3
 
 
 class SimulatedDaq:
-    """Analogue in/out channels of the simulated arm (see module docstring)."""
-
-    input_channels = INPUT_CHANNELS
-    output_channels = OUTPUT_CHANNELS
+    """Analogue in/out channels of the simulated arm (see module docstring), one set per
+    joint of ``plant``; ``params`` must have as many per-joint values."""
 
     def __init__(self, plant, params: Params, seed: int = 0, noise: bool = True,
                  ripple: bool | None = None, quantise: bool = True,
@@ -57,17 +68,25 @@ class SimulatedDaq:
         self.ripple = self.noise if ripple is None else bool(ripple)
         self.quantise = bool(quantise)
         self.aa_filter = params.daq.aa_filter if aa_filter is None else bool(aa_filter)
+        n = self.n_joints = int(getattr(plant, "n_joints", 2))
+        if params.n_joints != n:
+            raise ValueError(f"the parameters have {params.n_joints} values per joint, the arm "
+                             f"{n} joints: give the arm's own parameter file")
+        self.input_channels = input_channels(n)
+        self.output_channels = output_channels(n)
         d, s = params.daq, params.sensors
-        r1, r2 = d.adc_range
-        self.adc = Converter([r1, r1, r2, r2, r1, r2], d.adc_bits)
-        self.monitor_adc = Converter([r1, r2], d.adc_bits)  # vmon1, vmon2 on their boards
-        self.dac = Converter([d.dac_range, d.dac_range], d.dac_bits)
+        r = d.adc_range
+        self.adc = Converter([r[j] for j in range(n) for _ in (0, 1)] + list(r), d.adc_bits)
+        self.monitor_adc = Converter(list(r), d.adc_bits)  # vmon1..vmonn on their boards
+        self.dac = Converter([d.dac_range] * n, d.dac_bits)
         self._rng = np.random.default_rng(seed)
-        self._sigma = np.array([s.pot_noise_1, s.tach_noise_1, s.pot_noise_2, s.tach_noise_2,
-                                0.0, 0.0])
-        self._phase = self._rng.uniform(0.0, 2.0 * math.pi, 2)
+        self._sigma = np.array([x for j in range(n) for x in (s.pot_noise[j], s.tach_noise[j])]
+                               + [0.0] * n)
+        self._phase = self._rng.uniform(0.0, 2.0 * math.pi, n)
         self._divider = np.asarray(s.vmon_divider, float)
-        self._ao = np.zeros(2)
+        self._gain = np.broadcast_to(np.asarray(params.amplifier.gain, float), (n,)).copy()
+        self._filtered_channels = slice(0, 2 * n)  # pot and tach channels (appendix C)
+        self._ao = np.zeros(n)
         self._filter = None
         self._filtered = None
         self._advance_dt = None
@@ -79,26 +98,28 @@ class SimulatedDaq:
         self._check_open()
         if self.aa_filter:
             if self._filtered is None:
-                self._filtered = self._analogue(ideal=True)[_FILTERED]
+                self._filtered = self._analogue(ideal=True)[self._filtered_channels]
             volts = np.concatenate([self._filtered, self._monitor()])
             return self.adc.quantise(volts) if self.quantise else volts
         volts = self._analogue_floats()
         return np.array(self.adc.quantise_floats(volts) if self.quantise else volts)
 
     def read_monitor(self) -> np.ndarray:
-        """Convert the monitor channels (vmon1, vmon2) once more, now [V]: the armature
+        """Convert the monitor channels (vmon1, vmon2, ...) once more, now [V]: the armature
         voltages under the outputs last written (no noise source is drawn from)."""
         self._check_open()
-        demand = self.params.amplifier.gain * self._ao
-        volts = self.plant.applied_voltage_for((float(demand[0]), float(demand[1]))) * self._divider
+        demand = self._demand()
+        volts = self.plant.applied_voltage_for(demand) * self._divider
         return self.monitor_adc.quantise(volts) if self.quantise else volts
 
     def write_outputs(self, volts) -> None:
-        """Set the DAC outputs [V] (``ao1, ao2``); beyond ±dac_range they saturate."""
+        """Set the DAC outputs [V] (``ao1, ao2, ...``); beyond ±dac_range they saturate."""
         self._check_open()
         ao = np.asarray(volts, float)
-        if ao.shape != (2,) or not (math.isfinite(ao[0]) and math.isfinite(ao[1])):
-            raise ValueError(f"write_outputs needs two finite volts for {OUTPUT_CHANNELS}, "
+        n = self.n_joints
+        if ao.shape != (n,) or not all(math.isfinite(x) for x in ao.tolist()):
+            count = "two" if n == 2 else str(n)
+            raise ValueError(f"write_outputs needs {count} finite volts for {self.output_channels}, "
                              f"got {volts!r}")
         self._ao = np.array(self.dac.quantise_floats(ao.tolist())) if self.quantise else np.clip(
             ao, -self.params.daq.dac_range, self.params.daq.dac_range)
@@ -106,9 +127,7 @@ class SimulatedDaq:
     def advance(self, dt: float) -> None:
         """Let dt [s] pass: the arm moves under the last outputs (zero-order hold)."""
         self._check_open()
-        gain = self.params.amplifier.gain
-        a, b = self._ao.tolist()
-        demand = (gain * a, gain * b)
+        demand = self._demand()
         if not self.aa_filter:
             self.plant.step(dt, demand)
             return
@@ -121,17 +140,17 @@ class SimulatedDaq:
         h = dt / n
         for _ in range(n):
             self.plant.step(h, demand)
-            sample = self._analogue()[_FILTERED]
+            sample = self._analogue()[self._filtered_channels]
             if self._filter is None:
                 # start in steady state on the signal's mean (no ripple, no noise)
                 start = self._filtered if self._filtered is not None else \
-                    self._analogue(ideal=True)[_FILTERED]
+                    self._analogue(ideal=True)[self._filtered_channels]
                 self._filter = AntiAliasFilter(self.params, h, start)
             self._filtered = self._filter(sample)
 
     def close(self) -> None:
         """Release the boards: outputs go to 0 V; further calls raise."""
-        self._ao = np.zeros(2)
+        self._ao = np.zeros(self.n_joints)
         self._closed = True
 
     @property
@@ -143,38 +162,41 @@ class SimulatedDaq:
     def _monitor(self) -> np.ndarray:
         return self.plant.applied_voltage * self._divider
 
+    def _demand(self) -> tuple:
+        """The amplifiers' demanded motor volts for the DAC outputs now [V]."""
+        gain = self.params.amplifier.gain
+        if isinstance(gain, float):
+            return tuple(gain * a for a in self._ao.tolist())
+        return tuple(g * a for g, a in zip(self._gain.tolist(), self._ao.tolist()))
+
     def _analogue(self, ideal: bool = False) -> np.ndarray:
         """Sensor voltages now, before the converter [V]; ``ideal``: no ripple or noise."""
-        s = self.params.sensors
-        q1, q2, v1, v2 = self.plant.state[0:4]
-        ua1, ua2 = self.plant.applied_voltage
-        t1, t2 = s.tach_gain_1 * v1, s.tach_gain_2 * v2
-        if self.ripple and not ideal:
-            t1 += tach_ripple(v1, q1, s.tach_gain_1, s.tach_ripple_1, s.tach_segments_1,
-                              self._phase[0])
-            t2 += tach_ripple(v2, q2, s.tach_gain_2, s.tach_ripple_2, s.tach_segments_2,
-                              self._phase[1])
-        volts = np.array([q1 / s.pot_gain_1, t1, q2 / s.pot_gain_2, t2,
-                          ua1 * self._divider[0], ua2 * self._divider[1]])
-        if self.noise and not ideal:
-            volts += self._sigma * self._rng.standard_normal(6)
-        return volts
+        return np.array(self._signals(ideal, lambda: self.plant.applied_voltage,
+                                      lambda size: self._rng.standard_normal(size)))
 
     def _analogue_floats(self) -> list:
         """:meth:`_analogue` (not ideal) as a list of floats, with the same operations."""
-        s = self.params.sensors
-        q1, q2, v1, v2 = self.plant.state[0:4]
-        ua1, ua2 = self.plant.applied_voltage.tolist()
-        t1, t2 = s.tach_gain_1 * v1, s.tach_gain_2 * v2
-        phase = self._phase
-        if self.ripple:
-            t1 += tach_ripple(v1, q1, s.tach_gain_1, s.tach_ripple_1, s.tach_segments_1, phase[0])
-            t2 += tach_ripple(v2, q2, s.tach_gain_2, s.tach_ripple_2, s.tach_segments_2, phase[1])
-        divider = self._divider
-        volts = [q1 / s.pot_gain_1, t1, q2 / s.pot_gain_2, t2, ua1 * divider[0], ua2 * divider[1]]
-        if self.noise:
-            z = (self._sigma * self._rng.standard_normal(6)).tolist()
-            volts = [v + n for v, n in zip(volts, z)]
+        return self._signals(False, lambda: self.plant.applied_voltage.tolist(),
+                             lambda size: self._rng.standard_normal(size))
+
+    def _signals(self, ideal: bool, applied, normal) -> list:
+        """pot and tach volts per joint, then the monitors' (see :attr:`input_channels`)."""
+        s, n = self.params.sensors, self.n_joints
+        state = self.plant.state
+        ua = applied()
+        phase, divider = self._phase, self._divider
+        volts, monitors = [], []
+        for j in range(n):
+            q, v = state[j], state[n + j]
+            t = s.tach_gain[j] * v
+            if self.ripple and not ideal:
+                t += tach_ripple(v, q, s.tach_gain[j], s.tach_ripple[j], s.tach_segments[j], phase[j])
+            volts += [q / s.pot_gain[j], t]
+            monitors.append(ua[j] * divider[j])
+        volts += monitors
+        if self.noise and not ideal:
+            z = (self._sigma * normal(3 * n)).tolist()
+            volts = [v + e for v, e in zip(volts, z)]
         return volts
 
     def _check_open(self) -> None:
