@@ -11,12 +11,12 @@ from typing import Protocol, Sequence
 
 
 class Daq(Protocol):
-    """Analogue I/O in volts, as a DAQ driver gives it."""
-    input_channels: Sequence[str]    # pot1, tach1, pot2, tach2, vmon1, vmon2
-    output_channels: Sequence[str]   # ao1, ao2 (amplifier inputs)
+    """Analogue I/O in volts, as a DAQ driver gives it, one channel set per joint."""
+    input_channels: Sequence[str]    # pot1, tach1, ..., potn, tachn, vmon1, ..., vmonn
+    output_channels: Sequence[str]   # ao1, ..., aon (amplifier inputs)
 
     def read_inputs(self) -> Sequence[float]: ...
-    def read_monitor(self) -> Sequence[float]: ...  # vmon1, vmon2 again, after a write
+    def read_monitor(self) -> Sequence[float]: ...  # vmon1..vmonn again, after a write
     def write_outputs(self, volts: Sequence[float]) -> None: ...
     def advance(self, dt: float) -> None: ...
     def close(self) -> None: ...
@@ -35,9 +35,10 @@ class BackendError(RuntimeError):
 
 @dataclass(frozen=True)
 class SimOptions:
-    """The simulated arm: initial state [rad, rad/s], noise seed, friction law, integrator."""
-    q0: Sequence[float] = (0.0, 0.0)
-    v0: Sequence[float] = (0.0, 0.0)
+    """The simulated arm: initial state [rad, rad/s] (one value per joint; None: zeros),
+    noise seed, friction law (one or one per joint), integrator."""
+    q0: Sequence[float] | None = None
+    v0: Sequence[float] | None = None
     seed: int = 0
     noise: bool = True
     friction: str = "stiction"
@@ -59,13 +60,14 @@ class ComediOptions:
 
 def open_sim(model, options: SimOptions) -> Daq:
     """The simulated arm (``dd2lm_sim``) on ``model`` (an :class:`~dd2lm_sim.arm_model.ArmModel`)
-    behind its simulated DAQ."""
+    behind its simulated DAQ, one channel set per joint of the model."""
     from dd2lm_sim.daq import SimulatedDaq
     from dd2lm_sim.plant import Plant
 
     plant = Plant(model, friction=options.friction, integrator=options.integrator,
                   substeps=options.substeps)
-    plant.reset(list(options.q0), list(options.v0))
+    plant.reset(None if options.q0 is None else list(options.q0),
+                None if options.v0 is None else list(options.v0))
     return SimulatedDaq(plant, model.params, seed=options.seed, noise=options.noise)
 
 
