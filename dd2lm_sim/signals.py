@@ -1,7 +1,8 @@
 """The values that flow between the stack's parts, in SI units.
 
-q: joint angles [rad] (q[1] relative to link 1); v: joint velocities
-[rad/s]; a: joint accelerations [rad/s²]. Arrays have length 2.
+q: joint angles [rad] (each relative to the previous link); v: joint
+velocities [rad/s]; a: joint accelerations [rad/s²]. Arrays have length n,
+the model's number of joints (2 for the DD2lm), joint 1 first.
 """
 from __future__ import annotations
 

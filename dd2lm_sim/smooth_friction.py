@@ -29,18 +29,18 @@ def check_width(width: float) -> float:
 
 
 class SmoothCoulomb:
-    """The smooth Coulomb law of both joints from ``params.friction`` (f1, f2, B, b) and ``width`` [rad/s]."""
+    """The smooth Coulomb law of every joint from ``params.friction`` (f1, f2, B, b) and ``width`` [rad/s]."""
 
     def __init__(self, params: Params, width: float):
         f = params.friction
         self.width = check_width(width)
         self.f1, self.f2 = tuple(f.f1), tuple(f.f2)
-        self.slope_change = (f.B[0] - f.b[0], f.B[1] - f.b[1])   # B − b [N·m·s/rad]
+        self.slope_change = tuple(B - b for B, b in zip(f.B, f.b))   # B − b [N·m·s/rad]
         m = params.motor
-        self.volts_per_torque = (m.ra_1 / m.k2[0], m.ra_2 / m.k2[1])  # ra/k2 [V/(N·m)]
+        self.volts_per_torque = tuple(ra / k2 for ra, k2 in zip(m.ra, m.k2))  # ra/k2 [V/(N·m)]
 
     def coulomb(self, j: int, omega: float) -> float:
-        """τc of joint ``j`` (0 or 1) at relative velocity ``omega`` [rad/s] -> [N·m]."""
+        """τc of joint ``j`` (from 0) at relative velocity ``omega`` [rad/s] -> [N·m]."""
         s = math.tanh(omega / self.width)
         return self.f1[j] * s if s >= 0.0 else self.f2[j] * s
 

@@ -49,3 +49,24 @@ def test_sensors_are_seeded(capsys, monkeypatch):
 def test_errors_name_the_problem(capsys, monkeypatch, text, argv, message):
     code, out, err = run_cli(["plant", "-", *argv], text, capsys, monkeypatch)
     assert code == 2 and message in err and out == ""
+
+
+def test_three_link_model_runs_with_its_parameters(capsys, monkeypatch):
+    from dd2lm_sim.paths import config_dir
+
+    model, params = config_dir() / "models" / "three_link.yaml", config_dir() / "three_link.yaml"
+    text = "t,u1,u2,u3\n0,2,1,0.5\n0.01,2,1,0.5\n0.02,-1,0,0\n"
+    argv = ["plant", "-", "--model", str(model), "--params", str(params), "--q0", "0.1,0.2,0.3"]
+    code, out, err = run_cli(argv + ["--sensors", "--no-noise"], text, capsys, monkeypatch)
+    assert code == 0, err
+    header, data = csv_table(out)
+    assert header[:7] == ["t", "q1", "q2", "q3", "v1", "v2", "v3"] and header[13:16] == ["stuck1", "stuck2", "stuck3"]
+    assert header[-3:] == ["vmon1", "vmon2", "vmon3"] and data.shape == (3, 16 + 9)
+    plant = Plant(build_arm_model(load_params(params), model_file=model), friction="stiction")
+    plant.reset(q=(0.1, 0.2, 0.3))
+    code, out, err = run_cli(argv, text, capsys, monkeypatch)
+    for u in ((2.0, 1.0, 0.5), (2.0, 1.0, 0.5)):
+        plant.step(0.01, u)
+    np.testing.assert_allclose(csv_table(out)[1][-1, 1:7], np.r_[plant.q, plant.v], rtol=0, atol=1e-12)
+    code, out, err = run_cli(["plant", "-", "--model", str(model)], text, capsys, monkeypatch)
+    assert code == 2 and "has 3 joints (joint1, joint2, joint3) but the parameters have 2" in err
