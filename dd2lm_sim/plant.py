@@ -444,7 +444,14 @@ def _vector(value, name: str, n: int) -> tuple[float, ...]:
     try:
         if len(value) != n:
             raise ValueError
-        out = tuple(float(x) for x in value)
+        if n == 2:           # the DD2lm's per-step path: no generator
+            a = float(value[0])
+            b = float(value[1])
+            if -math.inf < a < math.inf and -math.inf < b < math.inf:
+                return a, b
+            out = (a, b)
+        else:
+            out = tuple(float(x) for x in value)
     except (TypeError, ValueError):
         joints = ", ".join(f"joint{j}" for j in range(1, n + 1))
         count = {1: "one", 2: "two", 3: "three"}.get(n, str(n))
