@@ -17,9 +17,10 @@ which results each arm takes (arrays of N are cheaper than index lists). The res
 both joints' velocities reach zero at the very same located instant, joint 1
 is taken first (the scalar plant compares the states then).
 
-Supported: integrators ``rk4`` and ``euler``, friction ``none``/``viscous``/
-``stiction`` per joint (the same laws for every arm), the amplifier's voltage
-and current limits or none; not armature inductance or energy tracking.
+Supported: two joints (the DD2lm), integrators ``rk4`` and ``euler``, friction
+``none``/``viscous``/``stiction`` per joint (the same laws for every arm), the
+amplifier's voltage and current limits (one value for both amplifiers) or none;
+not armature inductance or energy tracking.
 """
 from __future__ import annotations
 
@@ -58,6 +59,12 @@ class BatchPlant:
         if not isinstance(substeps, int) or substeps < 1:
             raise ValueError(f"substeps = {substeps!r} must be an integer >= 1")
         for i, p in enumerate(params_list):
+            if p.n_joints != 2:
+                raise ValueError(f"arm {i}: {p.n_joints} joints: the batch plant is the DD2lm's two "
+                                 "joints (use Plant for n joints)")
+            if not all(isinstance(getattr(p.amplifier, k), float) for k in ("v_max", "i_cont", "i_peak", "t_peak")):
+                raise ValueError(f"arm {i}: per-joint amplifier values are not modelled by the batch "
+                                 "plant (give one value for both amplifiers)")
             if p.motor.inductance:
                 raise ValueError(f"arm {i}: motor.inductance = true is not modelled by the batch plant")
             if p.arm.rotor_inertia:
