@@ -416,8 +416,12 @@ def _from_joints(spec: Spec, by_joint: dict[int, Any], where: str) -> tuple:
 
 
 def _set_joints(spec: Spec, value: tuple, by_joint: dict[int, Any], where: str) -> tuple:
-    """``value`` (the list) with the joints of ``by_joint`` replaced."""
+    """``value`` (the list) with the joints of ``by_joint`` replaced; joints 1..m all given,
+    m beyond the list, are the whole list (a recorded n-joint arm over another file)."""
     out = list(value)
+    last = max(by_joint)
+    if last > len(out) and sorted(by_joint) == list(range(1, last + 1)):
+        return tuple(by_joint[j] for j in range(1, last + 1))
     for j, x in sorted(by_joint.items()):
         if j > len(out):
             raise ParamError(f"{where}: parameter '{spec.element(j).name}' names joint {j}, but "

@@ -81,3 +81,12 @@ def test_a_missing_joint_is_named(tmp_path):
     path.write_text((config_dir() / "dd2lm.yaml").read_text().replace("k2_2: 0.044", "k2_3: 0.044"))
     with pytest.raises(ParamError, match=r"parameter 'motor.k2_2' is missing: must be a number in \(0, 100\]"):
         load_params(path)
+
+
+def test_a_recorded_three_link_arm_applies_over_the_dd2lm_file():
+    """What a bag's config holds (every per-joint value joint by joint) gives the 3-link arm
+    again over config/dd2lm.yaml, as ``dd2lm report``-style tools load it."""
+    three = load_params(THREE)
+    recorded = {k: v for k, v in schema.values(three).items() if not k.startswith("arm.")}
+    assert "motor.k2_3" in recorded
+    assert load_params(None, recorded) == three

@@ -101,3 +101,11 @@ def test_n_joint_equations_equal_the_two_joint_code_on_the_dd2lm(params, frictio
         held |= any(fast.stuck)
     np.testing.assert_allclose(generic.state, fast.state, rtol=0, atol=1e-12)
     assert held == (friction == "stiction"), "the stiction run sticks and slips"
+
+
+def test_joint_names_come_from_the_model_file():
+    from dd2lm_sim.bondgraph.numeric import joint_names
+
+    text = b"joints:\n- {name: shoulder, angle: th1, velocity: v1}\n- {angle: th2, velocity: v2}\n"
+    assert joint_names(text) == ("shoulder", "joint2")
+    assert joint_names((config_dir() / "models" / "dd2lm.yaml").read_bytes()) == ("joint1", "joint2")
