@@ -84,6 +84,7 @@ class SimulatedDaq:
                                + [0.0] * n)
         self._phase = self._rng.uniform(0.0, 2.0 * math.pi, n)
         self._divider = np.asarray(s.vmon_divider, float)
+        self._per_joint = (s.pot_gain, s.tach_gain, s.tach_ripple, s.tach_segments)
         self._gain = np.broadcast_to(np.asarray(params.amplifier.gain, float), (n,)).copy()
         self._filtered_channels = slice(0, 2 * n)  # pot and tach channels (appendix C)
         self._ao = np.zeros(n)
@@ -171,31 +172,33 @@ class SimulatedDaq:
 
     def _analogue(self, ideal: bool = False) -> np.ndarray:
         """Sensor voltages now, before the converter [V]; ``ideal``: no ripple or noise."""
-        return np.array(self._signals(ideal, lambda: self.plant.applied_voltage,
-                                      lambda size: self._rng.standard_normal(size)))
+        return np.array(self._signals(self.plant.applied_voltage, ideal))
 
     def _analogue_floats(self) -> list:
         """:meth:`_analogue` (not ideal) as a list of floats, with the same operations."""
-        return self._signals(False, lambda: self.plant.applied_voltage.tolist(),
-                             lambda size: self._rng.standard_normal(size))
+        return self._signals(self.plant.applied_voltage.tolist(), False)
 
-    def _signals(self, ideal: bool, applied, normal) -> list:
-        """pot and tach volts per joint, then the monitors' (see :attr:`input_channels`)."""
-        s, n = self.params.sensors, self.n_joints
+    def _signals(self, ua, ideal: bool) -> list:
+        """pot and tach volts per joint, then the monitors' (see :attr:`input_channels`), for
+        the applied armature volts ``ua``."""
+        n = self.n_joints
         state = self.plant.state
-        ua = applied()
+        pot_gain, tach_gain, ripple, segments = self._per_joint
         phase, divider = self._phase, self._divider
-        volts, monitors = [], []
+        with_ripple = self.ripple and not ideal
+        volts = []
         for j in range(n):
-            q, v = state[j], state[n + j]
-            t = s.tach_gain[j] * v
-            if self.ripple and not ideal:
-                t += tach_ripple(v, q, s.tach_gain[j], s.tach_ripple[j], s.tach_segments[j], phase[j])
-            volts += [q / s.pot_gain[j], t]
-            monitors.append(ua[j] * divider[j])
-        volts += monitors
+            q = state[j]
+            v = state[n + j]
+            t = tach_gain[j] * v
+            if with_ripple:
+                t += tach_ripple(v, q, tach_gain[j], ripple[j], segments[j], phase[j])
+            volts.append(q / pot_gain[j])
+            volts.append(t)
+        for j in range(n):
+            volts.append(ua[j] * divider[j])
         if self.noise and not ideal:
-            z = (self._sigma * normal(3 * n)).tolist()
+            z = (self._sigma * self._rng.standard_normal(3 * n)).tolist()
             volts = [v + e for v, e in zip(volts, z)]
         return volts
 
