@@ -66,6 +66,7 @@ class Plant:
         self.substeps = substeps
         self.amplifier = bool(amplifier)
         self.layout = Layout(params.motor.inductance, track_energy, n)
+        self._reserve = self.layout.reserve
         self._mass_bias = state_mass_bias(model.rigid)
         amp = params.amplifier
         shared = all(isinstance(getattr(amp, k), float) for k in ("v_max", "i_cont", "i_peak", "t_peak"))
@@ -284,7 +285,7 @@ class Plant:
 
     def _settle(self, x: list) -> None:
         """Accept state x: clamp the reserves and switch current limits."""
-        ir = self.layout.reserve
+        ir = self._reserve
         changed = False
         for j, r in enumerate(self.reserves):
             charge = x[ir + j]
