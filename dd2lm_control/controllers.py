@@ -2,9 +2,11 @@
 
 Every controller has ``reset()`` and ``update(t, state, ref) -> volts``: t [s],
 ``state`` a measured or observed :class:`~dd2lm_sim.signals.JointState`,
-``ref`` a :class:`~dd2lm_sim.signals.Reference`; the result is the two
-armature voltages [V], clamped to the amplifier's ±v_max. The same object
-runs in the offline simulation loop and inside the ROS node.
+``ref`` a :class:`~dd2lm_sim.signals.Reference`; the result is the n
+armature voltages [V] (n = the model's joints), clamped to the amplifier's
+±v_max (one limit, or one per joint). The same object runs in the offline
+simulation loop and inside the ROS node. Gains are per joint (one number
+for every joint, or n); the defaults are the DD2lm's tables (n = 2).
 
 - ``independent_joint``: V = kp(θd − θ) − kv·θ̇ (eq 1.3 / 5.27), volts.
 - ``pd_velocity_ff``: V = kp(θd − θ) + kv(θ̇d − θ̇) (eq 1.4; the thesis
@@ -37,52 +39,112 @@ from dd2lm_control import gains as G
 from dd2lm_sim.signals import JointState, Reference
 
 
-def clamp(u: np.ndarray, v_max: float) -> np.ndarray:
-    """Limit the two voltages to ±v_max [V] in place and return them; NaN becomes 0 V."""
-    for j in (0, 1):
+def _plain(v):
+    """A joint vector as Python floats (the laws' per-sample arithmetic; ndarray.tolist is the
+    fast way out of numpy, and the same IEEE doubles)."""
+    return v.tolist() if type(v) is np.ndarray else v
+
+
+def joint_count(model) -> int:
+    """The number of joints of the arm ``model``: its ``n_joints`` (the model file's), else
+    the number of its parameters' motors."""
+    n = getattr(model, "n_joints", None)
+    return int(n) if n is not None else len(model.params.motor.k2)
+
+
+def voltage_limits(v_max, n: int) -> tuple[float, ...]:
+    """±v_max [V] of each of ``n`` joints from one number or n, each finite and > 0."""
+    try:
+        limits = np.broadcast_to(np.asarray(v_max, float), (n,))
+    except ValueError:
+        raise ValueError(f"v_max = {v_max!r} must be one voltage or {n} (one per joint), in V") from None
+    if np.any(~np.isfinite(limits)) or np.any(limits <= 0):
+        raise ValueError(f"v_max = {v_max!r} must be finite voltages > 0 V")
+    return tuple(float(x) for x in limits)
+
+
+def clamp(u: np.ndarray, v_max) -> np.ndarray:
+    """Limit the voltages to ±v_max [V] in place and return them; NaN becomes 0 V.
+
+    ``v_max``: one limit for every joint (a float) or a sequence of one per joint.
+    """
+    if isinstance(v_max, float):
+        for j in range(len(u)):
+            x = u[j]
+            if x > v_max:
+                u[j] = v_max
+            elif x < -v_max:
+                u[j] = -v_max
+            elif x != x:
+                u[j] = 0.0
+        return u
+    for j, lim in enumerate(v_max):
         x = u[j]
-        if x > v_max:
-            u[j] = v_max
-        elif x < -v_max:
-            u[j] = -v_max
+        if x > lim:
+            u[j] = lim
+        elif x < -lim:
+            u[j] = -lim
         elif x != x:
             u[j] = 0.0
     return u
 
 
 class Controller:
-    """Base: the arm model, gains kp, kv as (joint1, joint2), the ±v_max clamp, ``last`` output."""
+    """Base: the arm model, gains kp, kv per joint, the ±v_max clamp, ``last`` output.
+
+    ``v_max`` [V]: one limit or one per joint (default: the amplifiers'); the
+    attribute is a float when every joint shares it, else an array of n.
+    """
 
     name = "controller"
-    defaults: Mapping[str, tuple[float, float]] = {}
+    #: the DD2lm's gains (joint1, joint2)
+    defaults: Mapping[str, tuple[float, ...]] = {}
+    #: gains of every joint of an arm with another number of joints (None: give them)
+    defaults_per_joint: Mapping[str, float] | None = None
     gain_units = ("V/rad", "V*s/rad")  # of kp, kv
 
-    def __init__(self, model, kp=None, kv=None, v_max: float | None = None):
+    def __init__(self, model, kp=None, kv=None, v_max=None):
         params = model.params
         self.model = model
         self.params = params
         self.backend = model.backend
-        self.kp = G.pair("kp", self.defaults["kp"] if kp is None else kp)
-        self.kv = G.pair("kv", self.defaults["kv"] if kv is None else kv)
-        self.v_max = float(params.amplifier.v_max if v_max is None else v_max)
-        if not (math.isfinite(self.v_max) and self.v_max > 0):
-            raise ValueError(f"v_max = {v_max} must be a finite voltage > 0 V")
-        self.last = np.zeros(2)
+        self.n_joints = n = joint_count(model)
+        self.joints = range(n)
+        self.kp = G.per_joint("kp", self._default("kp") if kp is None else kp, n)
+        self.kv = G.per_joint("kv", self._default("kv") if kv is None else kv, n)
+        limit = params.amplifier.v_max if v_max is None else v_max
+        self._limits = voltage_limits(limit, n)
+        shared = len(set(self._limits)) == 1
+        self.v_max = self._limits[0] if shared else np.array(self._limits)
+        self._clamp_to = self._limits[0] if shared else self._limits
+        self.last = np.zeros(n)
+
+    def _default(self, key: str) -> tuple[float, ...]:
+        table = self.defaults[key]
+        if len(table) == self.n_joints:
+            return table
+        if self.defaults_per_joint is None:
+            raise ValueError(f"{self.name}: {key} has no default for a {self.n_joints}-joint arm "
+                             f"(the defaults are the DD2lm's two joints); give {key} "
+                             f"({self.gain_units[0 if key == 'kp' else 1]}), one number or "
+                             f"{self.n_joints}")
+        return self.defaults_per_joint[key]
 
     def reset(self) -> None:
-        self.last = np.zeros(2)
+        self.last = np.zeros(self.n_joints)
 
     def law(self, t: float, state: JointState, ref: Reference) -> np.ndarray:
         raise NotImplementedError
 
     def update(self, t: float, state: JointState, ref: Reference) -> np.ndarray:
         """Armature voltages [V] for this sample, clamped to ±v_max."""
-        self.last = clamp(self.law(t, state, ref), self.v_max)
+        self.last = clamp(self.law(t, state, ref), self._clamp_to)
         return self.last
 
     def describe(self) -> dict:
+        v_max = self.v_max if isinstance(self.v_max, float) else list(self._limits)
         return {"controller": self.name, "kp": list(self.kp), "kv": list(self.kv),
-                "backend": self.backend, "v_max": self.v_max}
+                "backend": self.backend, "v_max": v_max}
 
 
 class IndependentJoint(Controller):
@@ -92,10 +154,9 @@ class IndependentJoint(Controller):
     defaults = G.TABLE_5_1
 
     def law(self, t, state, ref):
-        q, v, qd = state.q, state.v, ref.q
+        q, v, qd = _plain(state.q), _plain(state.v), _plain(ref.q)
         kp, kv = self.kp, self.kv
-        return np.array((kp[0] * (qd[0] - q[0]) - kv[0] * v[0],
-                         kp[1] * (qd[1] - q[1]) - kv[1] * v[1]))
+        return np.array([kp[j] * (qd[j] - q[j]) - kv[j] * v[j] for j in self.joints])
 
 
 class PDVelocityFeedForward(Controller):
@@ -105,10 +166,9 @@ class PDVelocityFeedForward(Controller):
     defaults = G.TABLE_6_1_INDEPENDENT
 
     def law(self, t, state, ref):
-        q, v, qd, vd = state.q, state.v, ref.q, ref.v
+        q, v, qd, vd = _plain(state.q), _plain(state.v), _plain(ref.q), _plain(ref.v)
         kp, kv = self.kp, self.kv
-        return np.array((kp[0] * (qd[0] - q[0]) + kv[0] * (vd[0] - v[0]),
-                         kp[1] * (qd[1] - q[1]) + kv[1] * (vd[1] - v[1])))
+        return np.array([kp[j] * (qd[j] - q[j]) + kv[j] * (vd[j] - v[j]) for j in self.joints])
 
 
 class _ModelBased(Controller):
@@ -119,8 +179,8 @@ class _ModelBased(Controller):
     on the sign of the desired velocity θ̇d (zero crossing ``coulomb_width``
     [rad/s], :class:`dd2lm_sim.smooth_friction.SmoothCoulomb`) and replace the
     model's viscous slope b by the stiction law's B, as armature volts ra/k2·τ.
-    ``ki`` (pair) is integral action on the position error, its contribution
-    bounded to ±``i_max`` (pair; the law's units, see ``integral_units``).
+    ``ki`` (per joint) is integral action on the position error, its contribution
+    bounded to ±``i_max`` (per joint; the law's units, see ``integral_units``).
     Anti-windup: the integral is clamped to ±i_max and, while a joint's output is
     at ±v_max, it does not integrate an error that drives that output further
     (conditional integration): no tracking gain to tune, and the integral never
@@ -130,7 +190,7 @@ class _ModelBased(Controller):
     integral_units = ("", "")  # of ki, i_max
     default_i_max = 0.0
 
-    def __init__(self, model, kp=None, kv=None, v_max: float | None = None,
+    def __init__(self, model, kp=None, kv=None, v_max=None,
                  friction: str = "viscous", coulomb: bool = False, coulomb_width: float = 0.05,
                  ki=0.0, i_max=None):
         from dd2lm_sim.friction import check_model
@@ -143,24 +203,28 @@ class _ModelBased(Controller):
         if self.coulomb and self.friction == "stiction":
             raise ValueError("coulomb compensation with friction = 'stiction': the inverse model "
                              "already holds the Coulomb levels; use friction viscous or none")
+        n = self.n_joints
         self.smooth = SmoothCoulomb(model.params, coulomb_width)
-        b = model.params.friction.b if self.friction == "viscous" else (0.0, 0.0)
-        B = model.params.friction.B
-        self._slope = (B[0] - b[0], B[1] - b[1])   # [N·m·s/rad] the model's viscous term -> B
-        self.ki = G.pair("ki", ki)
-        self.i_max = G.pair("i_max", self.default_i_max if i_max is None else i_max)
-        self._z = [0.0, 0.0]                       # ∫e dt [rad·s]
+        self._slope = None
+        if self.coulomb:
+            b = model.params.friction.b if self.friction == "viscous" else (0.0,) * n
+            B = model.params.friction.B
+            # [N·m·s/rad] the model's viscous term -> B
+            self._slope = tuple(B[j] - b[j] for j in self.joints)
+        self.ki = G.per_joint("ki", ki, n)
+        self.i_max = G.per_joint("i_max", self.default_i_max if i_max is None else i_max, n)
+        self._z = [0.0] * n                        # ∫e dt [rad·s]
         self._t = None
 
     def reset(self) -> None:
         super().reset()
-        self._z = [0.0, 0.0]
+        self._z = [0.0] * self.n_joints
         self._t = None
 
     def friction_volts(self, v, vd, u) -> None:
         """Add to ``u`` [V] the compensation of joint velocities ``v`` (viscous) and ``vd`` (Coulomb)."""
         sm, sl = self.smooth, self._slope
-        for j in (0, 1):
+        for j in self.joints:
             u[j] += sm.volts_per_torque[j] * (sl[j] * v[j] + sm.coulomb(j, vd[j]))
 
     def integral(self, j: int) -> float:
@@ -172,10 +236,10 @@ class _ModelBased(Controller):
         """Advance ∫e dt to ``t`` [s] after an output ``u`` [V] (conditional integration, clamp)."""
         dt = 0.0 if self._t is None or t <= self._t else t - self._t
         self._t = t
-        for j in (0, 1):
+        for j in self.joints:
             if self.ki[j] == 0.0:
                 continue
-            if abs(u[j]) >= self.v_max and e[j] * u[j] > 0.0:
+            if abs(u[j]) >= self._limits[j] and e[j] * u[j] > 0.0:
                 continue   # at the limit and the error would drive it further: hold
             z = self._z[j] + e[j] * dt
             bound = self.i_max[j] / self.ki[j]
@@ -202,11 +266,11 @@ class FeedForward(_ModelBased):
         u = self.inverse_voltage(ref.q, ref.v, ref.a)
         if self.coulomb:
             self.friction_volts(ref.v, ref.v, u)
-        q, v = state.q, state.v
+        q, v, qd, vd = _plain(state.q), _plain(state.v), _plain(ref.q), _plain(ref.v)
         kp, kv = self.kp, self.kv
-        e = (ref.q[0] - q[0], ref.q[1] - q[1])
-        u[0] += kp[0] * e[0] + kv[0] * (ref.v[0] - v[0]) + self.integral(0)
-        u[1] += kp[1] * e[1] + kv[1] * (ref.v[1] - v[1]) + self.integral(1)
+        e = [qd[j] - q[j] for j in self.joints]
+        for j in self.joints:
+            u[j] += kp[j] * e[j] + kv[j] * (vd[j] - v[j]) + self.integral(j)
         self.integrate(t, e, u)
         return u
 
@@ -218,21 +282,19 @@ class ComputedTorque(_ModelBased):
     defaults = G.SIMULATED_COMPUTED_TORQUE
     gain_units = ("1/s^2", "1/s")  # (on the acceleration)
     integral_units = ("1/s^3", "rad/s^2")
+    #: §6.4.2's critically damped gains suit any arm: the error dynamics are the law's
+    defaults_per_joint = {"kp": 25.0, "kv": 10.0}
     default_i_max = 5.0   # [rad/s²]
 
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._a = np.zeros(2)
-
     def law(self, t, state, ref):
-        q, v = state.q, state.v
-        kp, kv, a = self.kp, self.kv, self._a
-        e = (ref.q[0] - q[0], ref.q[1] - q[1])
-        a[0] = ref.a[0] + kv[0] * (ref.v[0] - v[0]) + kp[0] * e[0] + self.integral(0)
-        a[1] = ref.a[1] + kv[1] * (ref.v[1] - v[1]) + kp[1] * e[1] + self.integral(1)
+        q, v = _plain(state.q), _plain(state.v)
+        qd, vd, ad = _plain(ref.q), _plain(ref.v), _plain(ref.a)
+        kp, kv, J = self.kp, self.kv, self.joints
+        e = [qd[j] - q[j] for j in J]
+        a = [ad[j] + kv[j] * (vd[j] - v[j]) + kp[j] * e[j] + self.integral(j) for j in J]
         u = self.inverse_voltage(q, v, a)
         if self.coulomb:
-            self.friction_volts(v, ref.v, u)
+            self.friction_volts(v, vd, u)
         self.integrate(t, e, u)
         return u
 
@@ -248,13 +310,13 @@ def _inverse_voltage(model, friction: str):
         return lambda q, v, a: model.inverse_voltage(q, v, a, friction)
     if model.whole(friction):
         return model.rigid.inverse_voltage   # the whole model (bond graph: motors and R:b)
-    inverse = model.rigid.inverse
-    (b1, b2), (k1, k2) = model.params.friction.b, model.params.motor.k2
-    g1, g2 = model.params.motor.ra_1 / k1, model.params.motor.ra_2 / k2
+    inverse, joints = model.rigid.inverse, range(joint_count(model))
+    b, k2, ra = model.params.friction.b, model.params.motor.k2, model.params.motor.ra
+    g = [ra[j] / k2[j] for j in joints]
 
     def inverse_voltage(q, v, a):
         tau = inverse(q, v, a)
-        return np.array((g1 * (tau[0] + b1 * v[0]) + k1 * v[0], g2 * (tau[1] + b2 * v[1]) + k2 * v[1]))
+        return np.array([g[j] * (tau[j] + b[j] * v[j]) + k2[j] * v[j] for j in joints])
     return inverse_voltage
 
 
@@ -271,8 +333,8 @@ def make_controller(name: str, model, **gains) -> Controller:
     """Build the controller called ``name`` (see :data:`CONTROLLERS`) on the arm ``model``.
 
     ``model`` is an :class:`~dd2lm_sim.arm_model.ArmModel`, shared by every
-    controller made on it. ``gains`` are ``kp``, ``kv`` (one number or a joint
-    pair), ``v_max`` [V] and, for the model-based ones, ``friction`` (none,
+    controller made on it. ``gains`` are ``kp``, ``kv`` (one number or one per
+    joint), ``v_max`` [V] (one or one per joint) and, for the model-based ones, ``friction`` (none,
     viscous, stiction) of the inverse model, ``coulomb`` and ``coulomb_width``
     [rad/s] (friction compensation), ``ki`` and ``i_max`` (integral action; units
     in the class's ``integral_units``).
@@ -300,19 +362,21 @@ class BumplessSwitch:
         self.controllers = dict(controllers)
         self.active = active
         self.blend = float(blend)
-        self.last = np.zeros(2)
-        self._offset = np.zeros(2)
+        self.n_joints = self.controllers[active].n_joints
+        self.last = np.zeros(self.n_joints)
+        self._offset = np.zeros(self.n_joints)
         self._t_switch = 0.0
         self._pending = False
 
     @property
-    def v_max(self) -> float:
+    def v_max(self):
+        """The active law's ±v_max [V] (a float, or one per joint)."""
         return self.controllers[self.active].v_max
 
     def reset(self) -> None:
         for c in self.controllers.values():
             c.reset()
-        self.last = np.zeros(2)
+        self.last = np.zeros(self.n_joints)
         self._offset[:] = 0.0
         self._pending = False
 
@@ -338,5 +402,5 @@ class BumplessSwitch:
         decay = math.exp(-(t - self._t_switch) / self.blend)
         if decay > 1e-9:
             u += self._offset * decay
-        self.last = clamp(u, self.v_max)
+        self.last = clamp(u, self.controllers[self.active]._clamp_to)
         return self.last

@@ -1,8 +1,8 @@
 """The controllers of :mod:`dd2lm_control.controllers` for N arms at once (Monte-Carlo).
 
-``batch_law(controller)`` returns ``law(q, v, ref) -> (n, 2) volts`` for a
-built scalar controller: the same law, gains and ±v_max clamp over (n, 2)
-arrays of fed-back angles [rad] and velocities [rad/s], with the reference
+``batch_law(controller)`` returns ``law(q, v, ref) -> (N, n) volts`` for a
+built scalar controller of an n-joint arm: the same law, gains and ±v_max
+clamp over (N, n) arrays of fed-back angles [rad] and velocities [rad/s], with the reference
 (one :class:`~dd2lm_sim.signals.Reference` for every arm). The model-based
 laws run the generated array code of the bond-graph inverse model (eq
 6.34-6.36) with the controller's own (nominal) parameters.
@@ -14,13 +14,14 @@ import numpy as np
 from dd2lm_control import controllers as C
 
 
-def clamp(u: np.ndarray, v_max: float) -> np.ndarray:
-    """:func:`dd2lm_control.controllers.clamp` over an array: ±v_max [V], NaN becomes 0 V."""
+def clamp(u: np.ndarray, v_max) -> np.ndarray:
+    """:func:`dd2lm_control.controllers.clamp` over an array: ±v_max [V] (one, or one per joint
+    along the last axis), NaN becomes 0 V."""
     return np.where(u > v_max, v_max, np.where(u < -v_max, -v_max, np.where(u != u, 0.0, u)))
 
 
 def _inverse_voltage(controller):
-    """``(q, v, a) -> (u1, u2)`` over arrays: the bond-graph inverse model with its motors and
+    """``(q, v, a) -> (u1, ..., un)`` over arrays: the bond-graph inverse model with its motors and
     viscous friction (what the scalar controller runs for friction 'viscous' on that backend)."""
     from dd2lm_sim.bondgraph.numeric import generated_form_module
 
@@ -31,36 +32,37 @@ def _inverse_voltage(controller):
                          f"{controller.friction!r}")
     inv = model.rigid._inv
     fns = generated_form_module("inverse", model.model_file, arrays=True).bind(inv.values)
+    joints = controller.joints
 
     def inverse_voltage(q, v, a):
-        x = (q[:, 0], q[:, 1], v[:, 0], v[:, 1])
+        x = tuple(q[:, j] for j in joints) + tuple(v[:, j] for j in joints)
         return fns.motor_voltages(x, fns.y(x, a))
     return inverse_voltage
 
 
 def batch_law(controller):
-    """``law(q, v, ref) -> (n, 2)`` volts of ``controller`` for n arms (see module doc)."""
-    kp, kv, v_max = controller.kp, controller.kv, controller.v_max
+    """``law(q, v, ref) -> (N, n)`` volts of ``controller`` for N arms (see module doc)."""
+    kp, kv, v_max, J = controller.kp, controller.kv, controller.v_max, controller.joints
     if isinstance(controller, C.ComputedTorque):
         inverse = _inverse_voltage(controller)
 
         def law(q, v, ref):
-            a = [ref.a[j] + kv[j] * (ref.v[j] - v[:, j]) + kp[j] * (ref.q[j] - q[:, j]) for j in (0, 1)]
+            a = [ref.a[j] + kv[j] * (ref.v[j] - v[:, j]) + kp[j] * (ref.q[j] - q[:, j]) for j in J]
             return np.stack(np.broadcast_arrays(*inverse(q, v, a)), axis=1)
     elif isinstance(controller, C.FeedForward):
         inverse = _inverse_voltage(controller)
 
         def law(q, v, ref):
-            n = len(q)
-            base = inverse(np.broadcast_to(ref.q, (n, 2)), np.broadcast_to(ref.v, (n, 2)), ref.a)
+            shape = (len(q), len(J))
+            base = inverse(np.broadcast_to(ref.q, shape), np.broadcast_to(ref.v, shape), ref.a)
             return np.stack([base[j] + (kp[j] * (ref.q[j] - q[:, j]) + kv[j] * (ref.v[j] - v[:, j]))
-                             for j in (0, 1)], axis=1)
+                             for j in J], axis=1)
     elif isinstance(controller, C.PDVelocityFeedForward):
         def law(q, v, ref):
-            return np.stack([kp[j] * (ref.q[j] - q[:, j]) + kv[j] * (ref.v[j] - v[:, j]) for j in (0, 1)], axis=1)
+            return np.stack([kp[j] * (ref.q[j] - q[:, j]) + kv[j] * (ref.v[j] - v[:, j]) for j in J], axis=1)
     elif isinstance(controller, C.IndependentJoint):
         def law(q, v, ref):
-            return np.stack([kp[j] * (ref.q[j] - q[:, j]) - kv[j] * v[:, j] for j in (0, 1)], axis=1)
+            return np.stack([kp[j] * (ref.q[j] - q[:, j]) - kv[j] * v[:, j] for j in J], axis=1)
     else:
         raise ValueError(f"controller {getattr(controller, 'name', controller)!r} has no batch law")
 

@@ -2,7 +2,8 @@
 
 Independent-joint gains act on volts (eq 5.27): kp [V/rad], kv [V·s/rad].
 Computed-torque gains act on the augmented acceleration (eq 6.4): kp [1/s²],
-kv [1/s]. Each pair is ordered (joint1, joint2).
+kv [1/s]. Gains are per joint, ordered joint1, joint2, ...; the tables are
+the DD2lm's two joints.
 """
 from __future__ import annotations
 
@@ -28,18 +29,25 @@ def critically_damped_kv(kp) -> np.ndarray:
     return 2.0 * np.sqrt(kp)
 
 
-def gains_for_bandwidth(wn, zeta: float = 1.0) -> dict[str, tuple[float, float]]:
-    """kp = ωn², kv = 2ζωn for the error dynamics s² + kv·s + kp (eq 6.38-6.39); ωn [rad/s]."""
-    wn = np.broadcast_to(np.asarray(wn, float), (2,))
+def gains_for_bandwidth(wn, zeta: float = 1.0, n_joints: int = 2) -> dict[str, tuple[float, ...]]:
+    """kp = ωn², kv = 2ζωn for the error dynamics s² + kv·s + kp (eq 6.38-6.39); ωn [rad/s],
+    one for every joint (``n_joints`` of them) or one per joint."""
+    wn = np.asarray(wn, float)
+    wn = np.broadcast_to(wn, (n_joints,)) if wn.ndim == 0 else wn.ravel()
     if np.any(~np.isfinite(wn)) or np.any(wn <= 0) or not (math.isfinite(zeta) and zeta > 0):
         raise ValueError(f"wn = {wn.tolist()} rad/s and zeta = {zeta} must be > 0")
     return {"kp": tuple(float(w * w) for w in wn), "kv": tuple(float(2 * zeta * w) for w in wn)}
 
 
-def pair(name: str, value) -> tuple[float, float]:
-    """A gain as a (joint1, joint2) pair of finite numbers >= 0; a scalar applies to both."""
-    arr = np.broadcast_to(np.asarray(value, float), (2,)) if np.ndim(value) == 0 else np.asarray(value, float)
-    if arr.shape != (2,) or np.any(~np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"gain {name} = {value!r} must be one number or two (joint1, joint2), "
-                         "each finite and >= 0")
-    return float(arr[0]), float(arr[1])
+def per_joint(name: str, value, n_joints: int) -> tuple[float, ...]:
+    """A gain of each of ``n_joints`` joints, finite and >= 0; one number applies to every joint."""
+    try:
+        arr = np.asarray(value, float)
+    except (TypeError, ValueError):
+        arr = np.array([np.nan])
+    if arr.ndim == 0:
+        arr = np.broadcast_to(arr, (n_joints,))
+    if arr.shape != (n_joints,) or np.any(~np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"gain {name} = {value!r} must be one number or {n_joints} (one per "
+                         "joint), each finite and >= 0")
+    return tuple(float(x) for x in arr)

@@ -41,8 +41,8 @@ class MeasurementNoise:
     def __post_init__(self):
         for name in ("q", "v"):
             value = getattr(self, name)
-            if len(value) != 2 or any(not np.isfinite(x) or x < 0 for x in value):
-                raise ValueError(f"noise.{name} = {value} must be two finite std values >= 0")
+            if len(value) == 0 or any(not np.isfinite(x) or x < 0 for x in value):
+                raise ValueError(f"noise.{name} = {value} must be finite std values >= 0, one per joint")
 
 
 QUIET = MeasurementNoise(q=(0.0, 0.0), v=(0.0, 0.0))
@@ -76,8 +76,8 @@ class ModelArm:
         q, v = self.plant.q, self.plant.v
         true = JointState(q, v)
         if self._noisy and self.plant.t >= self.noise.start - 1e-12:
-            return true, JointState(q + self._nq * self.rng.standard_normal(2),
-                                    v + self._nv * self.rng.standard_normal(2))
+            return true, JointState(q + self._nq * self.rng.standard_normal(len(q)),
+                                    v + self._nv * self.rng.standard_normal(len(v)))
         return true, true
 
     def step(self, dt: float, volts) -> np.ndarray:

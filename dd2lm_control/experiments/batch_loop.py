@@ -24,8 +24,8 @@ import numpy as np
 
 @dataclass
 class BatchResult:
-    """Per arm: RMS, largest and final tracking error θd − θ [rad], (n, 2) each; with
-    ``record``, t (steps,) [s] and the true and observed angles q, q_obs (n, steps, 2) [rad]."""
+    """Per arm: RMS, largest and final tracking error θd − θ [rad], (N, n) each for n joints;
+    with ``record``, t (steps,) [s] and the true and observed angles q, q_obs (N, steps, n) [rad]."""
     rms_error: np.ndarray
     max_error: np.ndarray
     final_error: np.ndarray
@@ -67,17 +67,18 @@ def run_batch(spec, model, params_list, seeds, record: bool = False) -> BatchRes
                        model.model_file, spec.arm.amplifier)
     plant.reset(spec.q0, spec.v0)
     law = batch_law(spec.controller)
+    nj = spec.controller.n_joints
     observer = None
     if spec.observer is not None:
         observer = BatchObserver(_observer(model, spec.observer), n_arms)
         observer.reset(spec.q0 if spec.observer_q0 is None else spec.observer_q0,
                        spec.v0 if spec.observer_v0 is None else spec.observer_v0)
-    noise = _noise(spec.arm.noise, t_axis, seeds)
-    sq = np.zeros((n_arms, 2))
-    worst = np.zeros((n_arms, 2))
-    rec_q = np.zeros((n_arms, steps, 2)) if record else None
-    rec_o = np.zeros((n_arms, steps, 2)) if record and observer is not None else None
-    err = np.zeros((n_arms, 2))
+    noise = _noise(spec.arm.noise, t_axis, seeds, nj)
+    sq = np.zeros((n_arms, nj))
+    worst = np.zeros((n_arms, nj))
+    rec_q = np.zeros((n_arms, steps, nj)) if record else None
+    rec_o = np.zeros((n_arms, steps, nj)) if record and observer is not None else None
+    err = np.zeros((n_arms, nj))
     for k in range(steps):
         t = float(t_axis[k])
         q, v = plant.q, plant.v
@@ -108,8 +109,8 @@ def run_batch(spec, model, params_list, seeds, record: bool = False) -> BatchRes
     return BatchResult(np.sqrt(sq / steps), worst, np.abs(err), t_axis if record else None, rec_q, rec_o)
 
 
-def _noise(noise, t_axis, seeds):
-    """(z_q, z_v, at, nq, nv): standard normal draws (n, noisy samples, 2) for the angles and
+def _noise(noise, t_axis, seeds, n_joints: int):
+    """(z_q, z_v, at, nq, nv): standard normal draws (N, noisy samples, n) for the angles and
     velocities, ``at[k]`` the draw of sample k (−1 before the noise starts), the std values;
     None for a quiet arm. Arm i's draws are those of ``default_rng(seeds[i])``, two pairs per
     noisy sample in the order the model arm draws them (angles, then velocities)."""
@@ -118,10 +119,10 @@ def _noise(noise, t_axis, seeds):
         return None
     noisy = t_axis >= noise.start - 1e-12
     count = int(noisy.sum())
-    zq = np.zeros((len(seeds), count, 2))
-    zv = np.zeros((len(seeds), count, 2))
+    zq = np.zeros((len(seeds), count, n_joints))
+    zv = np.zeros((len(seeds), count, n_joints))
     for i, seed in enumerate(seeds):
-        draws = np.random.default_rng(seed).standard_normal((count, 2, 2))
+        draws = np.random.default_rng(seed).standard_normal((count, 2, n_joints))
         zq[i], zv[i] = draws[:, 0], draws[:, 1]
     at = np.full(len(t_axis), -1)
     at[noisy] = np.arange(count)

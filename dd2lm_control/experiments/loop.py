@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dd2lm_control.controllers import joint_count
 from dd2lm_control.experiments.arms import ArmSpec, build_arm
 from dd2lm_sim.signals import JointState
 
@@ -39,22 +40,27 @@ OBSERVER_VOLTAGES = ("applied", "sampled")
 
 @dataclass
 class RunSpec:
-    """Everything one run needs. Angles [rad], velocities [rad/s], times [s]."""
+    """Everything one run needs. Angles [rad], velocities [rad/s], times [s].
+
+    Per-joint values (q0, v0, observer_q0/v0, differentiate) have one entry per
+    joint of the controller's arm; the defaults (at rest, no joint
+    differentiated) fit any number of joints.
+    """
     label: str
     profile: object
     controller: object
     feedback: str = "measured"
     arm: ArmSpec = field(default_factory=ArmSpec)
     observer: dict | None = None  # Observer keyword arguments; "form": a name (FORMS) or a form object
-    q0: tuple[float, float] = (0.0, 0.0)
-    v0: tuple[float, float] = (0.0, 0.0)
-    observer_q0: tuple[float, float] | None = None
-    observer_v0: tuple[float, float] | None = None
+    q0: tuple[float, ...] = (0.0, 0.0)
+    v0: tuple[float, ...] = (0.0, 0.0)
+    observer_q0: tuple[float, ...] | None = None
+    observer_v0: tuple[float, ...] | None = None
     rate: float | None = 1000.0  # [Hz]; None: 1 kHz
     duration: float | None = None
     seed: int = 0
     velocity_filter_hz: float | None = None  # Butterworth on measured velocities (§3.3, app. C)
-    differentiate: tuple[bool, bool] = (False, False)  # joints whose velocity is Δθ/Δt (§5.4.2 test 2)
+    differentiate: tuple[bool, ...] = (False, False)  # joints whose velocity is Δθ/Δt (§5.4.2 test 2)
     overrides: dict | None = None  # arm-parameter overrides: this run's arm only (see run)
     observer_filter_hz: float | None = None  # Butterworth on the observer's inputs only (§5.4.1)
     observer_voltage: str = "applied"  # 'applied' (mean over the sample) or 'sampled' (at its start)
@@ -78,7 +84,8 @@ class RunSpec:
 
 @dataclass
 class RunResult:
-    """Time series of one run, shape (N,) or (N, 2)."""
+    """Time series of one run, shape (N,) or (N, n) for n joints; ``v_max`` [V] a float or one
+    per joint."""
     spec: RunSpec
     t: np.ndarray
     q: np.ndarray
@@ -92,9 +99,9 @@ class RunResult:
     a_ref: np.ndarray
     u_cmd: np.ndarray
     u_applied: np.ndarray
-    v_max: float
+    v_max: float | np.ndarray
     observer_gain: object = None
-    current_limit: np.ndarray | None = None  # (N, 2): each amplifier's current limit after the sample [A]
+    current_limit: np.ndarray | None = None  # (N, n): each amplifier's current limit after the sample [A]
 
 
 def run(spec: RunSpec, model) -> RunResult:
@@ -109,29 +116,32 @@ def run(spec: RunSpec, model) -> RunResult:
     dt = 1.0 / spec.rate
     duration = spec.profile.duration if spec.duration is None else spec.duration
     n = int(round(duration / dt)) + 1
+    controller = spec.controller
+    nj = joint_count(model)
+    q0, v0 = _per_joint("q0", spec.q0, nj), _per_joint("v0", spec.v0, nj)
     arm = build_arm(spec.arm, _arm_model(model, spec.overrides), spec.seed)
     observer = _observer(model, spec.observer) if spec.observer is not None else None
-    controller = spec.controller
     controller.reset()
-    arm.reset(spec.q0, spec.v0)
+    arm.reset(q0, v0)
     if observer is not None:
-        observer.reset(spec.q0 if spec.observer_q0 is None else spec.observer_q0,
-                       spec.v0 if spec.observer_v0 is None else spec.observer_v0)
-    rec = {k: np.zeros((n, 2)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua",
+        observer.reset(q0 if spec.observer_q0 is None else _per_joint("observer_q0", spec.observer_q0, nj),
+                       v0 if spec.observer_v0 is None else _per_joint("observer_v0", spec.observer_v0, nj))
+    rec = {k: np.zeros((n, nj)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua",
                                          "il")}
     t_axis = np.arange(n) * dt
     est = observer.estimate() if observer is not None else None
-    lowpass = _lowpass(spec.velocity_filter_hz, spec.rate, spec.v0)
-    obs_lowpass = _lowpass(spec.observer_filter_hz, spec.rate, (*spec.q0, *spec.v0))
-    diff_joints = [j for j in (0, 1) if spec.differentiate[j]]
-    q_prev = np.asarray(spec.q0, float)
+    lowpass = _lowpass(spec.velocity_filter_hz, spec.rate, v0)
+    obs_lowpass = _lowpass(spec.observer_filter_hz, spec.rate, (*q0, *v0))
+    differentiate = _per_joint("differentiate", spec.differentiate, nj)
+    diff_joints = [j for j in range(nj) if differentiate[j]]
+    q_prev = q0
     lag, rest = _delay_steps(spec.link.delay if spec.link is not None else 0.0, dt)
-    commands = deque([np.zeros(2)] * (lag + 1), maxlen=lag + 2)
+    commands = deque([np.zeros(nj)] * (lag + 1), maxlen=lag + 2)
     sampled = spec.observer_voltage == "sampled"
     # a command landing on a sample instant is written before that sample is taken (the
     # targets' loop: write the DAC, then sample), so the sample reads it
     known = lag >= 1 and rest == 0.0
-    at_sample = np.zeros(2)   # the applied voltage as a sample reads it [V]
+    at_sample = np.zeros(nj)   # the applied voltage as a sample reads it [V]
     try:
         for k in range(n):
             t = float(t_axis[k])
@@ -178,7 +188,17 @@ def run(spec: RunSpec, model) -> RunResult:
     return RunResult(spec, t_axis, rec["q"], rec["v"], rec["qm"], rec["vm"],
                      rec["qo"] if has_obs else None, rec["vo"] if has_obs else None,
                      rec["qr"], rec["vr"], rec["ar"], rec["uc"], rec["ua"],
-                     float(controller.v_max), observer.gain if has_obs else None, rec["il"])
+                     controller.v_max, observer.gain if has_obs else None, rec["il"])
+
+
+def _per_joint(name: str, value, n: int) -> np.ndarray:
+    """A run's per-joint ``value`` as n numbers; all zero (at rest, none differentiated) fits any n."""
+    arr = np.asarray(value, float)
+    if arr.shape == (n,):
+        return arr
+    if arr.ndim == 1 and not arr.any():
+        return np.zeros(n)
+    raise ValueError(f"{name} = {list(value)}: need one value per joint, {n} for this arm")
 
 
 def _lowpass(cutoff_hz: float | None, rate: float, start):
@@ -197,7 +217,8 @@ def _seen(lowpass, meas: JointState) -> JointState:
     if lowpass is None:
         return meas
     qv = lowpass.step(np.r_[meas.q, meas.v])
-    return JointState(qv[:2], qv[2:])
+    n = len(meas.q)
+    return JointState(qv[:n], qv[n:])
 
 
 def _delay_steps(delay: float, dt: float) -> tuple[int, float]:
