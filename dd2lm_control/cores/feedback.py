@@ -41,6 +41,6 @@ class FeedbackVelocity:
             v = state.v
         else:
             prev = self._prev_q
-            v = np.zeros(2) if prev is None else (state.q - prev[1]) / ((stamp - prev[0]) * 1e-9)
+            v = np.zeros(len(state.q)) if prev is None else (state.q - prev[1]) / ((stamp - prev[0]) * 1e-9)
             self._prev_q = (stamp, state.q)
         return self.filter.step(v) if self.filter is not None else v

@@ -91,7 +91,7 @@ class ObserverSteps:
         T = self.period_ns
         out = []
         if self._done < 0:
-            self.observer.reset(measured.q, np.zeros(2))
+            self.observer.reset(measured.q, np.zeros(len(measured.q)))
             start = self.observer.estimate()  # (copied: the update below must not move it)
             out.append((stamp, JointState(np.array(start.q, float), np.array(start.v, float))))
         else:

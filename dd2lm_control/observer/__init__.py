@@ -6,18 +6,20 @@
 """
 from dd2lm_control.observer.form import FRICTIONS
 from dd2lm_control.observer.estimator import (
-                                              ALIASES,
                                               DEFAULT_OUTPUTS,
                                               DEFAULT_POLES,
                                               FORMS,
                                               INTEGRATORS,
                                               Observer,
                                               ObserverGain,
+                                              default_outputs,
                                               design_gain,
+                                              measured_output,
                                               observer_form,
                                               parse_outputs,
                                               parse_poles,
 )
 
-__all__ = ["ALIASES", "DEFAULT_OUTPUTS", "DEFAULT_POLES", "FORMS", "FRICTIONS", "INTEGRATORS", "Observer",
-           "ObserverGain", "design_gain", "observer_form", "parse_outputs", "parse_poles"]
+__all__ = ["DEFAULT_OUTPUTS", "DEFAULT_POLES", "FORMS", "FRICTIONS", "INTEGRATORS", "Observer",
+           "ObserverGain", "default_outputs", "design_gain", "measured_output", "observer_form",
+           "parse_outputs", "parse_poles"]

@@ -12,15 +12,14 @@ import math
 
 import numpy as np
 
-#: observer output name -> (index into (q1, q2, v1, v2), or "sum" for the absolute velocity wa2)
-_READ = {"th1": 0, "th2": 1, "w1": 2, "w2": 3, "wa1": 2}
+from dd2lm_control.observer.estimator import measured_output
 
 
 class BatchObserver:
     """n estimates of one observer (a :class:`~dd2lm_control.observer.Observer` of the
-    bond-graph form). ``reset(q, v)`` with (n, 2) arrays [rad, rad/s]; ``update(dt, q, v,
-    applied)`` with (n, 2) measured angles, velocities and applied voltages [V];
-    ``estimate() -> (q, v)``, (n, 2) each."""
+    bond-graph form) of an arm of J joints. ``reset(q, v)`` with (n, J) arrays [rad, rad/s];
+    ``update(dt, q, v, applied)`` with (n, J) measured angles, velocities and applied
+    voltages [V]; ``estimate() -> (q, v)``, (n, J) each."""
 
     def __init__(self, observer, n: int):
         functions = getattr(observer.form, "array_functions", lambda: None)()
@@ -31,23 +30,20 @@ class BatchObserver:
         self._xdot, self._outputs, self._velocities = functions
         self._index = list(observer.gain.output_index)
         self._T = observer._T_rows
-        names = observer.gain.outputs
-        unknown = [o for o in names if o not in _READ and o != "wa2"]
-        if unknown:
-            raise ValueError(f"observer outputs {unknown}: not readable from joint states")
-        self._names = names
+        self._readers = [measured_output(o) for o in observer.gain.outputs]
         self._angles = tuple(observer.form._angles)
+        self.joints = len(self._angles)
         self.x = np.zeros((len(observer.form.state_names), self.n))
 
     def reset(self, q, v) -> None:
-        """Start every estimate at its joint angles q [rad] and velocities v [rad/s] ((n, 2))."""
-        q = np.broadcast_to(np.asarray(q, float), (self.n, 2))
-        v = np.broadcast_to(np.asarray(v, float), (self.n, 2))
+        """Start every estimate at its joint angles q [rad] and velocities v [rad/s] ((n, J))."""
+        q = np.broadcast_to(np.asarray(q, float), (self.n, self.joints))
+        v = np.broadcast_to(np.asarray(v, float), (self.n, self.joints))
         self.x = np.array([self.observer.form.state_from_joint(q[i], v[i]) for i in range(self.n)]).T
 
     def _read(self, q, v):
-        qv = (q[:, 0], q[:, 1], v[:, 0], v[:, 1])
-        return [qv[2] + qv[3] if name == "wa2" else qv[_READ[name]] for name in self._names]
+        qt, vt = q.T, v.T          # one row of n arms per joint
+        return [read(qt, vt) for read in self._readers]
 
     def update(self, dt: float, q, v, applied) -> None:
         """Advance every estimate by one sample of dt [s] (see class doc)."""
@@ -55,7 +51,7 @@ class BatchObserver:
             raise ValueError(f"dt = {dt} must be a sample time > 0 s")
         y = self._read(np.asarray(q, float), np.asarray(v, float))
         applied = np.asarray(applied, float)
-        u = (applied[:, 0], applied[:, 1])
+        u = tuple(applied.T)
         index, T, xdot, outputs = self._index, self._T, self._xdot, self._outputs
 
         def f(x):
@@ -81,7 +77,7 @@ class BatchObserver:
         self.x = x + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Estimated joint angles [rad] and velocities [rad/s], (n, 2) each."""
+        """Estimated joint angles [rad] and velocities [rad/s], (n, J) each."""
         x = self.x
         q = np.stack([x[i] for i in self._angles], axis=1)
         v = np.stack(np.broadcast_arrays(*self._velocities(x)), axis=1)

@@ -10,7 +10,11 @@ with u and y held over the sample. T is designed by pole placement on the
 model linearised at a chosen state (eq 5.26): place the eigenvalues of
 E⁻¹A − L·C with :func:`scipy.signal.place_poles`, then T = E·L, as
 ``getgains.m`` does (appendix E). By default the fed-back outputs are θ1,
-θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use.
+θ2 and ω1 (§5.3.2): the second tachometer is too noisy to use; an arm of
+another number of joints feeds back every joint angle by default
+(:func:`default_outputs`). Outputs are named per joint j = 1..n: ``thj``
+(angle), ``wj`` (joint velocity), ``waj`` (absolute velocity of link j, the
+sum of the joint velocities up to j).
 
 The model is an "observer form" object (contract in docs/architecture.md),
 built once by :func:`observer_form` and handed to :class:`Observer`: the
@@ -22,6 +26,7 @@ the tests' cross-check).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from operator import mul
 from typing import Sequence
@@ -31,19 +36,48 @@ import numpy as np
 from dd2lm_sim.signals import JointState
 
 DEFAULT_OUTPUTS = ("th1", "th2", "w1")
+#: the DD2lm's observer poles [1/s]; any arm: -10 for each of its 2n states
 DEFAULT_POLES = (-10.0, -10.0, -10.0, -10.0)
 INTEGRATORS = ("euler", "rk4")
 FORMS = ("bondgraph", "appendix-b")
 
-#: How each observer output is read from a measured JointState (q [rad], v [rad/s]):
-#: joint angles th1, th2, joint velocities w1, w2, absolute velocities wa1, wa2.
-_MEASURED = {
-    "th1": lambda q, v: q[0], "th2": lambda q, v: q[1],
-    "w1": lambda q, v: v[0], "w2": lambda q, v: v[1],
-    "wa1": lambda q, v: v[0], "wa2": lambda q, v: v[0] + v[1],
-}
-#: Other names accepted for the joint velocities (θ̇1, θ̇2).
-ALIASES = {"dth1": "w1", "dth2": "w2"}
+#: an observer output: joint angle thj, joint velocity wj, absolute velocity waj (j from 1)
+_OUTPUT = re.compile(r"(th|w|wa)([1-9][0-9]*)")
+def _canonical(name: str) -> str:
+    """``wj`` for the alias ``dthj`` (θ̇j), else ``name``."""
+    match = re.fullmatch(r"dth([1-9][0-9]*)", name)
+    return f"w{match.group(1)}" if match else name
+
+
+def measured_output(name: str):
+    """``read(q, v)``: the observer output ``name`` from measured joint angles q [rad] and
+    velocities v [rad/s] (sequences or arrays indexed by joint)."""
+    match = _OUTPUT.fullmatch(name)
+    if match is None:
+        raise ValueError(f"observer output {name!r}: must be thj, wj or waj (j = 1, 2, ...)")
+    kind, j = match.group(1), int(match.group(2)) - 1
+    if kind == "th":
+        return lambda q, v: q[j]
+    if kind == "w" or j == 0:
+        return lambda q, v: v[j]
+
+    def absolute(q, v):          # v[0] + v[1] + ... + v[j], summed from the base
+        total = v[0]
+        for k in range(1, j + 1):
+            total = total + v[k]
+        return total
+    return absolute
+
+
+def default_outputs(n_joints: int) -> tuple[str, ...]:
+    """The fed-back outputs by default: the DD2lm's θ1, θ2, ω1 (§5.3.2) for two joints, every
+    joint angle otherwise."""
+    return DEFAULT_OUTPUTS if n_joints == 2 else tuple(f"th{j}" for j in range(1, n_joints + 1))
+
+
+def _joints(form) -> int:
+    """The observer form's number of joints (an angle and a momentum state per joint)."""
+    return len(form.state_names) // 2
 
 
 def observer_form(params, form: str = "bondgraph", friction: str = "viscous", model_file=None,
@@ -72,17 +106,24 @@ def observer_form(params, form: str = "bondgraph", friction: str = "viscous", mo
 
 
 def parse_outputs(outputs: str | Sequence[str]) -> tuple[str, ...]:
+    """Observer output names from ``"th1,th2,w1"`` or a sequence (dthj is an alias of wj)."""
     names = tuple(o.strip() for o in (outputs.split(",") if isinstance(outputs, str) else outputs))
-    names = tuple(ALIASES.get(n, n) for n in names)
-    bad = [n for n in names if n not in _MEASURED]
+    names = tuple(_canonical(n) for n in names)
+    bad = [n for n in names if _OUTPUT.fullmatch(n) is None]
     if not names or bad:
-        raise ValueError(f"outputs {list(names)}: each must be one of {', '.join(_MEASURED)}")
+        raise ValueError(f"outputs {list(names)}: each must be thj (angle), wj (joint velocity) "
+                         "or waj (absolute velocity) of a joint j = 1, 2, ...")
     if len(set(names)) != len(names):
         raise ValueError(f"outputs {list(names)} repeat a name")
     return names
 
 
-def parse_poles(poles: str | Sequence[float]) -> np.ndarray:
+def parse_poles(poles: str | float | Sequence[float], n_states: int | None = None) -> np.ndarray:
+    """Observer poles [1/s] from ``"-10,-10,-10,-10"`` or a sequence; one number (with
+    ``n_states``) is that pole for every state."""
+    if n_states is not None and (np.ndim(poles) == 0 and not isinstance(poles, str)
+                                 or isinstance(poles, str) and "," not in poles):
+        poles = [poles] * n_states
     try:
         values = [complex(p) for p in (poles.split(",") if isinstance(poles, str) else poles)]
     except ValueError:
@@ -118,10 +159,14 @@ class ObserverGain:
 
 
 def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=None) -> ObserverGain:
-    """Pole placement on the form linearised at x0 (default: at rest, θ2 = 0; eq 5.26)."""
-    names = parse_outputs(outputs)
-    poles = parse_poles(poles)
+    """Pole placement on the form linearised at x0 (default: at rest, every angle 0; eq 5.26).
+
+    ``poles`` [1/s]: one per state, or one number for every state; ``outputs``
+    the fed-back output names (None: :func:`default_outputs`); u0 [V] default 0.
+    """
     n = len(form.state_names)
+    names = parse_outputs(default_outputs(_joints(form)) if outputs is None else outputs)
+    poles = parse_poles(poles, n)
     if len(poles) != n:
         raise ValueError(f"poles: {len(poles)} given, the observer has {n} states")
     missing = [o for o in names if o not in form.output_names]
@@ -130,7 +175,7 @@ def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=
                          f"({', '.join(form.output_names)})")
     index = tuple(form.output_names.index(o) for o in names)
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
-    u0 = np.zeros(2) if u0 is None else np.asarray(u0, float)
+    u0 = np.zeros(_joints(form)) if u0 is None else np.asarray(u0, float)
     lin = form.linearize(x0, u0)
     E = lin["E"]
     a = np.linalg.solve(E, lin["A"])
@@ -149,8 +194,9 @@ def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=
 class Observer:
     """The nonlinear observer of eq 5.23-5.25 on an observer ``form`` (see module doc).
 
-    ``form`` is built once by :func:`observer_form`; ``poles`` [1/s] and the
-    fed-back ``outputs`` set the gain, designed at the state ``x_lin`` (default:
+    ``form`` is built once by :func:`observer_form`; ``poles`` [1/s] (one per
+    state, or one number for all) and the fed-back ``outputs`` (None: every
+    joint angle of an arm of n ≠ 2 joints, see :func:`default_outputs`) set the gain, designed at the state ``x_lin`` (default:
     at rest) on ``design_form`` (default: ``form`` itself; the thesis designed T
     on the frictionless model, getgains.m, and ran the viscous one, §5.3.2).
     ``reset(q, v)`` sets the estimate; ``update(dt, measured, applied_volts)``
@@ -158,7 +204,7 @@ class Observer:
     armature voltages [V] applied over that sample, and returns the estimate.
     """
 
-    def __init__(self, form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS,
+    def __init__(self, form, poles=None, outputs=None,
                  integrator: str = "euler", x_lin=None, design_form=None):
         for name, value in (("form", form), ("design_form", design_form)):
             if isinstance(value, str):
@@ -170,12 +216,15 @@ class Observer:
         if design_form is not None and tuple(design_form.state_names) != tuple(form.state_names):
             raise ValueError(f"design_form states {design_form.state_names} are not the observer "
                              f"form's {form.state_names}")
-        self.gain = design_gain(design_form if design_form is not None else form, poles, outputs,
-                                x_lin)
+        n = _joints(form)
+        if poles is None:
+            poles = DEFAULT_POLES if n == 2 else DEFAULT_POLES[0]
+        self.gain = design_gain(design_form if design_form is not None else form, poles,
+                                default_outputs(n) if outputs is None else outputs, x_lin)
         self.integrator = integrator
         self._T = self.gain.T
         self._index = list(self.gain.output_index)
-        self._read = [_MEASURED[o] for o in self.gain.outputs]
+        self._read = [measured_output(o) for o in self.gain.outputs]
         self._y = np.zeros(len(self._index))
         self.x = np.zeros(len(self.form.state_names))
         solve = getattr(self.form, "xdot", None)

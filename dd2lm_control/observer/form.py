@@ -97,6 +97,7 @@ class ObserverForm:
         self._y = fns.y
         self._zeros = (0.0,) * self._n_l
         self._angles = tuple(self._fwd.angle_index)
+        self.n_joints = len(self._angles)
         self._velocities = self._fwd.fns.joint_velocities
 
     def E(self, x) -> np.ndarray:
@@ -109,9 +110,8 @@ class ObserverForm:
         if sm is None:
             return u
         w = self._velocities(_plain(x))
-        u = _plain(u)
-        return (u[0] - sm.volts_per_torque[0] * sm.extra(0, w[0]),
-                u[1] - sm.volts_per_torque[1] * sm.extra(1, w[1]))
+        u, g = _plain(u), sm.volts_per_torque
+        return tuple([u[j] - g[j] * sm.extra(j, w[j]) for j in range(self.n_joints)])
 
     def rhs(self, x, u, l) -> np.ndarray:
         """Right-hand side of E(x)·ẋ = f(x, u) + l."""
@@ -142,12 +142,12 @@ class ObserverForm:
             def xdot(x, u, l):
                 return gen_xdot(x, (*u, *l))
         else:
-            velocities, sm = self._velocities, self.smooth
-            (g1, g2), extra = sm.volts_per_torque, sm.extra
+            velocities, sm, joints = self._velocities, self.smooth, range(self.n_joints)
+            g, extra = sm.volts_per_torque, sm.extra
 
             def xdot(x, u, l):
                 w = velocities(x)
-                return gen_xdot(x, (u[0] - g1 * extra(0, w[0]), u[1] - g2 * extra(1, w[1]), *l))
+                return gen_xdot(x, (*[u[j] - g[j] * extra(j, w[j]) for j in joints], *l))
 
         if rows == list(range(len(self._obs.output_names))):
             def outputs(x, u):
