@@ -9,7 +9,11 @@ sequences per joint (:class:`SetPointSequence`); steps (square waves,
 chapter 5 tests 3-4) are set points with no velocity or acceleration.
 
 Profiles are built by name through :func:`make_profile`; :data:`PROFILES`
-maps each name to a one-line description and a builder. Units: s, rad.
+maps each name to a one-line description and a builder. A profile has one
+trajectory per joint: ``n_joints`` (default 2, the DD2lm) of them, with
+amplitudes and offsets one number for every joint or one per joint (a
+sequence sets the number of joints); even-numbered joints move in antiphase,
+as the DD2lm's joint 2 does. Units: s, rad.
 """
 from __future__ import annotations
 
@@ -89,23 +93,25 @@ class SetPointSequence:
 
 
 class JointProfile:
-    """A two-joint trajectory: ``sample(t) -> Reference`` and ``duration`` [s]."""
+    """A trajectory of n joints (one SetPointSequence each): ``sample(t) -> Reference`` and
+    ``duration`` [s]."""
 
     def __init__(self, name: str, joints: Sequence[SetPointSequence], duration: float | None = None):
-        if len(joints) != 2:
-            raise ValueError(f"profile '{name}' needs 2 joints, got {len(joints)}")
+        if len(joints) < 1:
+            raise ValueError(f"profile '{name}' needs at least one joint, got {len(joints)}")
         self.name = name
         self.joints = list(joints)
+        self.n_joints = len(self.joints)
         self.duration = float(duration if duration is not None else
                               max(j.duration for j in joints) + 1.0)
 
     def sample(self, t: float) -> Reference:
-        (q1, v1, a1), (q2, v2, a2) = self.joints[0].sample(t), self.joints[1].sample(t)
-        return Reference(np.array((q1, q2)), np.array((v1, v2)), np.array((a1, a2)))
+        q, v, a = zip(*[j.sample(t) for j in self.joints])
+        return Reference(np.array(q), np.array(v), np.array(a))
 
     def sample_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, v, a) arrays of shape (len(t), 2) for an array of times."""
-        rows = np.array([[self.joints[j].sample(ti) for j in (0, 1)] for ti in np.asarray(t)])
+        """(q, v, a) arrays of shape (len(t), n) for an array of times."""
+        rows = np.array([[j.sample(ti) for j in self.joints] for ti in np.asarray(t)])
         return rows[:, :, 0], rows[:, :, 1], rows[:, :, 2]
 
 
@@ -126,55 +132,98 @@ def _positive(name: str, value: float) -> float:
     return value
 
 
-def smooth_profile(amplitude: float = 1.0, ramp: float = 1.5, hold: float = 1.0) -> JointProfile:
+def per_joint(name: str, value, n_joints: int | None) -> list[float]:
+    """``value`` [rad] for each joint: one number for all ``n_joints`` (None: 2), or a sequence of
+    one per joint (of length ``n_joints`` if given); each finite."""
+    if np.ndim(value) == 0:
+        values = [float(value)] * (2 if n_joints is None else int(n_joints))
+    else:
+        values = [float(x) for x in value]
+        if n_joints is not None and len(values) != n_joints:
+            raise ValueError(f"{name} = {list(value)}: {len(values)} values for {n_joints} joints")
+    if not values or not all(np.isfinite(values)):
+        raise ValueError(f"{name} = {value!r} must be finite numbers [rad], one or one per joint")
+    return values
+
+
+def _joint_count(n_joints: int | None, *values) -> int | None:
+    """``n_joints``, else the length of the first per-joint sequence among ``values``."""
+    if n_joints is not None:
+        if int(n_joints) < 1:
+            raise ValueError(f"n_joints = {n_joints} must be an integer >= 1")
+        return int(n_joints)
+    return next((len(v) for v in values if np.ndim(v) > 0), None)
+
+
+def _reversals(name: str, pattern, amplitude, offset, n_joints, ramp, hold, t_start) -> JointProfile:
+    """Ramp chains through offset + sign·amplitude·pattern per joint; even-numbered joints
+    (2, 4, ...) take the mirror image (sign −1)."""
+    n = _joint_count(n_joints, amplitude, offset)
+    amps, offs = per_joint("amplitude", amplitude, n), per_joint("offset", offset, n)
+    joints = []
+    for j, (a, c) in enumerate(zip(amps, offs)):
+        sa = a if j % 2 == 0 else -a
+        joints.append(ramp_chain(c, [c + p * sa for p in pattern], ramp, hold, t_start=t_start))
+    return JointProfile(name, joints)
+
+
+def smooth_profile(amplitude=1.0, ramp: float = 1.5, hold: float = 1.0, offset=0.0,
+                   n_joints: int | None = None) -> JointProfile:
     """Smooth fourth-order set points of chapter 5 tests 1-2 and §6.4.1.
 
-    Joint 1 goes 0 → +A → 0 → −A → 0, joint 2 the mirror image, one quartic
-    ramp of ``ramp`` s each with ``hold`` s between them.
+    Joint 1 goes 0 → +A → 0 → −A → 0 (about its ``offset``), joint 2 the mirror
+    image (and so on alternately for more joints), one quartic ramp of
+    ``ramp`` s each with ``hold`` s between them.
     """
     ramp, hold = _positive("ramp", ramp), _positive("hold", hold)
-    a = float(amplitude)
-    j1 = ramp_chain(0.0, [a, 0.0, -a, 0.0], ramp, hold, t_start=0.5)
-    j2 = ramp_chain(0.0, [-a, 0.0, a, 0.0], ramp, hold, t_start=0.5)
-    return JointProfile("smooth", [j1, j2])
+    return _reversals("smooth", (1.0, 0.0, -1.0, 0.0), amplitude, offset, n_joints, ramp, hold, 0.5)
 
 
-def demanding_profile(amplitude: float = 0.8, ramp: float = 1.1, hold: float = 0.2) -> JointProfile:
-    """A demanding profile like figure 6.17: back-to-back reversals of ±A on both links.
+def demanding_profile(amplitude=0.8, ramp: float = 1.1, hold: float = 0.2, offset=0.0,
+                      n_joints: int | None = None) -> JointProfile:
+    """A demanding profile like figure 6.17: back-to-back reversals of ±A on every link.
 
-    Spans of 2A with short holds, joint 2 in antiphase; the defaults need
-    about 17 V and 22 V through the inverse model, near the ±24 V limit, against
-    about 6 V for the smooth profile.
+    Spans of 2A with short holds, even-numbered joints in antiphase; for the
+    DD2lm the defaults need about 17 V and 22 V through the inverse model, near
+    the ±24 V limit, against about 6 V for the smooth profile (another arm:
+    scale ``amplitude`` per joint, see :func:`check_feasible`).
     """
     ramp, hold = _positive("ramp", ramp), _positive("hold", hold)
-    a = float(amplitude)
-    j1 = ramp_chain(0.0, [a, -a, a, -a, 0.0], ramp, hold, t_start=0.3)
-    j2 = ramp_chain(0.0, [-a, a, -a, a, 0.0], ramp, hold, t_start=0.3)
-    return JointProfile("demanding", [j1, j2])
+    return _reversals("demanding", (1.0, -1.0, 1.0, -1.0, 0.0), amplitude, offset, n_joints, ramp, hold,
+                      0.3)
 
 
-def square_profile(amplitude: float = 0.5, period: float = 4.0, cycles: int = 2) -> JointProfile:
-    """Square-wave set points of chapter 5 tests 3-4: steps of ±A, joint 2 in antiphase."""
+def square_profile(amplitude=0.5, period: float = 4.0, cycles: int = 2, offset=0.0,
+                   n_joints: int | None = None) -> JointProfile:
+    """Square-wave set points of chapter 5 tests 3-4: steps of ±A about ``offset``, even-numbered
+    joints in antiphase."""
     period = _positive("period", period)
     if int(cycles) < 1:
         raise ValueError(f"cycles = {cycles} must be an integer >= 1")
-    a, half = float(amplitude), period / 2
+    n = _joint_count(n_joints, amplitude, offset)
+    amps, offs = per_joint("amplitude", amplitude, n), per_joint("offset", offset, n)
+    half = period / 2
     times = [0.5 + k * half for k in range(2 * int(cycles))]
-    j1 = SetPointSequence(0.0, [Move(t, 0.0, a if k % 2 == 0 else -a) for k, t in enumerate(times)])
-    j2 = SetPointSequence(0.0, [Move(t, 0.0, -a if k % 2 == 0 else a) for k, t in enumerate(times)])
-    return JointProfile("square", [j1, j2], duration=times[-1] + half)
+    joints = []
+    for j, (a, c) in enumerate(zip(amps, offs)):
+        first = 0 if j % 2 == 0 else 1      # the step of sign +A
+        joints.append(SetPointSequence(c, [Move(t, 0.0, c + (a if k % 2 == first else -a))
+                                           for k, t in enumerate(times)]))
+    return JointProfile("square", joints, duration=times[-1] + half)
 
 
 def identification_profile(step: float = 1.0, amplitude: float = 0.5, ramp: float = 3.0,
-                           joint: int = 0) -> JointProfile:
-    """The identification set point of figure 4.3 for one joint (0 or 1).
+                           joint: int = 0, n_joints: int = 2) -> JointProfile:
+    """The identification set point of figure 4.3 for one joint (0 .. n_joints − 1).
 
     A step of ``step`` rad at t = 0 (fast, high-voltage motion for inertia and
     viscous friction), then slow quartic ramps of ±``amplitude`` about it (low
-    velocities for the stiction levels f1, f2); the other joint holds at 0.
+    velocities for the stiction levels f1, f2); the other joints hold at 0.
     """
-    if joint not in (0, 1):
-        raise ValueError(f"joint = {joint} must be 0 or 1")
+    if int(n_joints) < 1:
+        raise ValueError(f"n_joints = {n_joints} must be an integer >= 1")
+    if joint not in range(int(n_joints)):
+        raise ValueError(f"joint = {joint} must be 0 .. {int(n_joints) - 1} (of {n_joints} joints)")
     ramp = _positive("ramp", ramp)
     s, a = float(step), float(amplitude)
     moves = [Move(0.0, 0.0, s)]
@@ -183,8 +232,7 @@ def identification_profile(step: float = 1.0, amplitude: float = 0.5, ramp: floa
         moves.append(Move(t, ramp, target))
         t += ramp + 0.5
     active = SetPointSequence(0.0, moves)
-    still = SetPointSequence(0.0, [])
-    joints = [active, still] if joint == 0 else [still, active]
+    joints = [active if j == joint else SetPointSequence(0.0, []) for j in range(int(n_joints))]
     return JointProfile("identification", joints)
 
 
@@ -211,7 +259,7 @@ class FeasibilityReport:
     """Peak feed-forward voltage per joint [V] and when it occurs [s]."""
     peak_voltage: np.ndarray
     peak_time: np.ndarray
-    v_max: float
+    v_max: np.ndarray | float   # [V] the amplifiers' limit, one or one per joint
 
     @property
     def feasible(self) -> bool:
@@ -231,7 +279,8 @@ def check_feasible(profile: JointProfile, model, friction: str = "viscous", dt: 
     q, v, a = profile.sample_many(t)
     volts = np.abs(np.array([model.inverse_voltage(q[i], v[i], a[i], friction) for i in range(len(t))]))
     idx = volts.argmax(axis=0)
-    report = FeasibilityReport(volts.max(axis=0), t[idx], model.params.amplifier.v_max)
+    v_max = model.params.amplifier.v_max
+    report = FeasibilityReport(volts.max(axis=0), t[idx], v_max if np.ndim(v_max) == 0 else np.asarray(v_max))
     if warn and not report.feasible:
         warnings.warn(f"profile '{profile.name}' needs {report.peak_voltage.round(1).tolist()} V "
                       f"(at t = {report.peak_time.round(3).tolist()} s) but the amplifier gives "
