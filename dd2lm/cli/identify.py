@@ -11,8 +11,10 @@ DESCRIPTION = """Least-squares identification of one joint's inertia I, viscous 
 stiction levels f1 (w > 0), f2 (w < 0) of eq 4.3 from a bag with joint_states
 and applied_voltage topics. Methods: svf (state variable filter, eq 4.9), svd
 (integrated eq 4.10, pseudo-inverse), linear (svf without stiction). k2, k3 = k2
-and ra come from --params/--set, else from the parameters the bag's hardware node
-recorded, else config/dd2lm.yaml. Results in SI units; an estimate no joint can
+and ra come from --model FILE's motor law (a bond-graph file with motors, e.g.
+config/models/three_link.yaml), else from --params/--set, else from the
+parameters the bag's hardware node recorded, else config/dd2lm.yaml. Any joint
+1..n of an n-joint record. Results in SI units; an estimate no joint can
 have (I <= 0, B < 0, f1 or f2 < 0) is flagged with the reason."""
 
 
@@ -20,7 +22,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("identify", help="identify a joint's inertia and friction from a bag",
                        description=DESCRIPTION)
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory (MCAP)")
-    p.add_argument("--joint", type=int, required=True, metavar="N", help="joint number, 1 or 2")
+    p.add_argument("--joint", type=int, required=True, metavar="N",
+                   help="joint number, 1..n (1 or 2 for the DD2lm)")
+    p.add_argument("--model", metavar="FILE", default=None,
+                   help="bond-graph model file whose motor law gives k2, k3 and ra of the joint "
+                        "(default: the parameters' motor constants)")
     p.add_argument("--method", choices=("svf", "svd", "linear"), default="svf",
                    help="identification method (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -53,6 +59,7 @@ NAMES = {"svf": "state variable filter, eq 4.9", "svd": "SVD on the integrated e
 def run(args: argparse.Namespace) -> int:
     from dd2lm_control.identification import (
         fit,
+        model_motor_constants,
         motor_constants,
         prepare_record,
         record_from_bag,
@@ -60,11 +67,15 @@ def run(args: argparse.Namespace) -> int:
 
     from dd2lm_control.run_config import read_config
 
-    if args.joint not in (1, 2):
-        raise ValueError(f"--joint {args.joint} is out of range: must be 1 or 2")
+    if args.joint < 1:
+        raise ValueError(f"--joint {args.joint} is out of range: must be 1..n (n the record's joints)")
     record = record_from_bag(args.bag, args.joint, args.motion_topic, args.voltage_topic)
     params, source = params_for_run(args, read_config(args.bag))
-    motor = motor_constants(params, args.joint)
+    if args.model is not None:
+        motor = model_motor_constants(args.model, args.joint, params)
+        source = f"{args.model}'s motors"
+    else:
+        motor = motor_constants(params, args.joint)
     segments, prepared, thr = prepare_record(record, args.cutoff, args.rate, args.stationary_threshold,
                                                args.velocity)
     result = fit(prepared, motor, args.method, args.joint, thr,

@@ -21,6 +21,7 @@ from dd2lm_control.identification.prepare import prepare
 from dd2lm_control.identification.result import (
     IdentificationResult,
     MotorConstants,
+    model_motor_constants,
     motor_constants,
 )
 from dd2lm_control.identification.svd import identify_svd
@@ -29,7 +30,8 @@ from dd2lm_control.identification.svf import DEFAULT_POLE, identify_svf
 METHODS = ("svf", "svd", "linear")
 
 __all__ = ["METHODS", "IdentificationError", "IdentificationResult", "JointRecord", "MotorConstants",
-           "fit", "identify", "make_record", "prepare_record", "motor_constants", "record_from_bag"]
+           "fit", "identify", "make_record", "prepare_record", "model_motor_constants", "motor_constants",
+           "record_from_bag"]
 
 
 VELOCITY_SOURCES = ("measured", "angle")

@@ -17,12 +17,37 @@ class MotorConstants:
     ra: float
 
 
+def _check_joint(joint: int, n: int, source: str) -> None:
+    if not 1 <= joint <= n:
+        raise IdentificationError(f"joint {joint} is out of range: must be "
+                                  f"{'1 or 2' if n == 2 else f'1..{n}'} ({source} has {n} joints)")
+
+
 def motor_constants(params, joint: int) -> MotorConstants:
     """k2, k3 = k2 and ra of joint ``joint`` (1-based) from :class:`dd2lm_sim.params.Params`."""
-    if joint not in (1, 2):
-        raise IdentificationError(f"joint {joint} is out of range: must be 1 or 2")
+    _check_joint(joint, len(params.motor.k2), "the parameters")
     k2 = params.motor.k2[joint - 1]
     return MotorConstants(k2=k2, k3=k2, ra=params.motor.ra[joint - 1])
+
+
+def model_motor_constants(model_file, joint: int, params=None) -> MotorConstants:
+    """k2 = k3 and ra of joint ``joint`` (1-based) from the motor law of a bond-graph file's
+    actuators (eq 6.36, V = ra/k2·τ + k3·ω; the generated inverse model's): k3 the volts per
+    rad/s at no torque, ra/k2 the volts per N·m at rest. ``params`` bind the file's parameters
+    (default: ``load_params()``)."""
+    from dd2lm_sim.bondgraph.numeric import load_form
+
+    inverse = load_form("inverse", params, model_file)
+    n = len(inverse.state_names) // 2            # angles, then velocities
+    _check_joint(joint, n, str(model_file))
+    volts, zero = inverse.fns.motor_voltages, [0.0] * n
+    unit = [1.0 if j == joint - 1 else 0.0 for j in range(n)]
+    k3 = float(volts(zero + unit, zero)[joint - 1])
+    ra_per_k2 = float(volts(zero + zero, unit)[joint - 1])
+    if not (k3 > 0 and ra_per_k2 > 0):
+        raise IdentificationError(f"{model_file}: joint {joint} has no d.c. motor (back-emf "
+                                  f"{k3:g} V*s/rad, {ra_per_k2:g} V per N*m)")
+    return MotorConstants(k2=k3, k3=k3, ra=ra_per_k2 * k3)
 
 
 @dataclass(frozen=True)

@@ -34,14 +34,16 @@ CONFIGURATIONS = {
 class IdentificationSetPoint:
     """Figure 4.3-like set point for one joint [rad]: 0 for 1 s from a start at −1.2 rad (a fast
     move at high voltage), then a slow 0.8 rad sine of 5 s period with a 1 s dwell at 8 s
-    (low speeds in both directions for the stiction levels); the other joint stays at 0."""
+    (low speeds in both directions for the stiction levels); the other joints (of
+    ``n_joints``) stay at 0. ``joint`` is 1-based."""
 
     name = "identification"
     duration = 12.0
     start = -1.2
 
-    def __init__(self, joint: int):
+    def __init__(self, joint: int, n_joints: int = 2):
         self.joint = joint
+        self.n_joints = n_joints
 
     def _one(self, t: float):
         w = 2 * np.pi / 5.0
@@ -53,7 +55,7 @@ class IdentificationSetPoint:
         return 0.8 * np.sin(w * phase), 0.8 * w * np.cos(w * phase), -0.8 * w * w * np.sin(w * phase)
 
     def sample(self, t: float) -> Reference:
-        q, v, a = np.zeros(2), np.zeros(2), np.zeros(2)
+        q, v, a = np.zeros(self.n_joints), np.zeros(self.n_joints), np.zeros(self.n_joints)
         q[self.joint - 1], v[self.joint - 1], a[self.joint - 1] = self._one(float(t))
         return Reference(q, v, a)
 

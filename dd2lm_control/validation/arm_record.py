@@ -13,8 +13,8 @@ from dd2lm_control.run_config import RunConfig, read_config
 
 @dataclass(frozen=True)
 class ArmRecord:
-    """Measured joint angles q (N, 2) [rad] and velocities v (N, 2) [rad/s] at times t [s]
-    from the run's start (the samples' stamps); applied voltages u (M, 2) [V] at the
+    """Measured joint angles q (N, n) [rad] and velocities v (N, n) [rad/s] of the n joints
+    at times t [s] from the run's start (the samples' stamps); applied voltages u (M, n) [V] at the
     ticks t_u, each held until the next; the reference (θd, θ̇d, θ̈d) at t_ref, observed
     states at t_obs and the commanded voltages u_cmd at t_cmd (the stamp of the state
     each answered) if recorded; the run's configuration (its ``config`` records)."""
@@ -54,13 +54,14 @@ def _topics(path: Path) -> set[str]:
         raise BagError(f"cannot read bag {path}: {exc}") from exc
 
 
-def _pairs(name: str, x: np.ndarray, path) -> np.ndarray:
-    if x.ndim != 2 or x.shape[1] < 2:
-        raise BagError(f"bag {path}: {topic_name(name)} needs 2 joints per message, has "
+def _joints(name: str, x: np.ndarray, path, n: int) -> np.ndarray:
+    """The first ``n`` (the joints') columns of a topic's values, checked."""
+    if x.ndim != 2 or x.shape[1] < max(n, 1):
+        raise BagError(f"bag {path}: {topic_name(name)} needs {max(n, 1)} joint(s) per message, has "
                        f"{x.shape[1] if x.ndim == 2 else 0}")
     if not np.all(np.isfinite(x)):
         raise BagError(f"bag {path}: {topic_name(name)} contains NaN or infinite values")
-    return x[:, :2]
+    return x[:, :n]
 
 
 def arm_record_from_bag(path: str | Path) -> ArmRecord:
@@ -74,23 +75,28 @@ def arm_record_from_bag(path: str | Path) -> ArmRecord:
                 if topic_name(n) in present]
     data = read_topics(path, wanted + optional)
     js, av = data[interface.JOINT_STATES], data[interface.APPLIED_VOLTAGE]
-    if js.values["velocity"].ndim != 2 or js.values["velocity"].shape[1] < 2:
+    position = js.values["position"]
+    n = position.shape[1] if position.ndim == 2 else 0     # the joints: joint_states' width
+    if js.values["velocity"].ndim != 2 or js.values["velocity"].shape[1] < max(n, 1):
         raise BagError(f"bag {path}: {topic_name('joint_states')} has no velocities")
-    rec = dict(t=js.t, q=_pairs(interface.JOINT_STATES, js.values["position"], path),
-               v=_pairs(interface.JOINT_STATES, js.values["velocity"], path),
-               t_u=av.t, u=_pairs(interface.APPLIED_VOLTAGE, av.values["data"], path), source=str(path))
+
+    def columns(name, x):
+        return _joints(name, x, path, n)
+    rec = dict(t=js.t, q=columns(interface.JOINT_STATES, position),
+               v=columns(interface.JOINT_STATES, js.values["velocity"]),
+               t_u=av.t, u=columns(interface.APPLIED_VOLTAGE, av.values["data"]), source=str(path))
     if interface.REFERENCE in data:
         r = data[interface.REFERENCE]
-        rec.update(t_ref=r.t, q_ref=_pairs(interface.REFERENCE, r.values["position"], path),
-                   v_ref=_pairs(interface.REFERENCE, r.values["velocity"], path),
-                   a_ref=_pairs(interface.REFERENCE, r.values["acceleration"], path))
+        rec.update(t_ref=r.t, q_ref=columns(interface.REFERENCE, r.values["position"]),
+                   v_ref=columns(interface.REFERENCE, r.values["velocity"]),
+                   a_ref=columns(interface.REFERENCE, r.values["acceleration"]))
     if interface.OBSERVED_JOINT_STATES in data:
         o = data[interface.OBSERVED_JOINT_STATES]
-        rec.update(t_obs=o.t, q_obs=_pairs(interface.OBSERVED_JOINT_STATES, o.values["position"], path),
-                   v_obs=_pairs(interface.OBSERVED_JOINT_STATES, o.values["velocity"], path))
+        rec.update(t_obs=o.t, q_obs=columns(interface.OBSERVED_JOINT_STATES, o.values["position"]),
+                   v_obs=columns(interface.OBSERVED_JOINT_STATES, o.values["velocity"]))
     if interface.VOLTAGE_COMMAND in data:
         c = data[interface.VOLTAGE_COMMAND]
-        rec.update(t_cmd=c.t, u_cmd=_pairs(interface.VOLTAGE_COMMAND, c.values["data"], path))
+        rec.update(t_cmd=c.t, u_cmd=columns(interface.VOLTAGE_COMMAND, c.values["data"]))
     rec["config"] = read_config(path) if topic_name(interface.CONFIG) in present else RunConfig()
     if len(rec["t"]) < 2:
         raise BagError(f"bag {path}: too few samples: {topic_name('joint_states')} has {len(rec['t'])} "

@@ -20,8 +20,8 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Simulation:
-    """Simulated angles q (N, 2) [rad], velocities v (N, 2) [rad/s] at the record's
-    joint_states times t [s], and the voltages u (N, 2) [V] applied from each t."""
+    """Simulated angles q (N, n) [rad], velocities v (N, n) [rad/s] of the n joints at the
+    record's joint_states times t [s], and the voltages u (N, n) [V] applied from each t."""
     t: np.ndarray
     q: np.ndarray
     v: np.ndarray
@@ -57,7 +57,8 @@ def open_loop(rec: ArmRecord, plant: Plant) -> Simulation:
     held = np.clip(np.searchsorted(rec.t_u, breaks, side="right") - 1, 0, len(rec.t_u) - 1)
     want = np.searchsorted(breaks, rec.t)
     plant.reset(rec.q[0], rec.v[0], t=float(breaks[0]))
-    qs, vs = np.empty((len(breaks), 2)), np.empty((len(breaks), 2))
+    nj = rec.q.shape[1]
+    qs, vs = np.empty((len(breaks), nj)), np.empty((len(breaks), nj))
     qs[0], vs[0] = plant.q, plant.v
     for k in range(len(breaks) - 1):
         plant.step(breaks[k + 1] - breaks[k], rec.u[held[k]])
@@ -74,7 +75,8 @@ def closed_loop(rec: ArmRecord, plant: Plant, controller) -> Simulation:
     controller.reset()
     plant.reset(rec.q[0], rec.v[0], t=float(rec.t[0]))
     n = len(rec.t)
-    qs, vs, us = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    nj = rec.q.shape[1]
+    qs, vs, us = np.empty((n, nj)), np.empty((n, nj)), np.empty((n, nj))
     for k in range(n):
         qs[k], vs[k] = plant.q, plant.v
         us[k] = controller.update(float(rec.t[k]), JointState(plant.q, plant.v),

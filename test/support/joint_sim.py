@@ -112,8 +112,8 @@ def simulate(j: Joint, duration: float = 12.0, rate: float = 100.0, q0: float = 
 
 
 def write_bag(path, run: Run, joint: int = 1, t0: float = 100.0, drop=None, voltage_delay: float = 0.0,
-              with_velocity: bool = True, config: list[dict] | None = None) -> None:
-    """Write a run as the stack's topics; the other joint rests at 0 V.
+              with_velocity: bool = True, config: list[dict] | None = None, n_joints: int = 2) -> None:
+    """Write a run as the stack's topics of an arm of ``n_joints``; the other joints rest at 0 V.
 
     ``drop`` is a list of (start, stop) [s] with no messages (gaps);
     ``voltage_delay`` [s] shifts the voltage topic's stamps (another clock);
@@ -128,10 +128,10 @@ def write_bag(path, run: Run, joint: int = 1, t0: float = 100.0, drop=None, volt
             bag.write(interface.CONFIG, t0, string_msg(json.dumps(record)))
         for k in np.flatnonzero(keep):
             t = t0 + run.t[k]
-            q, w, u = np.zeros(2), np.zeros(2), np.zeros(2)
+            q, w, u = np.zeros(n_joints), np.zeros(n_joints), np.zeros(n_joints)
             q[j], w[j], u[j] = run.q_m[k], run.w_m[k], run.u_m[k]
             bag.write(interface.JOINT_STATES, t, joint_state_msg(t, q, w if with_velocity else []))
-            qd = np.zeros(2)
+            qd = np.zeros(n_joints)
             qd[j] = run.qd[k]
-            bag.write(interface.REFERENCE, t, reference_msg(t, qd, np.zeros(2), np.zeros(2)))
+            bag.write(interface.REFERENCE, t, reference_msg(t, qd, np.zeros(n_joints), np.zeros(n_joints)))
             bag.write(interface.APPLIED_VOLTAGE, t + voltage_delay, array_msg(u))

@@ -139,7 +139,9 @@ def test_cli_json_and_plots(bags, tmp_path, capsys):
 def test_cli_errors_name_the_problem(bags, tmp_path, capsys):
     paths, _ = bags
     code, _, err = run_cli(["identify", str(paths[1]), "--joint", "3"], capsys)
-    assert code == 2 and "--joint 3 is out of range: must be 1 or 2" in err
+    assert code == 2 and "joint 3 is out of range: must be 1..2 (/dd2lm/joint_states has 2 positions" in err
+    code, _, err = run_cli(["identify", str(paths[1]), "--joint", "0"], capsys)
+    assert code == 2 and "--joint 0 is out of range: must be 1..n" in err
     one_joint = tmp_path / "one_joint"
     with BagWriter(one_joint) as bag:
         bag.write(interface.JOINT_STATES, 0.0, joint_state_msg(0.0, [0.0], [0.0]))

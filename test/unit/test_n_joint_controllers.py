@@ -6,10 +6,9 @@ from scipy.integrate import solve_ivp
 
 from dd2lm_control.controllers import BumplessSwitch, clamp, make_controller
 from dd2lm_control.gains import gains_for_bandwidth, per_joint
-from dd2lm_sim.paths import config_dir
 from dd2lm_sim.signals import JointState, Reference
+from three_link import three_link_arm
 
-THREE_LINK = config_dir() / "models" / "three_link.yaml"
 STATE = JointState(np.array([0.2, -0.4, 0.3]), np.array([0.5, -1.0, 0.8]))
 REF = Reference(np.array([0.3, -0.1, 0.1]), np.array([0.7, 0.2, -0.4]), np.array([1.5, -2.0, 3.0]))
 
@@ -17,11 +16,7 @@ REF = Reference(np.array([0.3, -0.1, 0.1]), np.array([0.7, 0.2, -0.4]), np.array
 @pytest.fixture(scope="module")
 def arm3():
     """The 3-link arm model (its joint count from the model file)."""
-    from dd2lm_sim.arm_model import build_arm_model
-    from dd2lm_sim.params import load_params
-    model = build_arm_model(load_params(), model_file=THREE_LINK)
-    if getattr(model, "n_joints", None) is None:   # ArmModel.n_joints: the n-joint parameters' branch
-        model.n_joints = 3
+    model = three_link_arm()
     assert model.n_joints == 3
     return model
 

@@ -9,17 +9,15 @@ from scipy.linalg import expm
 from dd2lm_control.observer import (Observer, default_outputs, design_gain, measured_output, observer_form,
                                     parse_outputs)
 from dd2lm_sim.bondgraph.numeric import JointMap, load_form
-from dd2lm_sim.paths import config_dir
 from dd2lm_sim.signals import JointState
+from three_link import MODEL_FILE, three_link_params
 
-THREE_LINK = config_dir() / "models" / "three_link.yaml"
 POLES = (-6.0, -7.0, -8.0, -9.0, -10.0, -11.0)
 
 
 @pytest.fixture(scope="module")
 def form3():
-    from dd2lm_sim.params import load_params
-    return observer_form(load_params(), model_file=THREE_LINK)
+    return observer_form(three_link_params(), model_file=MODEL_FILE)
 
 
 def test_outputs_are_named_per_joint():
@@ -68,8 +66,7 @@ def test_observer_converges_on_the_nonlinear_3_link_arm(form3):
     """The 3-link arm of the generated forward model (solve_ivp) driven by motor volts; the
     observer, fed the three angles and started 0.2 rad and 0.5 rad/s off, converges to within
     what the arm moves in one sample (its measurement is held over the sample)."""
-    from dd2lm_sim.params import load_params
-    fwd = load_form("forward", load_params(), THREE_LINK)
+    fwd = load_form("forward", three_link_params(), MODEL_FILE)
     joints = JointMap(fwd)
 
     def volts(t):

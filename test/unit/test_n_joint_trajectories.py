@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dd2lm_control.trajectories import check_feasible, make_profile
-from dd2lm_sim.paths import config_dir
+from three_link import three_link_arm
 
 
 def test_demanding_profile_on_three_joints_with_amplitudes_and_offsets():
@@ -53,9 +53,7 @@ def test_identification_profile_of_joint_3_of_4():
 def test_feasibility_on_the_3_link_arm():
     """The 3-link arm's weak second motor (k2 = 0.044 N·m/A, holding links 2 and 3 against link
     1's accelerations) cannot follow 0.8 rad reversals within ±24 V; 0.3 rad on every joint it can."""
-    from dd2lm_sim.arm_model import build_arm_model
-    from dd2lm_sim.params import load_params
-    arm = build_arm_model(load_params(), model_file=config_dir() / "models" / "three_link.yaml")
+    arm = three_link_arm()
     with pytest.warns(UserWarning, match="profile 'demanding' needs"):
         hard = check_feasible(make_profile("demanding", n_joints=3), arm)
     assert not hard.feasible and hard.peak_voltage[1] > 24.0 and hard.peak_voltage.shape == (3,)
