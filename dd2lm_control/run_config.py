@@ -9,8 +9,8 @@ Two kinds of record share the topic:
   "observer": {...}, ...}``.
 
 :class:`RunConfig` reads both into the same few questions every tool asks
-(which controller with which gains, which observer, profile, rate and
-mode), so no tool looks for a key of one kind only.
+(which controller with which gains, which observer, profile, rate, mode
+and model file), so no tool looks for a key of one kind only.
 """
 from __future__ import annotations
 
@@ -127,7 +127,8 @@ class RunConfig:
         """``{"profile": name, ...options}`` of the reference, or {}."""
         t = self.node(interface.TRAJECTORY_NODE)
         if t.get("profile"):
-            return {"profile": t["profile"], **{k: t[k] for k in ("amplitude", "ramp", "hold") if t.get(k)}}
+            return {"profile": t["profile"],
+                    **{k: t[k] for k in ("amplitude", "offset", "ramp", "hold") if _given(t.get(k))}}
         p = self.offline.get("profile")
         return {"profile": p} if isinstance(p, str) and p else {}
 
@@ -135,6 +136,16 @@ class RunConfig:
         """Where the controller's velocity came from (stack: ``velocity_source``; offline: feedback)."""
         c = self.node(interface.CONTROLLER_NODE)
         return c.get("velocity_source") or self.offline.get("feedback")
+
+    def model_file(self) -> str | None:
+        """The bond-graph model file the run used (a node's ``model_file`` parameter, the offline
+        record's ``model_file``), None for the default (the DD2lm's)."""
+        for name in (interface.HW_NODE, interface.CONTROLLER_NODE, interface.OBSERVER_NODE):
+            path = self.node(name).get("model_file")
+            if path:
+                return str(path)
+        path = self.offline.get("model_file")
+        return str(path) if path else None
 
     def rate_hz(self) -> float | None:
         for name in (interface.HW_NODE, interface.CONTROLLER_NODE):
@@ -171,7 +182,7 @@ class RunConfig:
             bits.append(f"{self.feedback()} velocities")
         p = self.profile()
         if p:
-            opts = ", ".join(f"{k} {v:g}" for k, v in p.items() if k != "profile")
+            opts = ", ".join(f"{k} {_numbers(v)}" for k, v in p.items() if k != "profile")
             bits.append(f"{p['profile']} profile" + (f" ({opts})" if opts else ""))
         rate = self.rate_hz()
         if rate:
@@ -193,6 +204,18 @@ class RunConfig:
                 if k.startswith(ARM_GROUPS):
                     values.setdefault(k, {})[name] = v
         return {k: by for k, by in values.items() if len({json.dumps(v) for v in by.values()}) > 1}
+
+
+def _given(value) -> bool:
+    """A profile option that is set: a non-zero number or a non-empty list."""
+    return bool(value) if not isinstance(value, (list, tuple)) else len(value) > 0
+
+
+def _numbers(value) -> str:
+    """One number, or a per-joint list as a/b/c."""
+    if isinstance(value, (list, tuple)):
+        return "/".join(f"{v:g}" for v in value)
+    return f"{value:g}"
 
 
 def _poles(poles) -> str:

@@ -44,6 +44,23 @@ def add_model_arg(parser: argparse.ArgumentParser) -> None:
                         help="bond-graph model file (default: config/models/dd2lm.yaml)")
 
 
+def add_model_option(parser: argparse.ArgumentParser, positional: bool = False) -> None:
+    """Add ``--model FILE`` (a bond-graph file; e.g. from ``dd2lm bondgraph from-urdf``); with
+    ``positional``, the command's MODEL positional names it too (:func:`model_path` reads either)."""
+    parser.add_argument("--model", metavar="FILE", dest="model_file", default=None,
+                        help="bond-graph model file" + (" (the same as MODEL)" if positional else
+                                                        " (default: config/models/dd2lm.yaml)"))
+
+
+def model_path(args: argparse.Namespace):
+    """The model file of :func:`add_model_option` (and MODEL, if the command has it); None: the
+    DD2lm's. Both given and different: a ValueError naming them."""
+    positional = getattr(args, "model", None)
+    if args.model_file is not None and positional is not None and args.model_file != positional:
+        raise ValueError(f"MODEL {positional} and --model {args.model_file}: give the model file once")
+    return args.model_file if args.model_file is not None else positional
+
+
 #: what argparse reads as a value rather than an option: anything that starts like a negative
 #: number ("-10", "-.5", "-10,-10,-10,-10", "-5+2j,-5-2j"; no option of ours starts so)
 _NEGATIVE_VALUE = re.compile(r"^-\.?\d")

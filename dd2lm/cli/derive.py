@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from dd2lm.cli.common import add_model_arg, add_param_args, params_from_args
+from dd2lm.cli.common import add_model_arg, add_model_option, add_param_args, model_path, params_from_args
 
 EMITTERS = ("python", "latex", "json")
 
@@ -16,6 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
            "(Python DEFAULT_PARAMETERS, the LaTeX parameter table, JSON parameter_values).")
     p = sub.add_parser("derive", help="derive a model form and emit Python, LaTeX or JSON", description=doc)
     add_model_arg(p)
+    add_model_option(p, positional=True)
     p.add_argument("--form", default="forward",
                    help="forward (volts in), observer (plus one input per state), inverse "
                         "(accelerations in, torques out); also torque, rigid_inverse, forward_frictionless, "
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from dd2lm_sim.bondgraph.codegen_forms import derive_expression_set
     from dd2lm_sim.bondgraph.numeric import model_bytes
 
-    path, _ = model_bytes(args.model)
+    path, _ = model_bytes(model_path(args))
     values = bind_parameters(load_model(path), params_from_args(args))
     exprs = derive_expression_set(args.form, path, simplify=args.simplify, xdot=args.emit != "latex")
     if args.emit == "python":

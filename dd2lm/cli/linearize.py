@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from dd2lm.cli.common import add_model_arg, add_param_args
+from dd2lm.cli.common import add_model_arg, add_model_option, add_param_args, model_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -13,6 +13,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("linearize", help="linearised bond-graph model at an operating point",
                        description=doc)
     add_model_arg(p)
+    add_model_option(p, positional=True)
     p.add_argument("--at", required=True, metavar="q1=..,q2=..,v1=..,v2=..",
                    help="operating point: joint angles [rad] and velocities [rad/s], "
                         "one q and v per joint of the model")
@@ -49,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from dd2lm_sim.bondgraph.numeric import JointMap, load_form
     from dd2lm_sim.params import load_params, parse_overrides
 
+    args.model = model_path(args)
     model = load_model(args.model)
     # --set of a parameter the model file fixes as a number overrides it in the model;
     # everything else is an arm parameter (config/dd2lm.yaml)

@@ -1,14 +1,16 @@
 """``dd2lm simulate``: run one of the thesis's experiments offline.
 
 Controller + observer + simulated arm in one process; writes a bag with the
-ROS stack's topics, PNG plots and metrics.json under ``--out``.
+ROS stack's topics, PNG plots and metrics.json under ``--out``. ``--model FILE``
+runs the arm of another bond-graph file (with ``--params`` its parameter file);
+the computed-torque scenarios (``ct-*``) size themselves from its joints.
 """
 from __future__ import annotations
 
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, default_of, params_from_args
+from dd2lm.cli.common import add_model_option, add_param_args, default_of, model_path, params_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,9 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="sample rate [Hz] (default: the scenario's, 1000 unless it says)")
     p.add_argument("--duration", type=float, default=None, help="seconds to run (default: the profile's)")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default: %(default)s)")
-    p.add_argument("--differentiate", type=int, action="append", default=[], choices=(1, 2), metavar="J",
-                   help="measure joint J's velocity as the difference of its position, as the thesis "
-                        "did for link 2 (repeatable)")
+    p.add_argument("--differentiate", type=int, action="append", default=[], metavar="J",
+                   help="measure joint J's velocity (1..n) as the difference of its position, as the "
+                        "thesis did for link 2 (repeatable)")
     p.add_argument("--preset", choices=("modern", "thesis"), default="modern",
                    help="modern: the project's defaults (1 kHz, tachometers, no transport delay); "
                         "thesis: what the thesis ran (100 Hz in chapter 4, the 34 Hz Euler observer "
@@ -51,6 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "ethernet (1/400 s per value, 8 values a sample) with its rate limit and "
                         "transport delay, for the modules on the Sun (default: the preset's)")
     p.add_argument("--no-bag", action="store_true", help="with --out: skip the bag")
+    add_model_option(p)
     add_param_args(p)
     p.set_defaults(func=run)
 
@@ -66,14 +69,19 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.duration is not None and not args.duration > 0:
         raise ValueError(f"--duration {args.duration} must be > 0 s")
-    params = params_from_args(args)
+    from dd2lm_control.controllers import joint_count
+
+    model = build_arm_model(params_from_args(args), model_file=model_path(args))
+    n = joint_count(model)
+    bad = [j for j in args.differentiate if not 1 <= j <= n]
+    if bad:
+        raise ValueError(f"--differentiate {bad[0]} is out of range: must be a joint 1..{n}")
     options = ScenarioOptions(arm=args.arm, form=args.form, backend=args.backend, rate=args.rate,
                               seed=args.seed, duration=args.duration, preset=args.preset,
                               link=args.link,
-                              differentiate=((1 in args.differentiate, 2 in args.differentiate)
+                              differentiate=(tuple(j in args.differentiate for j in range(1, n + 1))
                                              if args.differentiate else None))
-    report, _ = run_scenario(args.scenario, build_arm_model(params), options, args.out,
-                             write_bag=not args.no_bag)
+    report, _ = run_scenario(args.scenario, model, options, args.out, write_bag=not args.no_bag)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

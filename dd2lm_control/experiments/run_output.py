@@ -98,6 +98,9 @@ def summary(result) -> dict:
            "rate_hz": s.rate, "q0": list(s.q0), "v0": list(s.v0), "seed": s.seed,
            "velocity_filter_hz": s.velocity_filter_hz, "differentiate": list(s.differentiate),
            "observer_filter_hz": s.observer_filter_hz, "observer_voltage": s.observer_voltage}
+    model_file = getattr(getattr(s.controller, "model", None), "model_file", None)
+    if model_file is not None:
+        out["model_file"] = str(model_file)
     if s.link is not None:
         out["link"] = {"modules": list(s.link.modules), "max_rate_hz": s.link.max_rate,
                        "delay_s": s.link.delay}

@@ -7,6 +7,10 @@ controllers' :class:`~dd2lm_sim.arm_model.ArmModel`. Other parts add their
 own entries to this dict. ``ScenarioOptions.preset`` picks the project's
 defaults (``modern``) or what the thesis ran (``thesis``, see
 :mod:`.presets`); the options given explicitly win over both.
+
+The thesis's scenarios are the DD2lm's (two joints, its tables' gains); the
+computed-torque ones (``ct-*``) size their profile, start and noise from the
+model's joints, so they run any arm (``dd2lm simulate --model FILE``).
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from dataclasses import dataclass, replace
 from typing import Callable
 
 from dd2lm_control import gains as G
-from dd2lm_control.controllers import make_controller
+from dd2lm_control.controllers import joint_count, make_controller
 from dd2lm_control.experiments.arms import QUIET, ArmSpec, MeasurementNoise
 from dd2lm_control.experiments.link import conic_link
 from dd2lm_control.experiments.loop import RunSpec
@@ -50,6 +54,14 @@ class ScenarioOptions:
 DEFAULT_RATE_HZ = 1000.0  # the ROS stack's loop rate
 ARM_OBSERVER_POLES = (-10.0, -10.0, -10.0, -10.0)  # §5.4.2: the poles used on the arm
 NOISY = MeasurementNoise()  # defaults: the arm's measurement noise from t = 0
+
+
+def _per_joint_noise(noise: MeasurementNoise, n: int) -> MeasurementNoise:
+    """``noise`` for n joints: the DD2lm's first joint's, then its second joint's for every
+    other joint (a poor tachometer, as the DD2lm's second)."""
+    def each(values):
+        return tuple(values[min(j, len(values) - 1)] for j in range(n))
+    return replace(noise, q=each(noise.q), v=each(noise.v))
 
 
 def _arm(opts: ScenarioOptions, kind: str = "model", friction: str = "viscous",
@@ -153,21 +165,26 @@ def _high_rate_test(model, opts: ScenarioOptions) -> list[RunSpec]:
 
 
 def _computed_torque_sim(kp, kv, noise: MeasurementNoise, feedback: str):
+    """Computed torque from an error of ∓1 rad alternately on the joints (fig 6.5-6.9)."""
     def build(model, opts: ScenarioOptions) -> list[RunSpec]:
-        return [_run(opts, label=f"kp={kp:g} kv={kv:g}", profile=make_profile("smooth"),
-                     feedback=feedback, q0=(-1.0, 1.0),
+        n = joint_count(model)
+        return [_run(opts, label=f"kp={kp:g} kv={kv:g}", profile=make_profile("smooth", n_joints=n),
+                     feedback=feedback, q0=tuple(-1.0 if j % 2 == 0 else 1.0 for j in range(n)),
                      controller=make_controller("computed_torque", model, kp=kp, kv=kv),
-                     arm=_arm(opts, noise=noise))]
+                     arm=_arm(opts, noise=_per_joint_noise(noise, n)))]
     return build
 
 
 def ct_observed_stiction(model, opts: ScenarioOptions) -> list[RunSpec]:
     """The stack's loop (config/stack/computed_torque.yaml) on the model arm: computed torque
-    kp = 25, kv = 10 on observed velocities (RK4 observer, poles −40), stiction, noise."""
-    return [_run(opts, label="computed torque, observed velocities", profile=make_profile("demanding"),
+    kp = 25, kv = 10 on observed velocities (RK4 observer, poles −40 for every state), stiction,
+    noise; an arm of n joints the demanding profile of n."""
+    n = joint_count(model)
+    return [_run(opts, label="computed torque, observed velocities",
+                 profile=make_profile("demanding", n_joints=n),
                  feedback="observed", controller=make_controller("computed_torque", model, kp=25.0, kv=10.0),
-                 arm=_arm(opts, friction="stiction", noise=NOISY),
-                 observer=_observer(opts, (-40.0,) * 4, "rk4"))]
+                 arm=_arm(opts, friction="stiction", noise=_per_joint_noise(NOISY, n)),
+                 observer=_observer(opts, (-40.0,) * (2 * n), "rk4"))]
 
 
 def _comparison(profile: str):

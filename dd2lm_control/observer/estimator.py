@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from operator import mul
 from typing import Sequence
@@ -184,7 +185,11 @@ def design_gain(form, poles=DEFAULT_POLES, outputs=DEFAULT_OUTPUTS, x0=None, u0=
         raise ValueError(f"outputs {list(names)} do not make the linearised model observable")
     from scipy.signal import place_poles   # here: the command line reads the defaults above fast
 
-    placed = place_poles(a.T, c.T, _separate_repeats(poles, len(names)))
+    with warnings.catch_warnings():
+        # the YT method's robustness iterations may stop short for repeated poles; the poles
+        # are placed all the same, and ``achieved`` reports them
+        warnings.filterwarnings("ignore", "Convergence was not reached", UserWarning)
+        placed = place_poles(a.T, c.T, _separate_repeats(poles, len(names)))
     L = placed.gain_matrix.T
     achieved = np.linalg.eigvals(a - L @ c)
     return ObserverGain(T=E @ L, L=L, outputs=names, output_index=index, requested=poles,

@@ -1,5 +1,7 @@
 """Controllers on an arm of three joints (config/models/three_link.yaml): gains, limits and
 the laws per joint, computed torque's decoupled error dynamics (eq 6.10) on the 3-link model."""
+import json
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -91,3 +93,20 @@ def test_computed_torque_error_on_3_links_obeys_eq_6_10(arm3):
     sol = solve_ivp(xdot, (0.0, 1.0), np.r_[-e0, amp * w], t_eval=t, rtol=1e-9, atol=1e-11)
     e = np.array([ref(tk).q for tk in t]) - sol.y[:3].T
     np.testing.assert_allclose(e, np.outer((1 + 5.0 * t) * np.exp(-5.0 * t), e0), atol=1e-6)
+
+
+def test_simulate_takes_the_model_file(capsys):
+    """``simulate --model FILE`` runs the arm of that file: the DD2lm's file gives the default
+    run's numbers, and the run's record names the file."""
+    from dd2lm.cli.main import main
+    from dd2lm_sim.paths import config_dir
+    argv = ["simulate", "--scenario", "ct-feedback", "--duration", "0.3", "--json"]
+    assert main(argv) == 0
+    default = json.loads(capsys.readouterr().out)
+    dd2lm = str(config_dir() / "models" / "dd2lm.yaml")
+    assert main(argv + ["--model", dd2lm]) == 0
+    given = json.loads(capsys.readouterr().out)
+    assert given["runs"][0]["metrics"] == default["runs"][0]["metrics"]
+    assert given["runs"][0]["config"]["model_file"] == dd2lm and "model_file" not in default["runs"][0]["config"]
+    assert main(argv + ["--differentiate", "3"]) == 2
+    assert "--differentiate 3 is out of range: must be a joint 1..2" in capsys.readouterr().err

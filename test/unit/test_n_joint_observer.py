@@ -1,6 +1,8 @@
 """The bond-graph observer of an arm of three joints (config/models/three_link.yaml): outputs
 per joint, pole placement on its linearisation, the error decaying at the designed rate and
 converging on the nonlinear generated forward model."""
+import json
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -29,7 +31,6 @@ def test_outputs_are_named_per_joint():
         measured_output("x3")
 
 
-@pytest.mark.filterwarnings("ignore:Convergence was not reached")   # the nudged repeats of −10
 def test_pole_placement_on_the_3_link_linearisation(form3):
     assert form3.n_joints == 3 and len(form3.state_names) == 6
     gain = design_gain(form3, POLES, ("th1", "th2", "th3"))
@@ -93,3 +94,17 @@ def test_observer_converges_on_the_nonlinear_3_link_arm(form3):
     assert np.abs(truth[:, 3:] - truth[0, 3:]).max() > 0.3            # the arm moves
     assert errors[-200:, :3].max() < 0.5 * per_sample                 # the last 0.2 s: half a sample
     assert errors[-200:, 3:].max() < accel
+
+
+def test_observer_gains_linearize_and_derive_take_the_model(capsys):
+    from dd2lm.cli.main import main
+    assert main(["observer-gains", "--model", str(MODEL_FILE), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["outputs"] == ["th1", "th2", "th3"] and np.array(out["T"]).shape == (6, 3)
+    assert out["requested_poles"] == [-10.0] * 6                      # one pole per state by default
+    np.testing.assert_allclose(out["achieved_poles"], -10.0, rtol=1e-4)
+    assert main(["observer-gains", "--model", str(MODEL_FILE), "--at", "0,0,0,0", "--json"]) == 2
+    assert "--at '0,0,0,0' must be 6 finite numbers h1,h2,h3,th1,th2,th3" in capsys.readouterr().err
+    for command in (["linearize", "--at", "q1=0"], ["derive"]):     # --model or MODEL, once
+        assert main([command[0], "dd2lm.yaml", "--model", str(MODEL_FILE), *command[1:]]) == 2
+        assert f"MODEL dd2lm.yaml and --model {MODEL_FILE}: give the model file once" in capsys.readouterr().err
