@@ -196,8 +196,8 @@ class TickStats:
         return rate, late
 
 
-def _inactive() -> Decision:
-    return Decision(np.zeros(2), INACTIVE, None)
+def _inactive(n: int) -> Decision:
+    return Decision(np.zeros(n), INACTIVE, None)
 
 
 def next_tick(scheduled_ns: int, now_ns: int, period_ns: int) -> int:
@@ -271,7 +271,8 @@ class SampleClock:
         """Choose and write the output for ``state`` sampled at ``now`` [ns], the tick due
         at ``due`` [ns] (None: ``now``); 0 V while inactive."""
         due = now if due is None else due
-        decision = self.guard.decide(now * 1e-9, state.q) if self.active else _inactive()
+        decision = (self.guard.decide(now * 1e-9, state.q) if self.active
+                    else _inactive(self.calibration.n_joints))
         self.daq.write_outputs(self.calibration.motor_to_dac(decision.volts))
         applied = self.calibration.monitor_to_motor(self.daq.read_monitor())
         if not handshake and self.active:
@@ -418,7 +419,7 @@ class SampleClock:
         self.active = False
         self.mode = INACTIVE
         try:
-            self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))
+            self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(self.calibration.n_joints)))
         except Exception:  # noqa: BLE001 (the board failed already; the node reports that error)
             pass
 
@@ -441,7 +442,7 @@ class SampleClock:
         """0 V out from now on; the stamp [ns] of the final ``shutdown`` output (None if the
         clock never started)."""
         self.guard.shutdown()
-        self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(2)))
+        self.daq.write_outputs(self.calibration.motor_to_dac(np.zeros(self.calibration.n_joints)))
         self.mode = "shutdown"
         if not self.started:
             return None

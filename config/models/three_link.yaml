@@ -151,3 +151,4 @@ joints:
   velocity: vtr3
   actuator: k3
   friction: [rb3]
+urdf: three_link.urdf

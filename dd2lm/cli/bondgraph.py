@@ -3,7 +3,9 @@ import a planar URDF."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
 
 from dd2lm.cli.common import add_model_arg
 
@@ -100,6 +102,10 @@ def run_from_urdf(args: argparse.Namespace) -> int:
     from dd2lm_sim.bondgraph.urdf_import import model_from_urdf
 
     data = model_from_urdf(args.urdf, args.motors, args.gravity)
+    source = Path(os.path.abspath(args.urdf))
+    if args.out != "-":  # the URDF for robot_description, relative to the model file
+        source = Path(os.path.relpath(source, os.path.dirname(os.path.abspath(args.out))))
+    data["urdf"] = source.as_posix()
     model = model_from_dict(data, "imported model")   # validate before writing
     text = (f"# {model.name}: imported from {args.urdf} by `dd2lm bondgraph from-urdf`"
             + (f" with motors from {args.motors}" if args.motors else "") + "\n"

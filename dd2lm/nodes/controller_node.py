@@ -30,11 +30,11 @@ import sys
 import time
 from dataclasses import dataclass, make_dataclass
 
-from dd2lm.ros.parameters import InputTimeout, Lockstep, SampleRate, arm_group, declare, on_set
+from dd2lm.ros.parameters import InputTimeout, Lockstep, ModelFile, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
-from dd2lm.ros.wire import read_joint_state, read_reference, volts_bytes
+from dd2lm.ros.wire import JointWire
 from dd2lm_control import interface
 from dd2lm_control.controllers import CONTROLLERS
 from dd2lm_control.cores import REPEAT
@@ -54,25 +54,25 @@ NAME = interface.CONTROLLER_NODE
 #: it runs after the command is published, off the command's path
 CROSS_CHECK_EVERY = 10
 TOPIC = {"state": interface.JOINT_STATES, "ref": interface.REFERENCE, "observed": interface.OBSERVED_JOINT_STATES}
-READ = {"state": read_joint_state, "ref": read_reference, "observed": read_joint_state}
 
 
 def _gains(name: str, law) -> type:
     """The schema of one law's gains ``<law>.kp``, ``<law>.kv``, defaults and units from its class."""
     kp_unit, kv_unit = law.gain_units
     fields = [
-        ("kp", tuple, numbers(f"{name}: position gains (joint1, joint2)", kp_unit, 0.0, 1e6,
-                              length=2, default=law.defaults["kp"])),
-        ("kv", tuple, numbers(f"{name}: velocity gains (joint1, joint2)", kv_unit, 0.0, 1e6,
-                              length=2, default=law.defaults["kv"])),
+        ("kp", tuple, numbers(f"{name}: position gains, one per joint or one for all (default: "
+                              "the DD2lm's)", kp_unit, 0.0, 1e6, default=law.defaults["kp"])),
+        ("kv", tuple, numbers(f"{name}: velocity gains, one per joint or one for all", kv_unit,
+                              0.0, 1e6, default=law.defaults["kv"])),
     ]
     if hasattr(law, "integral_units"):  # the model-based laws: integral action with anti-windup
         ki_unit, i_unit = law.integral_units
         fields += [
-            ("ki", tuple, numbers(f"{name}: integral gains on the position error (joint1, joint2); "
-                                  "0 is none", ki_unit, 0.0, 1e6, length=2, default=(0.0, 0.0))),
-            ("i_max", tuple, numbers(f"{name}: bound of the integral term (anti-windup clamp)", i_unit,
-                                     0.0, 1e6, length=2, default=(law.default_i_max,) * 2)),
+            ("ki", tuple, numbers(f"{name}: integral gains on the position error, one per joint or "
+                                  "one for all; 0 is none", ki_unit, 0.0, 1e6, default=(0.0, 0.0))),
+            ("i_max", tuple, numbers(f"{name}: bound of the integral term (anti-windup clamp), one "
+                                     "per joint or one for all", i_unit, 0.0, 1e6,
+                                     default=(law.default_i_max,) * 2)),
         ]
     return make_dataclass(f"{law.__name__}Gains", fields, frozen=True)
 
@@ -84,7 +84,7 @@ LawGains = make_dataclass("LawGains", [(name, g, group(g)) for name, g in
 
 
 @dataclass(frozen=True, kw_only=True)
-class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
+class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile):
     controller: str = choice("control law; may be changed while running (bumpless)", CONTROLLERS,
                              default="independent_joint", read_only=False)
     model_backend: str = choice("inverse model of the model-based laws", BACKENDS, default="bondgraph")
@@ -110,30 +110,55 @@ class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
     arm: Params = arm_group()
 
 
-def build_switch(p: ControllerParameters):
-    """All four laws on one arm model behind a BumplessSwitch, the active one named by ``controller``."""
+def build_switch(p: ControllerParameters, log=None):
+    """The laws on one arm model behind a BumplessSwitch, the active one named by ``controller``.
+
+    Gains left at the DD2lm's two-joint defaults mean, on an arm of another number of joints,
+    the law's own default there; a law that has none (the gain tables are the DD2lm's) is left
+    out of the switch (said to ``log``) unless it is the active one, which then fails naming
+    the gains to give.
+    """
     from dd2lm_control.controllers import BumplessSwitch, make_controller
     from dd2lm_sim.arm_model import build_arm_model
 
-    model = build_arm_model(p.arm, backend=p.model_backend)
+    model = build_arm_model(p.arm, backend=p.model_backend, model_file=p.model_path)
+    defaults = LawGains()
     laws = {}
     for name in CONTROLLERS:
-        gains = getattr(p.gains, name)
-        extra = {}
+        gains, default = getattr(p.gains, name), getattr(defaults, name)
+        given = {k: getattr(gains, k) for k in ("kp", "kv", "ki", "i_max") if hasattr(gains, k)}
+        if model.n_joints != 2:  # the defaults are the DD2lm's: the law's own for this arm
+            given = {k: v for k, v in given.items() if v != getattr(default, k)}
+        extra = {k: v for k, v in given.items() if k in ("ki", "i_max")}
         if hasattr(gains, "ki"):
-            extra = {"friction": p.model_friction, "coulomb": p.coulomb_compensation,
-                     "coulomb_width": p.coulomb_width, "ki": gains.ki, "i_max": gains.i_max}
-        laws[name] = make_controller(name, model, kp=gains.kp, kv=gains.kv, v_max=p.v_max, **extra)
+            extra.update(friction=p.model_friction, coulomb=p.coulomb_compensation,
+                         coulomb_width=p.coulomb_width)
+        try:
+            laws[name] = make_controller(name, model, kp=given.get("kp"), kv=given.get("kv"),
+                                         v_max=p.v_max, **extra)
+        except ValueError as exc:
+            if name == p.controller:
+                raise
+            if log is not None:
+                log(f"{name} left out: {exc}")
     return BumplessSwitch(laws, p.controller, blend=p.blend)
 
 
-def build_cross_check(p: ControllerParameters, model):
-    """The run-time cross-check of ``model`` (the laws' ArmModel) against the other backend."""
+def build_cross_check(p: ControllerParameters, model, log=None):
+    """The run-time cross-check of ``model`` (the laws' ArmModel) against the other backend
+    (off for another model file than the DD2lm's: Pinocchio's model is built from the DD2lm's
+    parameters; said to ``log``)."""
     from dd2lm_control.cores.model_check import OTHER, ModelCrossCheck
     from dd2lm_sim.arm_model import build_arm_model
 
-    other = build_arm_model(p.arm, backend=OTHER[p.model_backend]) if p.cross_check_every else None
-    return ModelCrossCheck(model, other, p.cross_check_every, p.cross_check_threshold, p.model_friction
+    every = p.cross_check_every
+    if every and p.model_path is not None:
+        if log is not None:
+            log(f"cross_check_every = {every}: off for model_file {p.model_file} (the pinocchio "
+                "backend builds the DD2lm)")
+        every = 0
+    other = build_arm_model(p.arm, backend=OTHER[p.model_backend]) if every else None
+    return ModelCrossCheck(model, other, every, p.cross_check_threshold, p.model_friction
                            if p.model_friction != "stiction" else "viscous")
 
 
@@ -153,8 +178,10 @@ class ControllerNode(stack_node_base()):
         self.params = p = declare(self, self.PARAMETERS, argv)
         self.trace = StageTrace(NAME)  # (off unless DD2LM_TRACE_DIR is set)
         try:
-            self.switch = build_switch(p)
-            self.cross_check = build_cross_check(p, next(iter(self.switch.controllers.values())).model)
+            self.switch = build_switch(p, self.get_logger().info)
+            model = next(iter(self.switch.controllers.values())).model
+            self.cross_check = build_cross_check(p, model, self.get_logger().warning)
+            self.wire = JointWire(model.joint_names)
             self.velocity = FeedbackVelocity(p.velocity_source, p.velocity_filter_hz, p.rate_hz)
         except ValueError as exc:
             raise NodeExit(f"{self.get_fully_qualified_name()}: {exc}") from exc
@@ -187,7 +214,7 @@ class ControllerNode(stack_node_base()):
         self.watch = attach(self, (TOPIC[s] for s in self.matcher.streams), p.input_timeout,
                             counters=self.matcher.counters, periods=self.periods)
         self._check_level = None
-        if p.cross_check_every:
+        if self.cross_check.every:
             from diagnostic_msgs.msg import DiagnosticArray
             from rclpy.clock import Clock, ClockType
             self.pub_diag = self.create_publisher(DiagnosticArray, interface.DIAGNOSTICS,
@@ -238,7 +265,7 @@ class ControllerNode(stack_node_base()):
 
     def _arrive(self, stream: str, data: bytes, woke: int | None = None):
         self.watch.seen(TOPIC[stream])
-        sample = READ[stream](data)
+        sample = (self.wire.read_reference if stream == "ref" else self.wire.read_joint_state)(data)
         if sample is None:
             return  # malformed: dropped before it can set the slot origin
         if woke is not None:
@@ -254,7 +281,7 @@ class ControllerNode(stack_node_base()):
         self.republish_config_once()
         v = self.velocity(match.stamp, match.state, match.observed)
         u = self.switch.update(match.t, JointState(match.state.q, v), match.ref)
-        self._last_msg = volts_bytes(u, format_label(state_stamp_ns=match.stamp))
+        self._last_msg = self.wire.volts_bytes(u, format_label(state_stamp_ns=match.stamp))
         self.trace.mark("ctl_out", match.stamp)  # (the publish is the hop's)
         self.pub.publish(self._last_msg)
         # after the command is out: the other model's torque at this sample, every N samples

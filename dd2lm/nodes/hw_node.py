@@ -53,11 +53,11 @@ from pathlib import Path
 
 import numpy as np
 
-from dd2lm.ros.parameters import Lockstep, SampleRate, arm_group, declare, on_set
+from dd2lm.ros.parameters import Lockstep, ModelFile, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, lifecycle_node_base, run
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
-from dd2lm.ros.wire import joint_state_bytes, read_volts, volts_bytes
+from dd2lm.ros.wire import JointWire
 from dd2lm_control import interface
 from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.interface import format_label, parse_label, stamp_field
@@ -77,7 +77,7 @@ FAULT_WATCH = 0.05  # s: real time, how often the executor looks for a fault of 
 
 
 @dataclass(frozen=True, kw_only=True)
-class HwParameters(Scheduling, SampleRate, Lockstep):
+class HwParameters(Scheduling, SampleRate, Lockstep, ModelFile):
     backend: str = choice("DAQ backend: sim (the simulated arm) or comedi (a Linux DAQ board)",
                           BACKENDS, default="sim")
     duration: float = number("stop after this long (sim time in lockstep); 0 runs until stopped",
@@ -89,10 +89,11 @@ class HwParameters(Scheduling, SampleRate, Lockstep):
                                  default=100.0, read_only=False)
     joint_limits: bool = flag("output 0 V while a joint is outside [joint_min, joint_max]",
                               default=False, read_only=False)
-    joint_min: tuple = numbers("lower joint angles of the range stop", "rad", -100.0, 100.0, length=2,
-                               default=(-math.pi, -2.8), read_only=False)
-    joint_max: tuple = numbers("upper joint angles of the range stop", "rad", -100.0, 100.0, length=2,
-                               default=(math.pi, 2.8), read_only=False)
+    joint_min: tuple = numbers("lower joint angles of the range stop, one per joint (the default "
+                               "is the DD2lm's)", "rad", -100.0, 100.0, default=(-math.pi, -2.8),
+                               read_only=False)
+    joint_max: tuple = numbers("upper joint angles of the range stop, one per joint", "rad", -100.0,
+                               100.0, default=(math.pi, 2.8), read_only=False)
     lockstep_wait: float = number("lockstep: wall time to wait for that command before stepping "
                                   "without it (the fail-safe then counts the step as commandless)",
                                   "s", 0.001, 600.0, default=1.0, read_only=False)
@@ -107,10 +108,10 @@ class HwParameters(Scheduling, SampleRate, Lockstep):
     ready_file: str = text("write this file when the clock starts (the launcher waits for it)",
                            default="")
     diagnostics_period: float = number("period of /diagnostics", "s", 0.01, 3600.0, default=1.0)
-    initial_position: tuple = numbers("sim: initial joint angles", "rad", -100.0, 100.0, length=2,
-                                      default=(0.0, 0.0))
-    initial_velocity: tuple = numbers("sim: initial joint velocities", "rad/s", -1e3, 1e3, length=2,
-                                      default=(0.0, 0.0))
+    initial_position: tuple = numbers("sim: initial joint angles, one per joint of the model "
+                                      "(empty: all 0)", "rad", -100.0, 100.0, default=())
+    initial_velocity: tuple = numbers("sim: initial joint velocities, one per joint (empty: all 0)",
+                                      "rad/s", -1e3, 1e3, default=())
     sim_seed: int = integer("sim: seed of every sensor noise source", "", 0, 2**31 - 1, default=0)
     sim_noise: bool = flag("sim: sensor noise and tachometer ripple on", default=True)
     sim_friction: str = choice("sim: joint friction law", FRICTION_MODELS, default="stiction")
@@ -126,8 +127,29 @@ class HwParameters(Scheduling, SampleRate, Lockstep):
     arm: Params = arm_group()
 
 
-def open_backend(p: HwParameters):
-    """The DAQ the node drives: the simulated arm or a comedi board."""
+def arm_model(p: HwParameters):
+    """The arm of ``model_file`` with the node's parameters (on ``sim_backend``): its joints size
+    the messages; the simulated backend runs it."""
+    from dd2lm_sim.arm_model import build_arm_model
+
+    try:
+        return build_arm_model(p.arm, backend=p.sim_backend, model_file=p.model_path)
+    except ValueError as exc:
+        raise NodeExit(f"model_file {p.model_file or '(the DD2lm)'}: {exc}") from exc
+
+
+def robot_description(p: HwParameters, model) -> str | None:
+    """The URDF on ``robot_description``: the DD2lm's from its parameters, an imported arm's the
+    URDF its model file was made from (None: a model without one; the bag then has no /tf)."""
+    if p.model_path is None:
+        from dd2lm_sim.rigid_body import urdf
+        return urdf(p.arm)
+    from dd2lm_sim.bondgraph.model import source_urdf
+    return source_urdf(p.model_path)
+
+
+def open_backend(p: HwParameters, model):
+    """The DAQ the node drives: the simulated arm (``model``) or a comedi board."""
     from dd2lm_hw.backends import BackendError, ComediOptions, SimOptions, open_comedi, open_sim
 
     try:
@@ -136,10 +158,9 @@ def open_backend(p: HwParameters):
             return open_comedi(ComediOptions(p.comedi_device, p.comedi_ai_subdevice,
                                              p.comedi_ao_subdevice, p.comedi_aref,
                                              ai_ranges=input_ranges(p.arm), ao_range=p.arm.daq.dac_range))
-        from dd2lm_sim.arm_model import build_arm_model
-        return open_sim(build_arm_model(p.arm, backend=p.sim_backend), SimOptions(
-            p.initial_position, p.initial_velocity, p.sim_seed, p.sim_noise, p.sim_friction,
-            p.sim_integrator, p.sim_substeps))
+        return open_sim(model, SimOptions(
+            p.initial_position or None, p.initial_velocity or None, p.sim_seed, p.sim_noise,
+            p.sim_friction, p.sim_integrator, p.sim_substeps))
     except BackendError as exc:
         raise NodeExit(f"backend {p.backend}: {exc}") from exc
 
@@ -183,6 +204,13 @@ class HwNode(lifecycle_node_base()):
             raise NodeExit("lockstep needs the sim backend: a real arm cannot wait for commands")
         if p.pause_at and not self.lockstep:
             raise NodeExit(f"pause_at = {p.pause_at:g} s: only a lockstep run can pause its clock")
+        self.model = arm_model(p)
+        self.wire = JointWire(self.model.joint_names)
+        for key in ("initial_position", "initial_velocity") + (
+                ("joint_min", "joint_max") if p.joint_limits else ()):
+            if getattr(p, key) and len(getattr(p, key)) != self.model.n_joints:
+                raise NodeExit(f"{key} = {list(getattr(p, key))}: {len(getattr(p, key))} values for "
+                               f"the {self.model.n_joints} joints of the model")
         self.clock: SampleClock | None = None  # configured: the core, over the open DAQ
         self.pub_state = self.pub_applied = self.pub_diag = self.pub_clock = self.pub_description = None
         self.sub_cmd = None
@@ -208,18 +236,18 @@ class HwNode(lifecycle_node_base()):
 
         from dd2lm.ros import qos
         from dd2lm_hw.calibration import check_daq
-        from dd2lm_sim.rigid_body import urdf
 
         p = self.params
         try:
-            daq = open_backend(p)
+            daq = open_backend(p, self.model)
         except NodeExit as exc:  # the backend is not there: configure fails, nothing is open
             self._error = str(exc)
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         joint_min, joint_max = joint_range(p)
         guard = CommandGuard(command_timeout(p), v_max=p.arm.amplifier.v_max,
-                             reject_above=p.reject_above, joint_min=joint_min, joint_max=joint_max)
+                             reject_above=p.reject_above, joint_min=joint_min, joint_max=joint_max,
+                             n_joints=self.model.n_joints)
         try:
             calibration = check_daq(p.arm, daq)
             self.clock = SampleClock(daq, calibration, guard, p.rate_hz, lockstep=p.lockstep,
@@ -229,7 +257,7 @@ class HwNode(lifecycle_node_base()):
             # the states the commands answer: at another period than ours, the controller
             # runs at another rate_hz
             self.periods = PeriodWatch(self.clock.period_ns, (interface.VOLTAGE_COMMAND,))
-            daq.write_outputs(calibration.motor_to_dac(np.zeros(2)))
+            daq.write_outputs(calibration.motor_to_dac(np.zeros(self.model.n_joints)))
         except Exception:
             daq.close()
             self.clock = None
@@ -241,7 +269,9 @@ class HwNode(lifecycle_node_base()):
         self.pub_clock = self.create_publisher(Clock, interface.CLOCK, profile) if self.lockstep else None
         self.pub_description = self.create_publisher(String, interface.ROBOT_DESCRIPTION,
                                                      qos.profile(interface.description_qos()))
-        self.pub_description.publish(String(data=urdf(p.arm)))
+        description = robot_description(p, self.model)
+        if description is not None:
+            self.pub_description.publish(String(data=description))
         self.publish_config()
         command_qos = qos.profile(interface.control_qos(self.lockstep, newest_only=True))
         if self.lockstep:  # a command makes the next step: it must wake the node
@@ -356,7 +386,7 @@ class HwNode(lifecycle_node_base()):
             now = self.clock.now if self.clock.started else None
         if now is not None:
             label = format_label(tick_ns=now, state_stamp_ns=None, mode="shutdown")
-            self.pub_applied.publish(volts_bytes(np.zeros(2), label))
+            self.pub_applied.publish(self.wire.volts_bytes(np.zeros(self.model.n_joints), label))
         if now is not None or error:
             self._publish_diagnostics(final=True, error=error)
         try:
@@ -487,9 +517,9 @@ class HwNode(lifecycle_node_base()):
         ``applied_voltage``."""
         label = format_label(tick_ns=sample.stamp, state_stamp_ns=sample.state_stamp, mode=sample.mode,
                              start_ns=sample.start, due_ns=sample.due)
-        applied = volts_bytes(sample.applied, label)
+        applied = self.wire.volts_bytes(sample.applied, label)
         if state_msg is None:
-            state_msg = joint_state_bytes(sample.stamp, sample.state.q, sample.state.v)
+            state_msg = self.wire.joint_state_bytes(sample.stamp, sample.state.q, sample.state.v)
             self.pub_state.publish(state_msg)
         self.trace.mark("state_out", sample.stamp)
         self.pub_applied.publish(applied)
@@ -500,7 +530,7 @@ class HwNode(lifecycle_node_base()):
 
     def _on_command(self, data: bytes, received_ns: int | None = None):
         """A command, received at ``received_ns`` (DDS time) or now."""
-        parsed = read_volts(data)
+        parsed = self.wire.read_volts(data)
         if parsed is None:
             self.clock.guard.reject("not a std_msgs/Float64MultiArray")
             return
@@ -541,7 +571,7 @@ class HwNode(lifecycle_node_base()):
 
     def _read_ahead(self):
         stamp, state = self.clock.read_ahead()
-        self._ahead_msg = joint_state_bytes(stamp, state.q, state.v)
+        self._ahead_msg = self.wire.joint_state_bytes(stamp, state.q, state.v)
 
     def _lockstep_watch(self):
         action = self.clock.watch()

@@ -26,11 +26,11 @@ import sys
 import time
 from dataclasses import dataclass
 
-from dd2lm.ros.parameters import InputTimeout, Lockstep, SampleRate, arm_group, declare, on_set
+from dd2lm.ros.parameters import InputTimeout, Lockstep, ModelFile, SampleRate, arm_group, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
-from dd2lm.ros.wire import joint_state_bytes, read_joint_state, read_volts
+from dd2lm.ros.wire import JointWire
 from dd2lm_control import interface
 from dd2lm_control.cores import REPEAT
 from dd2lm_control.cores.input_period import PeriodWatch
@@ -45,13 +45,13 @@ NAME = interface.OBSERVER_NODE
 
 
 @dataclass(frozen=True, kw_only=True)
-class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
+class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile):
     form: str = choice("observer model: the generated bond-graph form or the thesis's appendix B "
                        "transcription", FORMS, default="bondgraph")
-    poles: tuple = numbers("observer error poles (eq 5.26)", "1/s", -1e4, -1e-6, length=4,
-                           default=(-10.0, -10.0, -10.0, -10.0))
-    outputs: str = text("fed-back outputs, comma separated (th1, th2, w1, w2, wa1, wa2)",
-                        default="th1,th2,w1")
+    poles: tuple = numbers("observer error poles (eq 5.26), one per state (2 per joint) or one for "
+                           "every state", "1/s", -1e4, -1e-6, default=(-10.0, -10.0, -10.0, -10.0))
+    outputs: str = text("fed-back outputs, comma separated (thj, wj, waj of joint j; the default "
+                        "is the DD2lm's: on another arm, every joint angle)", default="th1,th2,w1")
     integrator: str = choice("integration per sample", INTEGRATORS, default="euler")
     model_friction: str = choice("friction law in the observer model (smooth: the stiction law's "
                                  "levels with a tanh zero crossing)", FRICTIONS, default="viscous")
@@ -64,8 +64,15 @@ def build_observer(p: ObserverParameters):
     """The observer of the node's parameters."""
     from dd2lm_control.observer import Observer, observer_form
 
-    return Observer(observer_form(p.arm, p.form, p.model_friction, width=p.friction_width), poles=p.poles,
-                    outputs=p.outputs, integrator=p.integrator)
+    form = observer_form(p.arm, p.form, p.model_friction, model_file=p.model_path,
+                         width=p.friction_width)
+    poles, outputs = p.poles, p.outputs
+    if getattr(form, "n_joints", 2) != 2:  # the DD2lm's defaults: the observer's own for this arm
+        fields = ObserverParameters.__dataclass_fields__
+        poles = poles[:1] if poles == fields["poles"].default else poles  # -10 for every state
+        outputs = None if outputs == fields["outputs"].default else outputs
+    return Observer(form, poles=poles[0] if len(poles) == 1 else poles, outputs=outputs,
+                    integrator=p.integrator)
 
 
 class ObserverNode(stack_node_base()):
@@ -89,6 +96,8 @@ class ObserverNode(stack_node_base()):
             raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
         self.publish_config()
         self.lockstep = p.lockstep
+        from dd2lm_sim.bondgraph.numeric import joint_names, model_bytes
+        self.wire = JointWire(joint_names(model_bytes(p.model_path)[1]))
         self.steps = ObserverSteps(observer, int(round(1e9 / p.rate_hz)))
         self.periods = PeriodWatch(self.steps.period_ns, (interface.JOINT_STATES,))
         self._last_msgs: list = []
@@ -116,7 +125,7 @@ class ObserverNode(stack_node_base()):
         woke = time.time_ns() if self.trace.enabled else None
         self._collect()
         self.watch.seen(interface.APPLIED_VOLTAGE)
-        parsed = read_volts(data)
+        parsed = self.wire.read_volts(data)
         if parsed is None:
             return
         tick = stamp_field(parse_label(parsed[0]), "tick_ns")
@@ -131,7 +140,7 @@ class ObserverNode(stack_node_base()):
 
     def _on_state(self, data: bytes):
         self.watch.seen(interface.JOINT_STATES)
-        sample = read_joint_state(data)
+        sample = self.wire.read_joint_state(data)
         if sample is None:
             return
         self.check_period(interface.JOINT_STATES, sample[0])
@@ -143,7 +152,7 @@ class ObserverNode(stack_node_base()):
         if not estimates:
             return
         self.republish_config_once()
-        self._last_msgs = [joint_state_bytes(stamp, e.q, e.v) for stamp, e in estimates]
+        self._last_msgs = [self.wire.joint_state_bytes(stamp, e.q, e.v) for stamp, e in estimates]
         for out in self._last_msgs:
             self.pub.publish(out)
 

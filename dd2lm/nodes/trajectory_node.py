@@ -24,10 +24,10 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 
-from dd2lm.ros.parameters import InputTimeout, Lockstep, SampleRate, declare, on_set
+from dd2lm.ros.parameters import InputTimeout, Lockstep, ModelFile, SampleRate, declare, on_set
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
-from dd2lm.ros.wire import read_joint_state, read_volts, reference_bytes
+from dd2lm.ros.wire import JointWire
 from dd2lm_control import interface
 from dd2lm_control.cores import REPEAT
 from dd2lm_control.cores.input_period import PeriodWatch
@@ -44,7 +44,7 @@ LOOK = 2e-3
 
 
 @dataclass(frozen=True, kw_only=True)
-class TrajectoryParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
+class TrajectoryParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile):
     profile: str = choice("reference profile", PROFILES, default="smooth")
     amplitude: float = number("profile amplitude; 0 keeps the profile's own default", "rad", 0.0, 10.0,
                               default=0.0)
@@ -59,11 +59,11 @@ class TrajectoryParameters(Scheduling, InputTimeout, SampleRate, Lockstep):
         return {k: getattr(self, k) for k in ("amplitude", "ramp", "hold") if getattr(self, k)}
 
 
-def build_profile(p: TrajectoryParameters):
-    """The profile of the node's parameters."""
+def build_profile(p: TrajectoryParameters, n_joints: int = 2):
+    """The profile of the node's parameters for an arm of ``n_joints``."""
     from dd2lm_control.trajectories import make_profile
 
-    return make_profile(p.profile, **p.profile_options())
+    return make_profile(p.profile, n_joints=n_joints, **p.profile_options())
 
 
 class TrajectoryNode(stack_node_base()):
@@ -81,8 +81,13 @@ class TrajectoryNode(stack_node_base()):
 
         self.params = p = declare(self, self.PARAMETERS, argv)
         on_set(self)
+        from dd2lm_sim.bondgraph.numeric import joint_names, model_bytes
         try:
-            profile = build_profile(p)
+            self.wire = JointWire(joint_names(model_bytes(p.model_path)[1]))
+        except ValueError as exc:
+            raise NodeExit(f"model_file {p.model_file}: {exc}") from exc
+        try:
+            profile = build_profile(p, self.wire.n)
         except (TypeError, ValueError) as exc:
             raise NodeExit(f"profile {p.profile}: {exc}") from exc
         self.publish_config()
@@ -114,7 +119,7 @@ class TrajectoryNode(stack_node_base()):
         if self._sub_applied is None:
             return  # queued before the subscription went
         self.watch.seen(interface.APPLIED_VOLTAGE)
-        parsed = read_volts(data)
+        parsed = self.wire.read_volts(data)
         fields = parse_label(parsed[0]) if parsed else {}
         tick = stamp_field(fields, "tick_ns")
         self.check_period(interface.APPLIED_VOLTAGE, tick)
@@ -128,7 +133,7 @@ class TrajectoryNode(stack_node_base()):
     def _look(self):
         for data, _ in self.states.take():
             self.watch.seen(interface.JOINT_STATES)
-            sample = read_joint_state(data)
+            sample = self.wire.read_joint_state(data)
             if sample is None:
                 continue
             self.check_period(interface.JOINT_STATES, sample[0])
@@ -144,7 +149,7 @@ class TrajectoryNode(stack_node_base()):
         if not batch:
             return
         self.republish_config_once()
-        self._last_msgs = [reference_bytes(stamp, ref) for stamp, ref in batch]
+        self._last_msgs = [self.wire.reference_bytes(stamp, ref) for stamp, ref in batch]
         for out in self._last_msgs:
             self.pub.publish(out)
 

@@ -29,7 +29,7 @@ from typing import Any, Callable, Iterable
 import yaml
 
 from dd2lm_sim import schema
-from dd2lm_sim.schema import ParamError, Spec, flag, group, number
+from dd2lm_sim.schema import ParamError, Spec, flag, group, number, text
 
 #: Parameters rclpy or ROS tooling handle themselves.
 STANDARD = {"use_sim_time", "start_type_description_service"}
@@ -57,6 +57,18 @@ class SampleRate:
 class InputTimeout:
     input_timeout: float = number("report an input stale on /diagnostics after this long without "
                                   "a message", "s", 0.001, 60.0, default=0.1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelFile:
+    model_file: str = text("the arm's bond-graph model file; its joints size the node's messages "
+                           "(names in JointState.name); empty: the DD2lm's, config/models/dd2lm.yaml",
+                           default="")
+
+    @property
+    def model_path(self) -> str | None:
+        """``model_file``, None for the DD2lm's."""
+        return self.model_file or None
 
 
 def arm_group() -> Any:

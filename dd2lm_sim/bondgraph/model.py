@@ -4,7 +4,8 @@ A model is ``parameters`` (name → ``group.key`` binding into
 :class:`dd2lm_sim.params.Params`, or a number), ``elements`` (name → type and
 constitutive data), ``bonds`` (power direction ``from → to``; ``active``
 bonds carry a flow signal without power; ``effort_from`` pins causality),
-``outputs`` (name → expression) and ``joints`` (how the arm's joints map onto
+``outputs`` (name → expression), ``urdf`` (the URDF an imported arm was made from, for
+``robot_description``; relative to the file) and ``joints`` (how the arm's joints map onto
 the graph). Every error names the element or bond and what is wrong.
 """
 from __future__ import annotations
@@ -190,9 +191,12 @@ def model_from_dict(data: Any, source: str = "model") -> BondGraph:
     if not isinstance(data, Mapping):
         raise _fail(source, "a model file is a mapping with 'elements' and 'bonds'")
     unknown = set(data) - {"name", "description", "parameters", "elements", "bonds",
-                           "outputs", "joints"}
+                           "outputs", "joints", "urdf"}
     if unknown:
         raise _fail(source, f"unknown top-level key '{sorted(unknown)[0]}'")
+    if not isinstance(data.get("urdf", ""), str):
+        raise _fail(source, f"'urdf' = {data['urdf']!r} must be the file name of the URDF the "
+                            "model was made from (relative to the model file)")
     params = data.get("parameters") or {}
     if not isinstance(params, Mapping):
         raise _fail(source, "'parameters' must map names to 'group.key' or numbers")
@@ -371,3 +375,21 @@ def bind_parameters(model: BondGraph, params=None, overrides: Mapping[str, float
         return bind_values(model.parameters, params, overrides)
     except ParamError as exc:
         raise ModelError(f"{model.source}: {exc}") from None
+
+
+def source_urdf(model_file: str | Path) -> str | None:
+    """The text of the URDF model file ``model_file`` was made from (its ``urdf`` key, relative
+    to the model file; ``dd2lm bondgraph from-urdf`` writes it), or None if it names none."""
+    path = Path(model_file)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read model file {path}: {exc}") from None
+    name = data.get("urdf") if isinstance(data, Mapping) else None
+    if not name:
+        return None
+    urdf = path.parent / name
+    try:
+        return urdf.read_text()
+    except OSError as exc:
+        raise ValueError(f"{path}: urdf = {name!r}: cannot read {urdf}: {exc.strerror}") from None

@@ -87,6 +87,7 @@ def test_hanging_pendulum_static_torque_is_the_weight_moment():
 def test_three_link_file_is_the_urdf_through_from_urdf():
     shipped = yaml.safe_load(THREE_LINK.with_suffix(".yaml").read_text())
     again = model_from_urdf(THREE_LINK.with_suffix(".urdf"), f"{THREE_LINK}_motors.yaml")
+    assert shipped.pop("urdf") == "three_link.urdf"  # from-urdf names its source, for robot_description
     assert shipped == again
 
 
@@ -293,6 +294,8 @@ def test_the_docs_walk_through_runs_and_rebuilds_the_shipped_file(tmp_path):
     proc = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
                           timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert (tmp_path / "three_link.yaml").read_bytes() == THREE_LINK.with_suffix(".yaml").read_bytes()
+    written, shipped = (tmp_path / "three_link.yaml").read_text(), THREE_LINK.with_suffix(".yaml").read_text()
+    # the same bytes but for the URDF's name, relative to each file: both the same URDF
+    assert written.replace("urdf: config/models/three_link.urdf\n", "urdf: three_link.urdf\n") == shipped
     assert "causality of three_link: 6 states (h1, h2, h3, th1, th2, th3)" in proc.stdout
     assert "tau1,tau2,tau3,u1,u2,u3" in proc.stdout and "eigenvalues of E^-1 A:" in proc.stdout
