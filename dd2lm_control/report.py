@@ -40,11 +40,12 @@ def run_summary(rec: ArmRecord, v_max: float) -> dict:
            "joints": []}
     err = tracking_error(rec)
     u = rec.u
-    for j in range(2):
+    limits = np.broadcast_to(np.asarray(v_max, float), (rec.q.shape[1],))   # [V] one or per joint
+    for j in range(rec.q.shape[1]):
         joint = {"peak_velocity": float(np.max(np.abs(rec.v[:, j]))),
                  "peak_voltage": float(np.max(np.abs(u[:, j]))),
                  "rms_voltage": float(np.sqrt(np.mean(u[:, j] ** 2))),
-                 "saturated_fraction": float(np.mean(np.abs(u[:, j]) >= 0.999 * v_max))}
+                 "saturated_fraction": float(np.mean(np.abs(u[:, j]) >= 0.999 * limits[j]))}
         if err is not None:
             e = err[:, j]
             joint.update(rms_error=float(np.sqrt(np.mean(e ** 2))), max_error=float(np.max(np.abs(e))),

@@ -54,10 +54,15 @@ def _topics(path: Path) -> set[str]:
         raise BagError(f"cannot read bag {path}: {exc}") from exc
 
 
+#: the fewest joints of an arm record (a planar arm of two links or more)
+MIN_JOINTS = 2
+
+
 def _joints(name: str, x: np.ndarray, path, n: int) -> np.ndarray:
     """The first ``n`` (the joints') columns of a topic's values, checked."""
-    if x.ndim != 2 or x.shape[1] < max(n, 1):
-        raise BagError(f"bag {path}: {topic_name(name)} needs {max(n, 1)} joint(s) per message, has "
+    need = max(n, MIN_JOINTS)
+    if x.ndim != 2 or x.shape[1] < need:
+        raise BagError(f"bag {path}: {topic_name(name)} needs {need} joints per message, has "
                        f"{x.shape[1] if x.ndim == 2 else 0}")
     if not np.all(np.isfinite(x)):
         raise BagError(f"bag {path}: {topic_name(name)} contains NaN or infinite values")
@@ -77,7 +82,7 @@ def arm_record_from_bag(path: str | Path) -> ArmRecord:
     js, av = data[interface.JOINT_STATES], data[interface.APPLIED_VOLTAGE]
     position = js.values["position"]
     n = position.shape[1] if position.ndim == 2 else 0     # the joints: joint_states' width
-    if js.values["velocity"].ndim != 2 or js.values["velocity"].shape[1] < max(n, 1):
+    if js.values["velocity"].ndim != 2 or js.values["velocity"].shape[1] < max(n, MIN_JOINTS):
         raise BagError(f"bag {path}: {topic_name('joint_states')} has no velocities")
 
     def columns(name, x):
