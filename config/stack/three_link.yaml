@@ -20,12 +20,13 @@
     sim_seed: 1
 /dd2lm/dd2lm_trajectory:
   ros__parameters:
-    profile: demanding     # ±0.8 rad reversals, 1.1 s ramps, 0.2 s holds, on every joint
+    profile: demanding     # reversals of ±amplitude, 1.1 s ramps, 0.2 s holds, joint 2 in antiphase
+    amplitude: 0.3         # [rad] (at the DD2lm's 0.8 rad motor 2 would need 42 V with link 3 on it)
 /dd2lm/dd2lm_observer:
   ros__parameters:
     form: bondgraph
     poles: [-40.0]         # [1/s] every one of the six error poles
-    outputs: th1,th2,th3,w1
+    outputs: th1,th2,th3   # the three angles (w1, the noisy tachometer, adds nothing the angles miss)
     integrator: rk4
     model_friction: smooth
     friction_width: 0.01   # [rad/s]

@@ -40,6 +40,7 @@ class ObserverSteps:
 
     def __init__(self, observer, period_ns: int, keep: int = KEEP, max_bridge: int = MAX_BRIDGE):
         self.observer = observer
+        self.n_joints = observer.n_joints  # volts per tick
         self.period_ns = period_ns
         self.keep = keep
         self.max_bridge = max_bridge
@@ -69,7 +70,7 @@ class ObserverSteps:
         (empty while its state has not come), or None when it is dropped (no tick, not two
         finite volts, or a tick at or before the last stepped one)."""
         volts = np.array(volts, float)
-        if tick is None or volts.shape != (2,) or not np.all(np.isfinite(volts)) or tick <= self._done:
+        if tick is None or volts.shape != (self.n_joints,) or not np.all(np.isfinite(volts)) or tick <= self._done:
             return None
         self._applied[tick] = volts
         while len(self._applied) > self.keep:

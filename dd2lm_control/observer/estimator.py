@@ -221,7 +221,7 @@ class Observer:
         if design_form is not None and tuple(design_form.state_names) != tuple(form.state_names):
             raise ValueError(f"design_form states {design_form.state_names} are not the observer "
                              f"form's {form.state_names}")
-        n = _joints(form)
+        n = self.n_joints = _joints(form)
         if poles is None:
             poles = DEFAULT_POLES if n == 2 else DEFAULT_POLES[0]
         self.gain = design_gain(design_form if design_form is not None else form, poles,

@@ -14,6 +14,8 @@ T = 4_000_000  # 250 Hz [ns]
 
 
 class CountingObserver:
+    n_joints = 2
+
     def __init__(self):
         self.n = 0
         self.calls = []
