@@ -65,6 +65,8 @@ def applied_ticks(items) -> list[tuple[int, int | None, str, np.ndarray]]:
 
 
 def lockstep_run(name: str, tmp_path_factory, duration: float = DURATION):
+    """The lockstep run of config/stack/NAME.yaml for ``duration`` [s] of sim time (cached): the
+    result, its summary and every message of its bag."""
     key = (name, duration)
     if key not in _RUNS:
         bag = tmp_path_factory.mktemp(name) / "bag"
@@ -347,3 +349,32 @@ def test_the_bag_opens_with_foxglove_decoders_with_the_arm_and_its_frames(tmp_pa
     [static] = decoded[interface.TF_STATIC]
     children |= {t.child_frame_id for t in static.transforms}
     assert children | {"base"} == links
+
+
+def test_the_three_link_arm_runs_in_the_stack_sized_from_its_model_file(tmp_path_factory):
+    """Issue 16's second arm: config/stack/three_link.yaml (model and parameters from its
+    launcher block) in lockstep for 4 s: every node sized from the model (three joints with the
+    URDF's names on every message), every tick commanded, tracking within 0.05 rad RMS on every
+    joint, and the URDF it was imported from on robot_description with /tf for its three links."""
+    result, summary, msgs = lockstep_run("three_link", tmp_path_factory, 4.0)
+    ticks = 4001
+    states = msgs[interface.topic_name(interface.JOINT_STATES)]
+    assert len(unique_stamps(states)) == ticks
+    assert {tuple(m.name) for _, m in states} == {("joint1", "joint2", "joint3")}
+    assert {len(m.position) for _, m in msgs[interface.topic_name(interface.OBSERVED_JOINT_STATES)]} == {3}
+    assert {tuple(m.joint_names) for _, m in msgs[interface.topic_name(interface.REFERENCE)]} == {
+        ("joint1", "joint2", "joint3")}
+    applied = applied_ticks(msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
+    assert [mode for _, _, mode, _ in applied[1:]] == ["command"] * (ticks - 1)
+    assert {v.shape for *_, v in applied} == {(3,)}
+    rms = summary["rms_tracking_error_rad"]
+    assert len(rms) == 3 and max(rms) < 0.05, rms   # measured 0.0049, 0.0037, 0.0060
+    assert max(summary["peak_applied_voltage_V"]) <= 24.0
+    [description] = msgs[interface.topic_name(interface.ROBOT_DESCRIPTION)]
+    assert description[1].data == (ROOT / "config" / "models" / "three_link.urdf").read_text()
+    assert len(msgs[interface.TF]) == ticks
+    assert {(t.header.frame_id, t.child_frame_id) for _, m in msgs[interface.TF] for t in m.transforms} == {
+        ("base", "link1"), ("link1", "link2"), ("link2", "link3")}   # the revolute joints, every sample
+    [(_, static)] = msgs[interface.TF_STATIC]
+    assert {(t.header.frame_id, t.child_frame_id) for t in static.transforms} == {
+        ("link1", "motor2"), ("link2", "motor3"), ("link3", "tip")}   # the fixed ones, once
