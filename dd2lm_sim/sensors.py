@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 from dd2lm_sim.params import Params
 
@@ -87,6 +86,7 @@ class AntiAliasFilter:
             raise ValueError(f"daq.aa_cutoff = {d.aa_cutoff} Hz must be below the Nyquist "
                              f"frequency {0.5 * fs:g} Hz of the {dt:g} s step")
         self.dt = dt
+        from scipy import signal  # (here, not at import: it costs a node about a second)
         self.sos = signal.ellip(d.aa_order, d.aa_ripple, d.aa_attenuation, d.aa_cutoff,
                                 btype="low", output="sos", fs=fs)
         # an even-order elliptic filter sits at the bottom of its ripple at d.c.;
