@@ -39,7 +39,6 @@ def stages(trace: dict, period_ns: int) -> dict[str, np.ndarray]:
         table = d.get(name, {})
         return np.array([table.get(k, np.nan) for k in keys], float)
 
-    s = np.array(stamps, float)
     d = get(hw, "due", stamps)
     state_out = get(hw, "state_out", stamps)
     applied_out = get(hw, "applied_out", stamps)

@@ -1,7 +1,6 @@
 """The composed stack (``dd2lm stack --compose``): trajectory, observer and controller in one
 process on one executor. Its lockstep bag equals the per-process stack's, sample for sample;
 the composed process stops cleanly on SIGINT, every node closed and its messages flushed."""
-import os
 import signal
 import subprocess
 import sys
@@ -9,7 +8,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 from rosbags.highlevel import AnyReader
 
 from dd2lm.stack.launcher import COMPOSED, claim_domain, make_plan, run_stack, stack_env

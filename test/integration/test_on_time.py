@@ -10,7 +10,6 @@ a loaded host (ticks skipped, commands late): the equality is what is tested.
 """
 import argparse
 
-import pytest
 
 from fault_harness import STACK, read_bag, statuses, values
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dd2lm_hw.backends import SimOptions, open_sim
-from dd2lm_hw.calibration import Calibration, check_daq, input_ranges
+from dd2lm_hw.calibration import check_daq, input_ranges
 from dd2lm_hw.failsafe import CommandGuard
 from dd2lm_sim.arm_model import build_arm_model
 from dd2lm_sim.daq import INPUT_CHANNELS, SimulatedDaq, input_channels
