@@ -1,4 +1,4 @@
-"""Figures of the two joints over time, as the thesis draws them, saved as PNG.
+"""Figures of the joints over time (a panel per joint), as the thesis draws them, saved as PNG.
 
 Every figure of a run has the time in seconds from the run's start on its
 x axis, a unit on every axis and a title naming the run.
@@ -20,9 +20,12 @@ def pyplot():
     return plt
 
 
-def joint_figure(rows: int = 2, figsize=(8, 6)):
-    """A figure with one panel per joint, sharing the time axis."""
-    return pyplot().subplots(rows, 1, sharex=True, figsize=figsize)
+def joint_figure(rows: int = 2, figsize=None):
+    """A figure with one panel per joint, sharing the time axis (8 x 6 in for two, 2.6 in
+    more for each further joint)."""
+    size = figsize if figsize is not None else (8, 6 + 2.6 * max(0, rows - 2))
+    fig, axes = pyplot().subplots(rows, 1, sharex=True, figsize=size)
+    return fig, np.atleast_1d(axes)
 
 
 def save_joint_figure(fig, axes, title: str, path: Path, subtitle: str = "") -> Path:
@@ -38,13 +41,13 @@ def save_joint_figure(fig, axes, title: str, path: Path, subtitle: str = "") -> 
 
 def joint_panels(path: Path, title: str, ylabel: str, series, subtitle: str = "",
                  limit: float | None = None, t_end: float | None = None) -> Path:
-    """One panel per joint of ``series``: (label, t [s], y (N, 2), matplotlib keywords).
+    """One panel per joint of ``series``: (label, t [s], y (N, n), matplotlib keywords).
 
     ``ylabel`` names the quantity with its unit (``"angle [rad]"``); ``limit``
     draws ±limit lines with a legend entry (the amplifier's ±v_max [V]);
     ``t_end`` [s] ends the time axis (default: the latest sample).
     """
-    fig, axes = joint_figure()
+    fig, axes = joint_figure(max(np.shape(y)[1] for _, _, y, _ in series))
     for j, ax in enumerate(axes):
         for label, t, y, style in series:
             ax.plot(t, y[:, j], label=label, **style)

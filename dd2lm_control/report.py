@@ -131,11 +131,12 @@ def _markdown(summary: dict, rec: ArmRecord, files: list[Path]) -> str:
             ("RMS tracking error [rad]", "rms_error", "{:.4f}"), ("max tracking error [rad]", "max_error", "{:.4f}"),
             ("final error [rad]", "final_error", "{:+.4f}"),
             ("RMS observed − measured velocity [rad/s]", "rms_observed_minus_measured_velocity", "{:.4f}")]
-    lines += ["| | joint 1 | joint 2 |", "|---|---:|---:|"]
+    joints = summary["joints"]
+    lines += ["| | " + " | ".join(f"joint {j}" for j in range(1, len(joints) + 1)) + " |",
+              "|---|" + "---:|" * len(joints)]
     for label, key, fmt in rows:
-        j1, j2 = summary["joints"]
-        if key in j1:
-            lines.append(f"| {label} | {fmt.format(j1[key])} | {fmt.format(j2[key])} |")
+        if key in joints[0]:
+            lines.append(f"| {label} | " + " | ".join(fmt.format(j[key]) for j in joints) + " |")
     lines += [""] + _configuration(rec)
     lines += [f"![{p.stem}]({p.name})" for p in files] + [""]
     return "\n".join(lines)

@@ -71,8 +71,7 @@ def build_observer(p: ObserverParameters):
         fields = ObserverParameters.__dataclass_fields__
         poles = poles[:1] if poles == fields["poles"].default else poles  # -10 for every state
         outputs = None if outputs == fields["outputs"].default else outputs
-    return Observer(form, poles=poles[0] if len(poles) == 1 else poles, outputs=outputs,
-                    integrator=p.integrator)
+    return Observer(form, poles=poles, outputs=outputs, integrator=p.integrator)
 
 
 class ObserverNode(stack_node_base()):

@@ -121,7 +121,9 @@ def parse_outputs(outputs: str | Sequence[str]) -> tuple[str, ...]:
 
 def parse_poles(poles: str | float | Sequence[float], n_states: int | None = None) -> np.ndarray:
     """Observer poles [1/s] from ``"-10,-10,-10,-10"`` or a sequence; one number (with
-    ``n_states``) is that pole for every state."""
+    ``n_states``; also a sequence of one) is that pole for every state."""
+    if n_states is not None and not isinstance(poles, str) and np.ndim(poles) == 1 and len(poles) == 1:
+        poles = poles[0]
     if n_states is not None and (np.ndim(poles) == 0 and not isinstance(poles, str)
                                  or isinstance(poles, str) and "," not in poles):
         poles = [poles] * n_states
