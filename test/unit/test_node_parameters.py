@@ -159,7 +159,8 @@ def test_help_lists_every_parameter_with_its_range_and_default_and_starts_nothin
         assert "  rate_hz: a number in [1, 10000] Hz; default 1000\n" in out
         assert "  command_timeout: a number in [0, 10] s; default 0, settable\n" in out
         assert "  motor.ra_1: a number in (0, 10000] ohm; default 3.4\n" in out
-        assert "  joint_min: a list of 2 numbers in [-100, 100] rad; default [-3.14159, -2.8], settable" in out
+        assert "  joint_min: a list of numbers in [-100, 100] rad; default [-3.14159, -2.8], settable" in out
+        assert "  initial_position: a list of numbers in [-100, 100] rad; default []\n" in out
 
 
 def test_a_node_declares_the_three_link_arm_from_its_lists_and_the_dd2lm_joint_by_joint():

@@ -105,7 +105,9 @@ def test_controller_gains_come_from_the_controller_classes():
     by_name = {s.name: s for s in schema.specs(ControllerParameters)}
     for name, (_, law) in CONTROLLERS.items():
         kp, kv = by_name[f"{name}.kp"], by_name[f"{name}.kv"]
-        assert kp.default == tuple(map(float, law.defaults["kp"])) and kp.length == 2
+        # the DD2lm's gains by default; any length (one per joint or one for all, checked
+        # against the model's joints when the law is built)
+        assert kp.default == tuple(map(float, law.defaults["kp"])) and kp.length is None
         assert (kp.unit, kv.unit) == law.gain_units
     assert by_name["computed_torque.kp"].unit == "1/s^2"
     assert ControllerParameters().gains.computed_torque.kv == (10.0, 10.0)
