@@ -31,6 +31,7 @@ cross-check).
 from __future__ import annotations
 
 import math
+from itertools import repeat
 from typing import Callable, Mapping
 
 import numpy as np
@@ -68,17 +69,7 @@ def clamp(u: np.ndarray, v_max) -> np.ndarray:
 
     ``v_max``: one limit for every joint (a float) or a sequence of one per joint.
     """
-    if isinstance(v_max, float):
-        for j in range(len(u)):
-            x = u[j]
-            if x > v_max:
-                u[j] = v_max
-            elif x < -v_max:
-                u[j] = -v_max
-            elif x != x:
-                u[j] = 0.0
-        return u
-    for j, lim in enumerate(v_max):
+    for j, lim in enumerate(repeat(v_max, len(u)) if isinstance(v_max, float) else v_max):
         x = u[j]
         if x > lim:
             u[j] = lim

@@ -113,10 +113,11 @@ class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep, Model
 def build_switch(p: ControllerParameters, log=None):
     """The laws on one arm model behind a BumplessSwitch, the active one named by ``controller``.
 
-    Gains left at the DD2lm's two-joint defaults mean, on an arm of another number of joints,
-    the law's own default there; a law that has none (the gain tables are the DD2lm's) is left
-    out of the switch (said to ``log``) unless it is the active one, which then fails naming
-    the gains to give.
+    A gain is one number or one per joint of the model (else a ValueError names it). Gains left
+    at the DD2lm's two-joint defaults mean, on an arm of another number of joints, the law's
+    own default there; a law that has none (the gain tables are the DD2lm's) and was given
+    none is left out of the switch (said to ``log``) unless it is the active one, which then
+    fails naming the gains to give.
     """
     from dd2lm_control.controllers import BumplessSwitch, make_controller
     from dd2lm_sim.arm_model import build_arm_model
@@ -129,6 +130,11 @@ def build_switch(p: ControllerParameters, log=None):
         given = {k: getattr(gains, k) for k in ("kp", "kv", "ki", "i_max") if hasattr(gains, k)}
         if model.n_joints != 2:  # the defaults are the DD2lm's: the law's own for this arm
             given = {k: v for k, v in given.items() if v != getattr(default, k)}
+        for key, value in given.items():
+            if len(value) not in (1, model.n_joints):
+                raise ValueError(f"parameter '{name}.{key}' = {list(value)} is invalid (length "
+                                 f"{len(value)}): must be one number or a list of "
+                                 f"{model.n_joints}, one per joint of the model")
         extra = {k: v for k, v in given.items() if k in ("ki", "i_max")}
         if hasattr(gains, "ki"):
             extra.update(friction=p.model_friction, coulomb=p.coulomb_compensation,
@@ -137,9 +143,9 @@ def build_switch(p: ControllerParameters, log=None):
             laws[name] = make_controller(name, model, kp=given.get("kp"), kv=given.get("kv"),
                                          v_max=p.v_max, **extra)
         except ValueError as exc:
-            if name == p.controller:
+            if name == p.controller or any(k in given for k in ("kp", "kv")):
                 raise
-            if log is not None:
+            if log is not None:  # no gains for this arm, none given: not switchable to
                 log(f"{name} left out: {exc}")
     return BumplessSwitch(laws, p.controller, blend=p.blend)
 

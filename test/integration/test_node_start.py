@@ -25,7 +25,8 @@ def run_node(module, *files, timeout=60):
      "/dd2lm/dd2lm_controller: parameter 'controller' = 'bogus' is invalid (unknown name): must be one of "
      "independent_joint, pd_velocity_ff, feedforward, computed_torque (control law; "),
     ("dd2lm.nodes.controller_node", interface.CONTROLLER_NODE, "computed_torque:\n      kp: [25, 5, 5]",
-     "parameter 'computed_torque.kp' = [25, 5, 5] is invalid (length 3): must be a list of 2"),
+     "parameter 'computed_torque.kp' = [25.0, 5.0, 5.0] is invalid (length 3): must be one number or "
+     "a list of 2, one per joint of the model"),
     ("dd2lm.nodes.controller_node", interface.CONTROLLER_NODE, "computed_torque:\n      kp: [25, x]",
      "bad.yaml'. Error: Sequence should be of same type"),
     ("dd2lm.nodes.hw_node", interface.HW_NODE, "rate_hz: -5.0",
@@ -80,7 +81,7 @@ def test_help_prints_the_parameters_and_exits_0_without_starting_the_node():
     assert r.stdout.startswith("usage: dd2lm_controller_node [-h] [--ros-args")
     assert ("  controller: one of independent_joint, pd_velocity_ff, feedforward, computed_torque; "
             "default independent_joint, settable\n") in r.stdout
-    assert "  computed_torque.kp: a list of 2 numbers in [0, 1e+06] 1/s^2; default" in r.stdout
+    assert "  computed_torque.kp: a list of numbers in [0, 1e+06] 1/s^2; default" in r.stdout
     assert "clock started" not in r.stdout + r.stderr
 
 

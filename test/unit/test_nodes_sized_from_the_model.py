@@ -51,3 +51,14 @@ def test_the_trajectory_has_a_profile_per_joint():
     from dd2lm.nodes.trajectory_node import TrajectoryParameters, build_profile
     profile = build_profile(TrajectoryParameters(profile="demanding", amplitude=0.3), 3)
     assert profile.n_joints == 3
+
+
+def test_a_gain_of_the_wrong_length_is_named_even_for_a_law_not_in_use(three_link):
+    from dataclasses import replace
+
+    from dd2lm.nodes.controller_node import ControllerParameters, LawGains, build_switch
+    gains = replace(LawGains(), computed_torque=replace(LawGains().computed_torque, kp=(25.0, 5.0)))
+    with pytest.raises(ValueError, match=r"parameter 'computed_torque.kp' = \[25.0, 5.0\] is invalid "
+                                         r"\(length 2\): must be one number or a list of 3"):
+        build_switch(ControllerParameters(arm=three_link, model_file=MODEL,
+                                          controller="computed_torque", gains=gains))
