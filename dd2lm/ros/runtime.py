@@ -230,7 +230,7 @@ def collect_when_due() -> None:
         gc.collect(2 if c1 >= t1 and c2 >= t2 else 1 if c1 >= t1 else 0)
 
 
-def _flush(node, limit: float = 3.0) -> None:
+def _flush(node, limit: float = 10.0) -> None:
     """Wait up to ``limit`` s in all for reliable readers (the recorder) to acknowledge
     what this node published, its :meth:`close` included (the hardware node's final
     0 V): a node that stops must not take its last samples with it."""

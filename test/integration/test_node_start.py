@@ -155,7 +155,8 @@ def test_nodes_started_at_mismatched_rates_say_so(tmp_path):
     assert abs(float(values(found["dd2lm_hw: sample clock"])["voltage_command_period_ms"]) - 4.0) < 0.2
     import re
     log = logs["dd2lm.nodes.controller_node"].read_text()
-    assert re.search(r"WARN.*joint_states comes every [123](\.\d+)? ms \(\d+ Hz\) but this node runs every "
+    # (the warning gives the period it first saw; the settled one is on /diagnostics, above)
+    assert re.search(r"WARN.*joint_states comes every \d+(\.\d+)? ms \(\d+ Hz\) but this node runs every "
                      r"4 ms \(250 Hz, rate_hz\): give every node of the stack the same rate_hz", log), log
     assert re.search(r"WARN.*applied_voltage comes every \d+(\.\d+)? ms .* but this node runs every 4 ms",
                      logs["dd2lm.nodes.trajectory_node"].read_text())
