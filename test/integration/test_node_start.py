@@ -148,10 +148,11 @@ def test_nodes_started_at_mismatched_rates_say_so(tmp_path):
     levels = {n: s.level if isinstance(s.level, int) else ord(s.level) for n, s in found.items()}
     assert set(levels.values()) == {1}, levels  # WARN (rclpy's level is a byte)
     assert "but this node runs every 4 ms (250 Hz, rate_hz)" in found["dd2lm_controller: inputs"].message
-    # the states come every 1 ms; a node that takes them at 250 Hz from a newest-only inbox may
-    # see every k-th one: a whole number of the arm's periods, clearly off its own 4 ms
+    # the states come every 1 ms; a node that takes them at 250 Hz from a newest-only inbox
+    # sees every k-th one or so (k = 1 to 3, and between on a host that stalls: 1.16 ms was
+    # seen): clearly off its own 4 ms
     seen = float(values(found["dd2lm_controller: inputs"])["joint_states_period_ms"])
-    assert abs(seen - round(seen)) < 0.05 and 1 <= round(seen) <= 3, seen
+    assert 0.9 <= seen <= 3.5, seen
     assert abs(float(values(found["dd2lm_hw: sample clock"])["voltage_command_period_ms"]) - 4.0) < 0.2
     import re
     log = logs["dd2lm.nodes.controller_node"].read_text()
