@@ -95,8 +95,7 @@ class ObserverNode(stack_node_base()):
             raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
         self.publish_config()
         self.lockstep = p.lockstep
-        from dd2lm_sim.bondgraph.numeric import joint_names, model_bytes
-        self.wire = JointWire(joint_names(model_bytes(p.model_path)[1]))
+        self.wire = JointWire(p.joint_names())
         self.steps = ObserverSteps(observer, int(round(1e9 / p.rate_hz)))
         self.periods = PeriodWatch(self.steps.period_ns, (interface.JOINT_STATES,))
         self._last_msgs: list = []

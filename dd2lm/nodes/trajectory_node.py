@@ -81,9 +81,8 @@ class TrajectoryNode(stack_node_base()):
 
         self.params = p = declare(self, self.PARAMETERS, argv)
         on_set(self)
-        from dd2lm_sim.bondgraph.numeric import joint_names, model_bytes
         try:
-            self.wire = JointWire(joint_names(model_bytes(p.model_path)[1]))
+            self.wire = JointWire(p.joint_names())
         except ValueError as exc:
             raise NodeExit(f"model_file {p.model_file}: {exc}") from exc
         try:

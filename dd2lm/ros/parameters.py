@@ -70,6 +70,12 @@ class ModelFile:
         """``model_file``, None for the DD2lm's."""
         return self.model_file or None
 
+    def joint_names(self) -> tuple[str, ...]:
+        """The model file's joint names, read without building the model (a ValueError for a
+        file that cannot be read)."""
+        from dd2lm_sim.bondgraph.numeric import joint_names, model_bytes
+        return joint_names(model_bytes(self.model_path)[1])
+
 
 def arm_group() -> Any:
     """The arm's groups (``arm.*``, ``motor.*``, … of :mod:`dd2lm_sim.params`) as a node's
