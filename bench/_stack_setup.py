@@ -3,6 +3,7 @@ asks of each node, with the node's declared default for every parameter the file
 turned into the offline objects (arm model, controller, observer options, profile, simulated arm)."""
 from __future__ import annotations
 
+import math
 import importlib
 from pathlib import Path
 
@@ -75,3 +76,24 @@ def spread(values) -> str:
     import numpy as np
     v = np.asarray(values, float)
     return f"{np.median(v):.1f} (min {v.min():.1f}, max {v.max():.1f}, {len(v)} runs)"
+
+
+def python_speed() -> str:
+    """The host's speed for plain Python right now, as a line to print beside a figure: the
+    CPU time of a fixed workload (200,000 float multiply-adds in a loop), best of 5. A
+    shared host's speed swings by 2x or more between phases; the line lets runs be
+    compared across hosts and phases (the same code gives the same ratio of the two)."""
+    import time
+
+    def workload() -> float:
+        acc, x = 0.0, 1.0000001
+        for _ in range(200_000):
+            acc = acc * x + 1.0
+        return acc
+
+    best = math.inf
+    for _ in range(5):
+        t0 = time.process_time()
+        workload()
+        best = min(best, time.process_time() - t0)
+    return f"host speed: the reference Python workload took {best * 1e3:.1f} ms of CPU (best of 5)"

@@ -10,7 +10,9 @@ simulated DAQ with its noise), at the file's rate, as
 real-time factor (simulated seconds per second of this process's CPU time, so
 a loaded machine distorts it less; wall time too) as the median and spread of
 ``--repeats`` runs (≥ 5), its ratio to the 20× target, and the per-sample cost
-of each stage.
+of each stage, with the host's speed for plain Python at the time
+(:func:`bench._stack_setup.python_speed`: a shared host's speed swings 2× and
+more between phases, and this figure with it).
 Run: ``python -m bench.scenario_rt [--seconds S] [--repeats N] [--config FILE]``.
 """
 from __future__ import annotations
@@ -54,7 +56,7 @@ def main(argv=None) -> None:
     import argparse
     from pathlib import Path
 
-    from bench._stack_setup import STACK_FILE, describe, spread, stack_setup
+    from bench._stack_setup import STACK_FILE, describe, python_speed, spread, stack_setup
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated time per run [s] (default: 5)")
@@ -73,6 +75,7 @@ def main(argv=None) -> None:
     params = load_params()
     model = build_arm_model(params, setup["model_backend"])            # setup, untimed
     print(describe(setup))
+    print(python_speed())
     run(_spec(model, setup, 0.2), model)                                # warm-up (first-call caches)
     cpu_rtf, wall_rtf, rms = [], [], None
     for _ in range(args.repeats):

@@ -38,14 +38,18 @@ class Calibration:
         self.pot_gain = np.asarray(s.pot_gain, float)
         self.tach_gain = np.asarray(s.tach_gain, float)
         self.vmon_divider = np.asarray(s.vmon_divider, float)
+        # the same gains as floats: the per-sample conversions run in plain Python
+        self._pot_gain, self._tach_gain, self._vmon_divider = (
+            self.pot_gain.tolist(), self.tach_gain.tolist(), self.vmon_divider.tolist())
         self.gain = params.amplifier.gain
 
-    def _pick(self, ai, names: tuple[str, ...]) -> np.ndarray:
+    def _values(self, ai) -> list[float]:
+        """The input volts ``ai`` as floats, one per channel (a ValueError for another count)."""
         ai = np.asarray(ai, float)
         if ai.shape != (len(self.channels),):
             raise ValueError(f"expected {len(self.channels)} input volts for "
                              f"{self.channels}, got shape {ai.shape}")
-        return ai[self._indices(names)]
+        return ai.tolist()
 
     def _indices(self, names: tuple[str, ...]) -> list[int]:
         if names not in self._picks:
@@ -54,12 +58,16 @@ class Calibration:
 
     def to_joint_state(self, ai) -> JointState:
         """Joint angles [rad] and velocities [rad/s] from the input volts."""
-        return JointState(q=self.pot_gain * self._pick(ai, self._names["pot"]),
-                          v=self._pick(ai, self._names["tach"]) / self.tach_gain)
+        values = self._values(ai)
+        pot, tach = self._indices(self._names["pot"]), self._indices(self._names["tach"])
+        return JointState(q=np.array([g * values[i] for g, i in zip(self._pot_gain, pot)]),
+                          v=np.array([values[i] / g for g, i in zip(self._tach_gain, tach)]))
 
     def motor_voltage(self, ai) -> np.ndarray:
         """Applied armature voltages [V] from the monitor channels."""
-        return self._pick(ai, self._names["vmon"]) / self.vmon_divider
+        values = self._values(ai)
+        vmon = self._indices(self._names["vmon"])
+        return np.array([values[i] / d for d, i in zip(self._vmon_divider, vmon)])
 
     def monitor_to_motor(self, vmon) -> np.ndarray:
         """Applied armature voltages [V] from the monitor volts (vmon1, vmon2, ...)."""

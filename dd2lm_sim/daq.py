@@ -53,6 +53,8 @@ INPUT_CHANNELS = input_channels(2)
 OUTPUT_CHANNELS = output_channels(2)
 #: Longest step [s] the analogue anti-aliasing filter is simulated with.
 AA_MAX_STEP = 1e-3
+#: samples of noise drawn from the generator at a time (see SimulatedDaq._noise_row)
+_NOISE_ROWS = 256
 
 
 class SimulatedDaq:
@@ -83,6 +85,7 @@ class SimulatedDaq:
         self._sigma = np.array([x for j in range(n) for x in (s.pot_noise[j], s.tach_noise[j])]
                                + [0.0] * n)
         self._phase = self._rng.uniform(0.0, 2.0 * math.pi, n)
+        self._noise_block, self._noise_next = [], 0
         self._divider = np.asarray(s.vmon_divider, float)
         self._per_joint = (s.pot_gain, s.tach_gain, s.tach_ripple, s.tach_segments)
         self._gain = np.broadcast_to(np.asarray(params.amplifier.gain, float), (n,)).copy()
@@ -198,9 +201,20 @@ class SimulatedDaq:
         for j in range(n):
             volts.append(ua[j] * divider[j])
         if self.noise and not ideal:
-            z = (self._sigma * self._rng.standard_normal(3 * n)).tolist()
-            volts = [v + e for v, e in zip(volts, z)]
+            volts = [v + e for v, e in zip(volts, self._noise_row())]
         return volts
+
+    def _noise_row(self) -> list:
+        """The next sample's noise volts per input channel: the generator's normals drawn
+        _NOISE_ROWS samples at a time (the same numbers, in the same order, as one draw per
+        sample: the per-call cost of numpy is what this saves)."""
+        if self._noise_next == len(self._noise_block):
+            normals = self._rng.standard_normal((_NOISE_ROWS, len(self._sigma)))
+            self._noise_block = (normals * self._sigma).tolist()
+            self._noise_next = 0
+        row = self._noise_block[self._noise_next]
+        self._noise_next += 1
+        return row
 
     def _check_open(self) -> None:
         if self._closed:

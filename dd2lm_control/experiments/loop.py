@@ -126,9 +126,9 @@ def run(spec: RunSpec, model) -> RunResult:
     if observer is not None:
         observer.reset(q0 if spec.observer_q0 is None else _per_joint("observer_q0", spec.observer_q0, nj),
                        v0 if spec.observer_v0 is None else _per_joint("observer_v0", spec.observer_v0, nj))
-    rec = {k: np.zeros((n, nj)) for k in ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua",
-                                         "il")}
+    rows = []        # one tuple per sample, in _COLUMNS order (stacked into arrays at the end)
     t_axis = np.arange(n) * dt
+    zeros = np.zeros(nj)
     est = observer.estimate() if observer is not None else None
     lowpass = _lowpass(spec.velocity_filter_hz, spec.rate, v0)
     obs_lowpass = _lowpass(spec.observer_filter_hz, spec.rate, (*q0, *v0))
@@ -143,8 +143,7 @@ def run(spec: RunSpec, model) -> RunResult:
     known = lag >= 1 and rest == 0.0
     at_sample = np.zeros(nj)   # the applied voltage as a sample reads it [V]
     try:
-        for k in range(n):
-            t = float(t_axis[k])
+        for t in t_axis.tolist():
             true, meas = arm.read()
             if diff_joints:
                 v = meas.v.copy()
@@ -157,10 +156,9 @@ def run(spec: RunSpec, model) -> RunResult:
             ref = spec.profile.sample(t)
             if known:    # this sample's voltage was commanded lag samples ago
                 applied = at_sample = arm.step(dt, commands[-lag])
-            if observer is not None:
-                rec["qo"][k], rec["vo"][k] = est.q, est.v
-                if sampled:   # appendix D's order: integrate first, the controller gets x̂(k+1)
-                    est = observer.update(dt, _seen(obs_lowpass, meas), at_sample)
+            q_obs, v_obs = (est.q, est.v) if observer is not None else (zeros, zeros)
+            if observer is not None and sampled:   # appendix D's order: the controller gets x̂(k+1)
+                est = observer.update(dt, _seen(obs_lowpass, meas), at_sample)
             if spec.feedback == "true":
                 fb = true
             elif spec.feedback == "measured":
@@ -177,18 +175,20 @@ def run(spec: RunSpec, model) -> RunResult:
                 applied = at_sample = arm.step(dt, commands[-lag - 1])
             if observer is not None and not sampled:
                 est = observer.update(dt, _seen(obs_lowpass, meas), applied)
-            rec["q"][k], rec["v"][k] = true.q, true.v
-            rec["qm"][k], rec["vm"][k] = meas.q, meas.v
-            rec["qr"][k], rec["vr"][k], rec["ar"][k] = ref.q, ref.v, ref.a
-            rec["uc"][k], rec["ua"][k] = u, applied
-            rec["il"][k] = arm.plant.current_limit
+            rows.append((true.q, true.v, meas.q, meas.v, q_obs, v_obs, ref.q, ref.v, ref.a,
+                         u, applied, arm.plant.current_limit))
     finally:
         arm.close()
+    rec = {k: np.array(c, float).reshape(n, nj) for k, c in zip(_COLUMNS, zip(*rows))}
     has_obs = observer is not None
     return RunResult(spec, t_axis, rec["q"], rec["v"], rec["qm"], rec["vm"],
                      rec["qo"] if has_obs else None, rec["vo"] if has_obs else None,
                      rec["qr"], rec["vr"], rec["ar"], rec["uc"], rec["ua"],
                      controller.v_max, observer.gain if has_obs else None, rec["il"])
+
+
+#: what :func:`run` records each sample, in its rows' order
+_COLUMNS = ("q", "v", "qm", "vm", "qo", "vo", "qr", "vr", "ar", "uc", "ua", "il")
 
 
 def _per_joint(name: str, value, n: int) -> np.ndarray:

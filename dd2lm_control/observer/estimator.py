@@ -29,7 +29,6 @@ import math
 import re
 import warnings
 from dataclasses import dataclass
-from operator import mul
 from typing import Sequence
 
 import numpy as np
@@ -240,6 +239,9 @@ class Observer:
         plain = getattr(self.form, "plain_functions", None)
         self._plain = plain() if plain is not None else None
         self._T_rows = tuple(tuple(float(t) for t in row) for row in np.real(self._T))
+        if self._plain is not None:
+            from dd2lm_control.observer.plain_step import plain_step
+            self._plain_step = plain_step(*self._plain, self._index, self._T_rows, integrator)
 
     def reset(self, q, v) -> None:
         """Start the estimate at joint angles q [rad] and velocities v [rad/s]."""
@@ -273,30 +275,12 @@ class Observer:
         return self.estimate()
 
     def _update_plain(self, dt: float, measured: JointState, applied_volts) -> None:
-        """:meth:`update` in plain floats, for forms with ``plain_functions`` (same equations)."""
-        xdot, outputs = self._plain
+        """:meth:`update` in plain floats, for forms with ``plain_functions`` (same equations,
+        the step written out once: :func:`~dd2lm_control.observer.plain_step.plain_step`)."""
         q, v = measured.q.tolist(), measured.v.tolist()
         y = [read(q, v) for read in self._read]
         u = np.asarray(applied_volts, float).tolist()
-        index, T = self._index, self._T_rows
-
-        def f(x):
-            yh = outputs(x, u)
-            e = [yk - yh[i] for yk, i in zip(y, index)]
-            return xdot(x, u, [sum(map(mul, row, e)) for row in T])
-
-        x = self.x.tolist()
-        if self.integrator == "euler":
-            x = [a + dt * b for a, b in zip(x, f(x))]
-        else:
-            h = 0.5 * dt
-            k1 = f(x)
-            k2 = f([a + h * b for a, b in zip(x, k1)])
-            k3 = f([a + h * b for a, b in zip(x, k2)])
-            k4 = f([a + dt * b for a, b in zip(x, k3)])
-            d6 = dt / 6.0
-            x = [a + d6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        self.x = np.array(x)
+        self.x = np.array(self._plain_step(self.x.tolist(), u, y, dt))
 
     def estimate(self) -> JointState:
         q, v = self.form.joint_from_state(self.x)

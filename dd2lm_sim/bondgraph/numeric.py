@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import types
+from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
@@ -61,14 +62,8 @@ CAUSAL_ABOVE_JOINTS = 3
 def joint_names(content: bytes) -> tuple[str, ...]:
     """The joints' names of a model file's content: each ``joints:`` entry's ``name``, else
     ``joint1``, ``joint2``, ... (read without sympy; the model loader checks the file)."""
-    import yaml
-
-    try:
-        joints = (yaml.safe_load(content) or {}).get("joints") or ()
-    except (yaml.YAMLError, AttributeError):
-        joints = ()
     return tuple(str(j.get("name") or f"joint{i}") if isinstance(j, dict) else f"joint{i}"
-                 for i, j in enumerate(joints, 1))
+                 for i, j in enumerate(_joint_entries(content), 1))
 
 
 def code_mode(content: bytes, mode: str | None = None) -> str:
@@ -77,13 +72,21 @@ def code_mode(content: bytes, mode: str | None = None) -> str:
         if mode not in ("expanded", "causal"):
             raise ValueError(f"code mode '{mode}' is unknown; choose expanded or causal")
         return mode
+    return "causal" if len(_joint_entries(content)) > CAUSAL_ABOVE_JOINTS else "expanded"
+
+
+@lru_cache(maxsize=16)
+def _joint_entries(content: bytes) -> tuple:
+    """The ``joints:`` entries of a model file's content, parsed once per content (empty
+    for a malformed file: the model loader reports it)."""
     import yaml
 
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     try:
-        joints = (yaml.safe_load(content) or {}).get("joints") or ()
+        joints = (yaml.load(content, Loader=loader) or {}).get("joints") or ()
     except (yaml.YAMLError, AttributeError):
-        joints = ()                      # the model loader reports a malformed file
-    return "causal" if len(joints) > CAUSAL_ABOVE_JOINTS else "expanded"
+        joints = ()
+    return tuple(joints)
 
 
 def _source(form_name: str, path: Path, key: str, mode: str = "expanded", arrays: bool = False) -> str:

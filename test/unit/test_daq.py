@@ -245,3 +245,18 @@ def test_plain_float_quantisation_is_the_array_quantisation_bit_for_bit():
         want = conv.quantise(volts)
         got = np.array(conv.quantise_floats(np.asarray(volts, float).tolist()))
         assert np.array_equal(got, want), (volts, got, want)
+
+
+def test_noise_is_the_seed_s_normals_one_sample_after_another(params):
+    """The noise volts drawn a block at a time are the generator's normals in sample order
+    (after the ripple phases): the same numbers as one draw per sample, past a block's end."""
+    plant = Plant(build_arm_model(params))
+    daq = SimulatedDaq(plant, params, seed=11, quantise=False, ripple=False)
+    quiet = SimulatedDaq(plant, params, seed=11, quantise=False, ripple=False, noise=False)
+    rng = np.random.default_rng(11)
+    rng.uniform(0.0, 2.0 * np.pi, 2)                     # the tachometers' ripple phases
+    s = params.sensors
+    sigma = np.array([s.pot_noise_1, s.tach_noise_1, s.pot_noise_2, s.tach_noise_2, 0.0, 0.0])
+    for k in range(600):                                 # more than two blocks of samples
+        noise = daq.read_inputs() - quiet.read_inputs()
+        np.testing.assert_allclose(noise, sigma * rng.standard_normal(6), rtol=1e-12, atol=1e-15)
