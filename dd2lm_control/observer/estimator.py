@@ -19,7 +19,7 @@ sum of the joint velocities up to j).
 The model is an "observer form" object (contract in docs/architecture.md),
 built once by :func:`observer_form` and handed to :class:`Observer`: the
 generated bond-graph form (:class:`dd2lm_control.observer.form.ObserverForm`,
-the default; its ``plain_functions`` let ``update`` run in plain floats) or
+the default; its ``plain_step`` lets ``update`` run in plain floats) or
 the hand transcription of appendix B (:mod:`dd2lm_control.observer.appendix_b`,
 the tests' cross-check).
 """
@@ -236,12 +236,9 @@ class Observer:
         solve = getattr(self.form, "xdot", None)
         self._xdot = solve if solve is not None else (
             lambda x, u, l: np.linalg.solve(self.form.E(x), self.form.rhs(x, u, l)))
-        plain = getattr(self.form, "plain_functions", None)
-        self._plain = plain() if plain is not None else None
         self._T_rows = tuple(tuple(float(t) for t in row) for row in np.real(self._T))
-        if self._plain is not None:
-            from dd2lm_control.observer.plain_step import plain_step
-            self._plain_step = plain_step(*self._plain, self._index, self._T_rows, integrator)
+        plain = getattr(self.form, "plain_step", None)
+        self._plain_step = plain(self._index, self._T_rows, integrator) if plain is not None else None
 
     def reset(self, q, v) -> None:
         """Start the estimate at joint angles q [rad] and velocities v [rad/s]."""
@@ -255,7 +252,7 @@ class Observer:
     def update(self, dt: float, measured: JointState, applied_volts) -> JointState:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt = {dt} must be a sample time > 0 s")
-        if self._plain is not None:
+        if self._plain_step is not None:
             self._update_plain(dt, measured, applied_volts)
             return self.estimate()
         q, v = measured.q, measured.v
@@ -275,7 +272,7 @@ class Observer:
         return self.estimate()
 
     def _update_plain(self, dt: float, measured: JointState, applied_volts) -> None:
-        """:meth:`update` in plain floats, for forms with ``plain_functions`` (same equations,
+        """:meth:`update` in plain floats, for forms with a ``plain_step`` (the same equations,
         the step written out once: :func:`~dd2lm_control.observer.plain_step.plain_step`)."""
         q, v = measured.q.tolist(), measured.v.tolist()
         y = [read(q, v) for read in self._read]

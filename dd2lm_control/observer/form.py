@@ -158,6 +158,18 @@ class ObserverForm:
                 return tuple(y[i] for i in rows)
         return xdot, outputs
 
+    def plain_step(self, index, T_rows, integrator: str):
+        """The observer's step in plain floats for the gain rows ``T_rows`` on the chosen
+        outputs ``index`` (into ``output_names``) and ``integrator``, written out around
+        the generated functions (:func:`dd2lm_control.observer.plain_step.plain_step`); None
+        when the form has no explicit ẋ."""
+        if self._xdot is None:
+            return None
+        from dd2lm_control.observer.plain_step import plain_step
+
+        return plain_step(self._xdot, self._y, [self._rows[i] for i in index], T_rows, integrator,
+                          len(self.input_names), self.motor_input if self.smooth is not None else None)
+
     def array_functions(self):
         """``(xdot(x, u, l), outputs(x, u), joint_velocities(x))`` over arrays: the generated
         array code of the same form and parameters, each vector element an array of N arms

@@ -150,13 +150,13 @@ def test_observer_on_the_bondgraph_form_converges(params):
 
 
 class _NumpyOnly:
-    """The bond-graph form without ``plain_functions``: the observer's generic numpy path."""
+    """The bond-graph form without ``plain_step``: the observer's generic numpy path."""
 
     def __init__(self, form):
         self._form = form
 
     def __getattr__(self, name):
-        if name == "plain_functions":
+        if name == "plain_step":
             raise AttributeError(name)
         return getattr(self._form, name)
 
@@ -168,7 +168,7 @@ def test_plain_float_path_equals_the_numpy_path_and_appendix_b(params, rng, inte
     generated = observer_form(params, "bondgraph")
     observers = [Observer(f, integrator=integrator)
                  for f in (generated, _NumpyOnly(generated), AppendixBObserverForm(params))]
-    assert observers[0]._plain is not None and observers[1]._plain is None
+    assert observers[0]._plain_step is not None and observers[1]._plain_step is None
     for obs in observers:
         obs.reset((0.2, -0.1), (0.5, 0.0))
     for k in range(300):
