@@ -117,7 +117,7 @@ class DaqArm:
     def step(self, dt: float, volts) -> np.ndarray:
         self.daq.write_outputs(self.calibration.motor_to_dac(np.asarray(volts, float)))
         self.daq.advance(dt)
-        return np.array(self.plant.applied_voltage, float)
+        return self.plant.applied_voltage     # a new array each call
 
     def close(self) -> None:
         self.daq.close()
