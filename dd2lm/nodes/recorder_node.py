@@ -18,8 +18,9 @@ SIGKILL leaves a bag ``rosbags`` reads up to the last closed split.
 
 The arm for Foxglove and RViz: the bag holds the hardware node's URDF
 (``robot_description``) and, computed here from it (:class:`FrameRecorder`,
-:mod:`dd2lm_control.tf_frames`), ``/tf`` (each link's transform at every
-joint-state sample, stamped with the sample, at the sample's bag time) and
+:mod:`dd2lm_control.tf_frames`), ``/tf`` (each link's transform at a
+joint-state sample every 1/``tf_frequency`` of sample time, default 100 Hz, or
+at every sample; stamped with the sample, at the sample's bag time) and
 ``/tf_static`` (the fixed joints, once). They go into the split of their
 joint states, so a killed recorder's closed splits have them too.
 """
@@ -46,6 +47,10 @@ class RecorderParameters(Scheduling, Lockstep):
     split_period: float = number("close the bag's current MCAP split after this much wall time "
                                  "(a killed recorder loses at most one split)", "s", 0.05, 3600.0,
                                  default=2.0)
+    tf_frequency: float = number("/tf at most this often in sample time: the joint-state sample "
+                                 "that starts each 1/tf_frequency window of sample stamps (0: every "
+                                 "sample), as robot_state_publisher's publish_frequency", "Hz",
+                                 0.0, 1e6, default=100.0)
 
 
 def _reader_qos(name: str):
@@ -68,14 +73,17 @@ def _ros_type(msgtype: str):
 class FrameRecorder:
     """``/tf`` and ``/tf_static`` for the bag from ``robot_description`` and ``joint_states``
     (raw CDR, read for the URDF's joints in its order); joint states that came before the URDF
-    wait for it (up to ``PENDING``)."""
+    wait for it (up to ``PENDING``). ``/tf`` at ``frequency`` [Hz] in sample time: the first
+    sample whose stamp falls in each window of 1/frequency (every sample for 0); a frame per
+    sample at 1 kHz cost the recorder a seventh of its CPU, and a viewer needs far fewer."""
     PENDING = 100_000
 
-    def __init__(self, writer):
+    def __init__(self, writer, frequency: float = 0.0):
         self.writer = writer
         self.frames = None
         self.pending: list[tuple[int, bytes]] = []
-        self.last_stamp: int | None = None
+        self.window_ns = int(round(1e9 / frequency)) if frequency else 1
+        self.last_window: int | None = None
         self.written = 0
 
     def description(self, t_ns: int, data: bytes) -> None:
@@ -102,10 +110,14 @@ class FrameRecorder:
                 self.pending.append((t_ns, data))
             return
         parsed = self.wire.joint_state_angles(data)
-        if parsed is None or parsed[0] == self.last_stamp:  # (a lockstep start repeats sample 0)
+        if parsed is None:
             return
-        self.last_stamp, q = parsed
-        self.writer.write_raw(interface.TF, t_ns * 1e-9, interface.TF_TYPE, self.frames.tf_bytes(self.last_stamp, q))
+        stamp, q = parsed
+        window = stamp // self.window_ns     # (a lockstep start repeats sample 0: one frame)
+        if window == self.last_window:
+            return
+        self.last_window = window
+        self.writer.write_raw(interface.TF, t_ns * 1e-9, interface.TF_TYPE, self.frames.tf_bytes(stamp, q))
         self.written += 1
 
 
@@ -128,7 +140,7 @@ class RecorderNode(stack_node_base()):
         ns = self.get_namespace() if self.get_namespace() != "/" else interface.NAMESPACE
         self.writer = SplitBagWriter(p.bag, namespace=ns, split_period=p.split_period)
         self.counts: dict[str, int] = {}
-        self.tf = FrameRecorder(self.writer)
+        self.tf = FrameRecorder(self.writer, p.tf_frequency)
         self._open = True
         self.boxes = []
         for name, msgtype in interface.RECORDED.items():

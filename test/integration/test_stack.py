@@ -312,7 +312,8 @@ def test_controller_switched_at_run_time_without_a_voltage_jump(tmp_path, params
 
 def test_the_bag_opens_with_foxglove_decoders_with_the_arm_and_its_frames(tmp_path_factory, params):
     """Foxglove's own readers (PyPI mcap, mcap-ros2-support) decode every message of every
-    topic; robot_description is the URDF; /tf (every sample) and /tf_static give every link."""
+    topic; robot_description is the URDF; /tf (at the recorder's default 100 Hz: the samples on
+    each 10 ms of sample time) and /tf_static give every link."""
     import xml.etree.ElementTree as ET
 
     from mcap.reader import make_reader
@@ -330,10 +331,13 @@ def test_the_bag_opens_with_foxglove_decoders_with_the_arm_and_its_frames(tmp_pa
     [description] = decoded[interface.topic_name(interface.ROBOT_DESCRIPTION)]
     assert description.data == urdf(params)
     links = {link.get("name") for link in ET.fromstring(description.data).findall("link")}
-    # /tf: one message per joint-state sample, stamped with it, with each moving link's frame
+    # /tf: the joint-state samples at each 10 ms of sample time (lockstep stamps: 1 ms from 0),
+    # stamped with them, with each moving link's frame
     states = {ns(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in msgs[interface.topic_name(interface.JOINT_STATES)]}
     tf = decoded[interface.TF]
-    assert len(tf) == len(states)
+    tf_stamps = [ns(m.transforms[0].header.stamp.sec, m.transforms[0].header.stamp.nanosec) for m in tf]
+    assert tf_stamps == sorted(s for s in states if s % 10_000_000 == 0)
+    assert len(tf) == len(states) // 10 + 1
     children = set()
     for m in tf:
         stamps = {ns(t.header.stamp.sec, t.header.stamp.nanosec) for t in m.transforms}
@@ -372,9 +376,9 @@ def test_the_three_link_arm_runs_in_the_stack_sized_from_its_model_file(tmp_path
     assert max(summary["peak_applied_voltage_V"]) <= 24.0
     [description] = msgs[interface.topic_name(interface.ROBOT_DESCRIPTION)]
     assert description[1].data == (ROOT / "config" / "models" / "three_link.urdf").read_text()
-    assert len(msgs[interface.TF]) == ticks
+    assert len(msgs[interface.TF]) == (ticks - 1) // 10 + 1     # 100 Hz of the 1 kHz samples
     assert {(t.header.frame_id, t.child_frame_id) for _, m in msgs[interface.TF] for t in m.transforms} == {
-        ("base", "link1"), ("link1", "link2"), ("link2", "link3")}   # the revolute joints, every sample
+        ("base", "link1"), ("link1", "link2"), ("link2", "link3")}   # the revolute joints, each frame
     [(_, static)] = msgs[interface.TF_STATIC]
     assert {(t.header.frame_id, t.child_frame_id) for t in static.transforms} == {
         ("link1", "motor2"), ("link2", "motor3"), ("link3", "tip")}   # the fixed ones, once
