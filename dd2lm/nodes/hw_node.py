@@ -57,7 +57,7 @@ from dd2lm.ros.parameters import Lockstep, ModelFile, SampleRate, arm_group, dec
 from dd2lm.ros.runtime import NodeExit, lifecycle_node_base, run
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
-from dd2lm.ros.wire import JointWire
+from dd2lm.ros.wire import JointWire, clock_bytes
 from dd2lm_control import interface
 from dd2lm_control.cores.input_period import PeriodWatch
 from dd2lm_control.interface import format_label, parse_label, stamp_field
@@ -584,10 +584,11 @@ class HwNode(lifecycle_node_base()):
             self._lockstep_safely(self._step)
 
     def _publish_clock(self, stamp: int):
-        from rosgraph_msgs.msg import Clock
-
-        from dd2lm.ros.wire import time_msg
-        self.pub_clock.publish(Clock(clock=time_msg(stamp)))
+        """Lockstep: sim time on /clock for tools run with use_sim_time (no stack node reads
+        it), while any reader listens: even to no reader a publish costs about 40 µs of the
+        step (``bench.publish_cost``)."""
+        if self.pub_clock.get_subscription_count():
+            self.pub_clock.publish(clock_bytes(stamp))
 
     # --- reporting and shutdown ---------------------------------------------------------------
     def _publish_diagnostics(self, final: bool = False, error: str = ""):

@@ -32,6 +32,7 @@ MAX_ACCELERATION = 1.0e6
 CDR_LE = b"\x00\x01"  # encapsulation: XCDR1, little endian
 _ENC = CDR_LE + b"\x00\x00"
 _U32X2 = struct.Struct("<II")
+_CLOCK = struct.Struct("<iI")
 _DIM_TAIL = struct.Struct("<4I")  # size, stride, data_offset, data count
 
 
@@ -279,6 +280,11 @@ read_reference = DD2LM.read_reference
 reference_bytes = DD2LM.reference_bytes
 read_volts = DD2LM.read_volts
 volts_bytes = DD2LM.volts_bytes
+
+
+def clock_bytes(stamp_ns: int) -> bytes:
+    """rosgraph_msgs/Clock at ``stamp_ns`` [ns] as CDR bytes (int32 sec, uint32 nanosec)."""
+    return _ENC + _CLOCK.pack(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
 
 
 def time_msg(stamp_ns: int):

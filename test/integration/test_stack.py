@@ -200,7 +200,7 @@ def paused_at(tmp_path: Path, name: str, pause_at: float) -> Path:
 def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
     """Junk on voltage_command from another participant, in lockstep so every one arrives:
     the clock holds at 0.5 s (pause_at) until the probe has delivered all 70, however fast
-    the run."""
+    the run. The probe, a /clock reader, sees the sim time go on from there."""
     plan = make_plan(paused_at(tmp_path, "pd_velocity_ff", 0.5), 1.0, RATE, tmp_path / "bag",
                      lockstep=True)
     bad = [[float("nan"), 0.0], [0.0, float("inf")], [1.0], [1.0, 2.0, 3.0], [], [500.0, 0.0],
@@ -212,8 +212,10 @@ def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
             probe = Probe(int(stack.env["ROS_DOMAIN_ID"]))
             try:
                 probe.wait_paused()
+                state["clock"] = probe.watch_clock()
                 state["sent"] = probe.publish_commands(bad, ["state_stamp_ns=1"] * len(bad), matched=2)
                 state["resumed"] = probe.set_parameter(interface.HW_NODE, "pause_at", 0.0)
+                probe.spin_for(1.0)
             finally:
                 probe.close()
 
@@ -226,6 +228,9 @@ def test_bad_commands_are_rejected_while_the_node_stays_up(tmp_path):
     volts = np.array([v for *_, v in applied_ticks(read(result.bag)[interface.topic_name(interface.APPLIED_VOLTAGE)])])
     assert np.all(np.isfinite(volts)) and np.abs(volts).max() <= 24.0
     assert summary["on_time_fraction"] == 1.0  # the loop never noticed
+    clock = state["clock"]      # sim time, one step of 1 ms at a time, past the pause
+    assert clock and all(b > a for a, b in zip(clock, clock[1:])), clock[:20]
+    assert all(t % 1_000_000 == 0 and 500_000_000 < t <= 1_000_000_000 for t in clock), clock[:20]
 
 
 SWITCH_CONFIG = """\

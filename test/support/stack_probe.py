@@ -1,5 +1,5 @@
 """A test-side rclpy participant on a stack run's domain: publish bad commands, wait for a
-lockstep pause, set parameters."""
+lockstep pause, set parameters, watch /clock."""
 from __future__ import annotations
 
 import time
@@ -65,6 +65,22 @@ class Probe:
         if not found:
             raise TimeoutError(f"the lockstep clock did not pause within {timeout:g} s")
         return found[0]
+
+    def watch_clock(self) -> list[int]:
+        """Subscribe to /clock: the list returned fills with its times [ns] as the probe spins."""
+        from rclpy.qos import QoSProfile
+        from rosgraph_msgs.msg import Clock
+
+        times: list[int] = []
+        self.node.create_subscription(Clock, interface.CLOCK,
+                                      lambda m: times.append(m.clock.sec * 10**9 + m.clock.nanosec),
+                                      QoSProfile(depth=1000))
+        return times
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
 
     def set_parameter(self, node: str, name: str, value, timeout: float = 20.0):
         """Set a string or double parameter on ``node``; returns rcl_interfaces

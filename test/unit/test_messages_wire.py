@@ -181,3 +181,12 @@ def test_the_dd2lm_wire_writes_the_bytes_it_always_wrote(wire):
     assert wire.reference_bytes(123456789012, Reference(z, z * 2, z * 3)).hex() == (
         "000100007b000000140c3a1b010000000000000002000000070000006a6f696e74310000070000006a6f696e743200000100000002000000000000009a9999999999b93f9a9999999999c9bf02000000000000009a9999999999c93f9a9999999999d9bf0200000000000000343333333333d33f343333333333e3bf000000000000000000000000")
     assert wire.volts_bytes(z, "abc").hex() == "0001000001000000040000006162630002000000020000000000000002000000000000009a9999999999b93f9a9999999999c9bf"
+
+
+@FUZZ
+@given(stamps)
+def test_clock_bytes_deserialise_with_rclpy(wire, stamp):
+    from rosgraph_msgs.msg import Clock
+    msg = _rclpy_msg(wire.clock_bytes(stamp), Clock)
+    assert msg.clock.sec * 10**9 + msg.clock.nanosec == stamp
+    assert wire.clock_bytes(stamp) == _rclpy_bytes(msg)[:len(wire.clock_bytes(stamp))]
