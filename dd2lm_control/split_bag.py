@@ -24,6 +24,10 @@ import yaml
 from dd2lm_control.bag import NAMESPACE, BagWriter
 
 INFO = "rosbag2_bagfile_information"
+# libyaml's loader and dumper where PyYAML has them: a split's metadata is read and the bag's
+# rewritten at every close, at the recorder's expense (the pure-Python pair took ~80 ms)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
 class SplitBagWriter:
@@ -95,7 +99,7 @@ class SplitBagWriter:
             return
         name = f"{self.path.name}_{self.splits}.mcap"
         os.replace(next(folder.glob("*.mcap")), self.path / name)
-        info = yaml.safe_load((folder / "metadata.yaml").read_text())[INFO]
+        info = _read_info(folder)
         shutil.rmtree(folder)
         for entry in info["files"]:
             entry["path"] = name
@@ -106,13 +110,13 @@ class SplitBagWriter:
 
     def _write_metadata(self) -> None:
         tmp = self.path / "metadata.yaml.tmp"
-        tmp.write_text(yaml.safe_dump({INFO: self._info}, sort_keys=True))
+        tmp.write_text(yaml.dump({INFO: self._info}, Dumper=_DUMPER, sort_keys=True))
         os.replace(tmp, self.path / "metadata.yaml")
 
     def _empty_bag(self) -> None:
         folder = self.path / ".empty"
         BagWriter(folder, namespace=self.namespace).__enter__().__exit__(None, None, None)
-        info = yaml.safe_load((folder / "metadata.yaml").read_text())[INFO]
+        info = _read_info(folder)
         name = f"{self.path.name}_0.mcap"
         os.replace(next(folder.glob("*.mcap")), self.path / name)
         shutil.rmtree(folder)
@@ -121,6 +125,11 @@ class SplitBagWriter:
             entry["path"] = name
         self._info = info
         self._write_metadata()
+
+
+def _read_info(folder: Path) -> dict:
+    """The bag information of the rosbag2 bag in ``folder`` (its metadata.yaml)."""
+    return yaml.load((folder / "metadata.yaml").read_text(), Loader=_LOADER)[INFO]
 
 
 def _merge(a: dict, b: dict) -> dict:
