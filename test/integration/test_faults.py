@@ -70,7 +70,7 @@ def _timeout_ticks(ticks, t_kill, t_back, name):
 def _diagnostics_recorded_from(bag, node: str, since_ns: int) -> bool:
     """Has the recorder written a /diagnostics status of ``node`` received after ``since_ns``?"""
     return wait_for_bag(bag, interface.DIAGNOSTICS, lambda t, m: t > since_ns and any(
-        s.name == f"{node}: inputs" for s in m.status))
+        s.name == f"{node}: inputs" for s in m.status), since=since_ns)
 
 
 @pytest.mark.flaky(reruns=1)  # (kills and restarts of real-time processes on a shared 2-core host)
@@ -112,7 +112,7 @@ def test_each_node_killed_and_restarted(tmp_path):
             # the recorder, which may take seconds to discover the new writers, has closed a
             # split holding a tick of the restarted hardware node
             assert wait_for_bag(bag, interface.topic_name(interface.APPLIED_VOLTAGE), lambda t, m: (
-                stamp_field(parse_label(m.layout.dim[0].label), "tick_ns") or 0) > t_back), \
+                stamp_field(parse_label(m.layout.dim[0].label), "tick_ns") or 0) > t_back, since=t_back), \
                 "the recorder recorded nothing from the restarted hardware node"
             t_rec = run.kill(interface.RECORDER_NODE)
         finally:
@@ -129,6 +129,7 @@ def test_each_node_killed_and_restarted(tmp_path):
     msgs = read_bag(run.stack.bag)
     ticks = applied_ticks(msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
     last_received = max(t for t, _ in msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
+    print(f"the killed recorder's bag ends {(t_rec - last_received) / 1e9:.2f} s before the kill")
     assert t_rec - last_received < (SPLIT + 1.0) * 1e9, (t_rec - last_received) / 1e9
     assert ticks[-1][0] > events[interface.HW_NODE][1]  # the run after the hardware restart is there
 

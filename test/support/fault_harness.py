@@ -182,15 +182,17 @@ def read_bag(bag: Path) -> dict[str, list]:
     return out
 
 
-def wait_for_bag(bag: Path, topic: str, found, timeout: float = 120.0) -> bool:
+def wait_for_bag(bag: Path, topic: str, found, since: int | None = None, timeout: float = 120.0) -> bool:
     """Poll the closed splits of the bag a recorder is writing until a message on ``topic``
-    (absolute name) satisfies ``found(bag time [ns], message)``."""
+    (absolute name) received at or after ``since`` [ns] satisfies ``found(bag time [ns],
+    message)``. (Only those are read and decoded: reading a whole bag of 1 kHz topics each
+    time took the CPU the recorder, at nice 10, needed to keep closing splits.)"""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
             with AnyReader([bag], default_typestore=TYPESTORE) as reader:
                 conns = [c for c in reader.connections if c.topic == topic]
-                for conn, t, raw in reader.messages(connections=conns):
+                for conn, t, raw in reader.messages(connections=conns, start=since):
                     if found(t, reader.deserialize(raw, conn.msgtype)):
                         return True
         except Exception:  # (a split being closed or the metadata being rewritten: look again)
