@@ -128,36 +128,6 @@ class ObserverForm:
         y = self._y(_plain(x), (*_plain(u), *self._zeros))
         return np.array([y[i] for i in self._rows])
 
-    def plain_functions(self):
-        """``(xdot(x, u, l), outputs(x, u))`` on sequences of floats, returning tuples.
-
-        The observer's per-sample path: the generated functions without numpy
-        (outputs in ``output_names`` order); None when the form has no explicit ẋ.
-        """
-        if self._xdot is None:
-            return None
-        gen_xdot, gen_y, zeros, rows = self._xdot, self._y, self._zeros, self._rows
-
-        if self.smooth is None:
-            def xdot(x, u, l):
-                return gen_xdot(x, (*u, *l))
-        else:
-            velocities, sm, joints = self._velocities, self.smooth, range(self.n_joints)
-            g, extra = sm.volts_per_torque, sm.extra
-
-            def xdot(x, u, l):
-                w = velocities(x)
-                return gen_xdot(x, (*[u[j] - g[j] * extra(j, w[j]) for j in joints], *l))
-
-        if rows == list(range(len(self._obs.output_names))):
-            def outputs(x, u):
-                return gen_y(x, (*u, *zeros))
-        else:
-            def outputs(x, u):
-                y = gen_y(x, (*u, *zeros))
-                return tuple(y[i] for i in rows)
-        return xdot, outputs
-
     def plain_step(self, index, T_rows, integrator: str):
         """The observer's step in plain floats for the gain rows ``T_rows`` on the chosen
         outputs ``index`` (into ``output_names``) and ``integrator``, written out around

@@ -136,8 +136,6 @@ def test_smooth_form_is_the_viscous_form_plus_the_known_friction_input(params):
     _, w = viscous.joint_from_state(x)
     shifted = u - np.array(law.volts_per_torque) * np.array([law.extra(j, w[j]) for j in (0, 1)])
     np.testing.assert_allclose(smooth.xdot(x, u, l), viscous.xdot(x, shifted, l), rtol=1e-12)
-    xdot_plain, _ = smooth.plain_functions()
-    np.testing.assert_allclose(xdot_plain(x.tolist(), u.tolist(), l.tolist()), smooth.xdot(x, u, l), rtol=1e-12)
     frictionless = params.replace(f1_1=0.0, f2_1=0.0, f1_2=0.0, f2_2=0.0, B_1=params.friction.b[0],
                                   B_2=params.friction.b[1])
     same = observer_form(frictionless, "bondgraph", "smooth")

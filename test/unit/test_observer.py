@@ -179,6 +179,23 @@ def test_plain_float_path_equals_the_numpy_path_and_appendix_b(params, rng, inte
             np.testing.assert_allclose(np.r_[e.q, e.v], np.r_[est[0].q, est[0].v], rtol=1e-9, atol=1e-10)
 
 
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_plain_float_path_equals_the_numpy_path_with_smooth_friction(params, rng, integrator):
+    """The written-out step with the smooth law's volts correction against the same form
+    through numpy (``ObserverForm.xdot``), over a run crossing zero velocity."""
+    smooth = observer_form(params, "bondgraph", "smooth", width=0.02)
+    observers = [Observer(f, poles=-40.0, integrator=integrator) for f in (smooth, _NumpyOnly(smooth))]
+    assert observers[0]._plain_step is not None and observers[1]._plain_step is None
+    for obs in observers:
+        obs.reset((0.2, -0.1), (0.05, -0.02))
+    for k in range(300):
+        meas = JointState(rng.uniform(-1, 1, 2), rng.uniform(-0.1, 0.1, 2))
+        u = rng.uniform(-5, 5, 2)
+        fast, numpy_path = (obs.update(1e-3, meas, u) for obs in observers)
+        np.testing.assert_allclose(np.r_[fast.q, fast.v], np.r_[numpy_path.q, numpy_path.v],
+                                   rtol=1e-9, atol=1e-10)
+
+
 def test_structured_solve_equals_the_generic_one(params, rng):
     form = AppendixBObserverForm(params)
     for _ in range(10):
