@@ -3,8 +3,8 @@ asks of each node, with the node's declared default for every parameter the file
 turned into the offline objects (arm model, controller, observer options, profile, simulated arm)."""
 from __future__ import annotations
 
-import math
 import importlib
+import math
 from pathlib import Path
 
 import yaml

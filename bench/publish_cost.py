@@ -111,8 +111,9 @@ def round_trips(node, executor, messages: int) -> list[float]:
     return trips[len(trips) // 10:]
 
 
-def _pct(values: list[float], q: float) -> float:
-    return statistics.quantiles(values, n=100)[q - 1] * 1e6 if q < 100 else max(values) * 1e6
+def _pct(values: list[float], q: int) -> float:
+    """The ``q``-th percentile (1-99) of ``values`` [s], in µs."""
+    return statistics.quantiles(values, n=100)[q - 1] * 1e6
 
 
 def main(argv=None) -> None:

@@ -67,8 +67,8 @@ class ObserverSteps:
 
     def applied(self, tick: int | None, volts) -> Estimates | None:
         """The voltage applied from ``tick`` [ns] on: the estimates of the step it completes
-        (empty while its state has not come), or None when it is dropped (no tick, not two
-        finite volts, or a tick at or before the last stepped one)."""
+        (empty while its state has not come), or None when it is dropped (no tick, not one
+        finite volt per joint, or a tick at or before the last stepped one)."""
         volts = np.array(volts, float)
         if tick is None or volts.shape != (self.n_joints,) or not np.all(np.isfinite(volts)) or tick <= self._done:
             return None
