@@ -2,11 +2,11 @@
 window of 1/tf_frequency of sample time, the sample that opens it; every sample for 0."""
 import numpy as np
 import pytest
-from rosbags.typesys import Stores, get_typestore
 
 from dd2lm.nodes.recorder_node import FrameRecorder
 from dd2lm.ros.wire import JointWire
 from dd2lm_control import interface
+from dd2lm_control.bag import TYPESTORE
 from dd2lm_sim.rigid_body import urdf
 
 
@@ -19,15 +19,14 @@ class _Writer:
 
 
 def _recorded(params, frequency, stamps):
-    store = get_typestore(Stores.ROS2_JAZZY)
-    string = store.types["std_msgs/msg/String"]
-    description = bytes(store.serialize_cdr(string(data=urdf(params)), "std_msgs/msg/String"))
+    string = TYPESTORE.types["std_msgs/msg/String"]
+    description = bytes(TYPESTORE.serialize_cdr(string(data=urdf(params)), "std_msgs/msg/String"))
     writer, wire = _Writer(), JointWire(("joint1", "joint2"))
     frames = FrameRecorder(writer, frequency)
     frames.description(0, description)
     for k, stamp in enumerate(stamps):
         frames.state(stamp, wire.joint_state_bytes(stamp, (0.001 * k, -0.002 * k), (0.0, 0.0)))
-    tf = [store.deserialize_cdr(data, interface.TF_TYPE) for name, _, data in writer.messages
+    tf = [TYPESTORE.deserialize_cdr(data, interface.TF_TYPE) for name, _, data in writer.messages
           if name == interface.TF]
     return [m.transforms[0].header.stamp.sec * 10**9 + m.transforms[0].header.stamp.nanosec for m in tf]
 
