@@ -48,14 +48,19 @@ class SimOptions:
 
 @dataclass(frozen=True)
 class ComediOptions:
-    """A Comedi board: device file, subdevices, analogue reference, and each input's and the
-    outputs' range ±[V] (:func:`dd2lm_hw.calibration.input_ranges`, ``daq.dac_range``)."""
+    """A Comedi board for an arm of ``joints`` joints: device file, subdevices, analogue
+    reference, the board channel of each input (pot1, tach1, ..., vmonn) and output (ao1..aon;
+    empty: consecutive from 0), and each input's and the outputs' range ±[V]
+    (:func:`dd2lm_hw.calibration.input_ranges`, ``daq.dac_range``)."""
     device: str = "/dev/comedi0"
     ai_subdevice: int = 0
     ao_subdevice: int = 1
     aref: str = "ground"
     ai_ranges: Sequence[float] = (10.0, 10.0, 2.5, 2.5, 10.0, 2.5)
     ao_range: float = 10.0
+    joints: int = 2
+    ai_channels: Sequence[int] = ()
+    ao_channels: Sequence[int] = ()
 
 
 def open_sim(model, options: SimOptions) -> Daq:
@@ -77,6 +82,8 @@ def open_comedi(options: ComediOptions) -> Daq:
 
     try:
         return ComediDaq(options.device, options.ai_subdevice, options.ao_subdevice,
-                         ai_ranges=options.ai_ranges, ao_range=options.ao_range, aref=options.aref)
+                         ai_channels=options.ai_channels or None, ao_channels=options.ao_channels or None,
+                         ai_ranges=options.ai_ranges, ao_range=options.ao_range, aref=options.aref,
+                         joints=options.joints)
     except ComediError as exc:
         raise BackendError(str(exc)) from exc

@@ -1,22 +1,24 @@
 """A real DAQ board through libcomedi (Linux Comedi drivers), via ctypes.
 
 This is the only module that knows Comedi. :class:`ComediDaq` offers the same
-analogue-in/analogue-out interface as the simulated DAQ: ``read_inputs()``
-returns the six input channels in volts (pot1, tach1, pot2, tach2, vmon1,
-vmon2 wired to channels ``ai_channels``), ``write_outputs(volts)`` drives the
-two amplifier inputs (``ao_channels``), ``read_monitor()`` converts vmon1 and
-vmon2 again (after a write: the voltage the amplifiers now apply). ``advance``
-does nothing: the real arm moves on its own.
+analogue-in/analogue-out interface as the simulated DAQ, one channel set per
+joint of an arm of ``joints`` joints: ``read_inputs()`` returns the input
+channels in volts (pot1, tach1, ..., potn, tachn, vmon1, ..., vmonn, wired to
+the board's channels ``ai_channels``, consecutive from 0 unless given),
+``write_outputs(volts)`` drives the amplifier inputs ao1..aon
+(``ao_channels``), ``read_monitor()`` converts vmon1..vmonn again (after a
+write: the voltage the amplifiers now apply). ``advance`` does nothing: the
+real arm moves on its own.
 
 Ranges are chosen per channel by voltage, as the thesis's boards were set
-(table 3.1): ``ai_ranges`` gives each input's ±V (link 1's channels ±10 V,
-link 2's ±2.5 V, whose tachometer gives a quarter of the volts; from
-:func:`dd2lm_hw.calibration.input_ranges`), ``ao_range`` the outputs' ±V;
-``comedi_find_range`` picks the board's smallest range that holds it, and
-:attr:`ComediDaq.input_ranges` reports what was picked (the hardware node
-refuses a board whose ranges are not the calibration's). The analogue
-reference (``aref``: ground, common, diff) applies to every read and write.
-A failed read or write raises :class:`ComediError` naming the channel.
+(table 3.1): ``ai_ranges`` gives each input's ±V (the DD2lm: link 1's
+channels ±10 V, link 2's ±2.5 V, whose tachometer gives a quarter of the
+volts; from :func:`dd2lm_hw.calibration.input_ranges`), ``ao_range`` the
+outputs' ±V; ``comedi_find_range`` picks the board's smallest range that
+holds it, and :attr:`ComediDaq.input_ranges` reports what was picked (the
+hardware node refuses a board whose ranges are not the calibration's). The
+analogue reference (``aref``: ground, common, diff) applies to every read and
+write. A failed read or write raises :class:`ComediError` naming the channel.
 """
 from __future__ import annotations
 
@@ -65,16 +67,28 @@ def _library():
 
 
 class ComediDaq:
-    """Analogue I/O on a Comedi device, e.g. ``/dev/comedi0``."""
-    input_channels = ("pot1", "tach1", "pot2", "tach2", "vmon1", "vmon2")
-    output_channels = ("ao1", "ao2")
+    """Analogue I/O on a Comedi device, e.g. ``/dev/comedi0``, for an arm of ``joints`` joints."""
 
     def __init__(self, device: str = "/dev/comedi0", ai_subdevice: int = 0, ao_subdevice: int = 1,
-                 ai_channels: Sequence[int] = (0, 1, 2, 3, 4, 5), ao_channels: Sequence[int] = (0, 1),
-                 ai_ranges: Sequence[float] = (10.0, 10.0, 2.5, 2.5, 10.0, 2.5), ao_range: float = 10.0,
-                 aref: str = "ground"):
-        if len(ai_ranges) != len(ai_channels):
-            raise ComediError(f"{len(ai_ranges)} input ranges for {len(ai_channels)} input channels")
+                 ai_channels: Sequence[int] | None = None, ao_channels: Sequence[int] | None = None,
+                 ai_ranges: Sequence[float] | None = None, ao_range: float = 10.0,
+                 aref: str = "ground", joints: int = 2):
+        from dd2lm_sim.daq import input_channels, output_channels
+
+        if not (isinstance(joints, int) and joints >= 1):
+            raise ComediError(f"joints = {joints!r}: must be an integer >= 1")
+        self.input_channels, self.output_channels = input_channels(joints), output_channels(joints)
+        n_in, n_out = len(self.input_channels), joints
+        ai_channels = tuple(range(n_in)) if ai_channels is None else tuple(ai_channels)
+        ao_channels = tuple(range(n_out)) if ao_channels is None else tuple(ao_channels)
+        ai_ranges = (10.0,) * n_in if ai_ranges is None else tuple(ai_ranges)
+        for name, given, want, what in (("ai_channels", ai_channels, n_in, "board channels"),
+                                        ("ai_ranges", ai_ranges, n_in, "ranges"),
+                                        ("ao_channels", ao_channels, n_out, "board channels")):
+            if len(given) != want:
+                wired = self.input_channels if name.startswith("ai") else self.output_channels
+                raise ComediError(f"{name}: {len(given)} {what} for the {want} channels "
+                                  f"{', '.join(wired)} of {joints} joints")
         if aref not in AREF:
             raise ComediError(f"aref = {aref!r}: must be one of {', '.join(AREF)}")
         if not Path(device).exists():
@@ -91,6 +105,7 @@ class ComediDaq:
         except ComediError:
             self.close()
             raise
+        self._monitors = self._ai[2 * joints:]   # vmon1..vmonn, after every pot and tach
         self._raw = ctypes.c_uint(0)
 
     def _channel(self, sub: int, chan: int, volts: float):
@@ -112,8 +127,8 @@ class ComediDaq:
         return [self._read(*ai) for ai in self._ai]
 
     def read_monitor(self) -> list[float]:
-        """vmon1 and vmon2 [V], converted now."""
-        return [self._read(*self._ai[self.input_channels.index(c)]) for c in ("vmon1", "vmon2")]
+        """vmon1..vmonn [V], converted now."""
+        return [self._read(*ai) for ai in self._monitors]
 
     def _read(self, sub: int, chan: int, rng: int, r, maxdata: int) -> float:
         if self._lib.comedi_data_read(self._dev, sub, chan, rng, self._aref,

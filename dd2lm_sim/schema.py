@@ -97,7 +97,7 @@ class Spec:
             hi = "inf)" if self.hi is None else f"{num(self.hi)}]"
             rng = f" in {lo}, {hi}" + (f" {self.unit}" if self.unit else "")
         if self.kind == "integer_array":
-            return f"a list of integers{rng}, one per joint"
+            return f"a list of integers{rng}" + (", one per joint" if self.joints == "list" else "")
         if self.kind == "double_array":
             n = f"{self.length} " if self.length else ""
             return f"a list of {n}numbers{rng}" + (", one per joint" if self.joints == "list" else "")
@@ -128,16 +128,16 @@ class Spec:
             return value
         if self.joints == "list" or (self.joints == "shared" and _is_list(value)):
             return self._validate_joints(value, where)
-        if kind == "double_array":
+        if kind in ("double_array", "integer_array"):
             if not _is_list(value):
                 raise self.error(value, where, "wrong type")
             items = list(value)
             if self.length is not None and len(items) != self.length:
                 raise self.error(value, where, f"length {len(items)}")
-            why = next((w for w in map(self._problem, items) if w), "")
+            why = next((w for w in map(self.element()._problem, items) if w), "")
             if why:
                 raise self.error(value, where, why)
-            return tuple(float(x) for x in items)
+            return tuple(int(x) if kind == "integer_array" else float(x) for x in items)
         why = self._problem(value)
         if why:
             raise self.error(value, where, why)
@@ -227,6 +227,14 @@ def numbers(description: str, unit: str = "", lo: float | None = None, hi: float
         default = tuple(float(x) for x in default)
     return _field("double_array", description, default, read_only, unit=unit, lo=lo, hi=hi,
                   length=length)
+
+
+def integers(description: str, unit: str = "", lo: int | None = None, hi: int | None = None, *,
+             default: Any = REQUIRED, read_only: bool = True) -> Any:
+    """A list of integers (stored as a tuple), each in [lo, hi] [unit]."""
+    if default is not REQUIRED:
+        default = tuple(int(x) for x in default)
+    return _field("integer_array", description, default, read_only, unit=unit, lo=lo, hi=hi)
 
 
 def joint_numbers(template: str, unit: str = "", lo: float | None = None, hi: float | None = None, *,

@@ -69,7 +69,7 @@ from dd2lm_sim.arm_model import BACKENDS as MODEL_BACKENDS
 from dd2lm_sim.friction import FRICTION_MODELS
 from dd2lm_sim.integrators import FIXED_STEP
 from dd2lm_sim.params import Params
-from dd2lm_sim.schema import choice, flag, integer, number, numbers, text
+from dd2lm_sim.schema import choice, flag, integer, integers, number, numbers, text
 
 NAME = interface.HW_NODE
 SETTLE = 0.5  # s between our endpoints matching and the clock starting
@@ -122,6 +122,13 @@ class HwParameters(Scheduling, SampleRate, Lockstep, ModelFile):
     comedi_ai_subdevice: int = integer("comedi: analogue-input subdevice", "", 0, 64, default=0)
     comedi_ao_subdevice: int = integer("comedi: analogue-output subdevice", "", 0, 64, default=1)
     comedi_aref: str = choice("comedi: analogue reference", AREF, default="ground")
+    comedi_ai_channels: tuple = integers("comedi: the board's analogue-input channel of each input, "
+                                         "in the order pot1, tach1, ..., potn, tachn, vmon1, ..., "
+                                         "vmonn (3 per joint; empty: 0, 1, 2, ...)", "", 0, 1023,
+                                         default=())
+    comedi_ao_channels: tuple = integers("comedi: the board's analogue-output channel of each "
+                                         "amplifier input ao1..aon (one per joint; empty: 0, 1, ...)",
+                                         "", 0, 1023, default=())
     autostart: bool = flag("configure and activate at start-up; without it the node waits "
                            "unconfigured for a lifecycle manager", default=False)
     arm: Params = arm_group()
@@ -157,7 +164,9 @@ def open_backend(p: HwParameters, model):
             from dd2lm_hw.calibration import input_ranges
             return open_comedi(ComediOptions(p.comedi_device, p.comedi_ai_subdevice,
                                              p.comedi_ao_subdevice, p.comedi_aref,
-                                             ai_ranges=input_ranges(p.arm), ao_range=p.arm.daq.dac_range))
+                                             ai_ranges=input_ranges(p.arm), ao_range=p.arm.daq.dac_range,
+                                             joints=p.arm.n_joints, ai_channels=p.comedi_ai_channels,
+                                             ao_channels=p.comedi_ao_channels))
         return open_sim(model, SimOptions(
             p.initial_position or None, p.initial_velocity or None, p.sim_seed, p.sim_noise,
             p.sim_friction, p.sim_integrator, p.sim_substeps))

@@ -133,6 +133,72 @@ def test_read_and_write_errors_raise_naming_the_channel(fake):
         daq.write_outputs([1.0, 1.0])
 
 
+def three_link_params():
+    from dd2lm_sim.params import load_params
+    from dd2lm_sim.paths import config_dir
+    return load_params(config_dir() / "three_link.yaml")
+
+
+def test_a_three_joint_arm_reads_and_writes_its_own_channel_set(fake):
+    from dd2lm_sim.daq import input_channels
+
+    p = three_link_params()
+    ai = tuple(range(16, 25))
+    daq = ComediDaq(fake.device, ai_channels=ai, ao_channels=(5, 6, 7), ai_ranges=input_ranges(p),
+                    ao_range=p.daq.dac_range, joints=3)
+    assert daq.input_channels == input_channels(3) and daq.output_channels == ("ao1", "ao2", "ao3")
+    assert check_daq(p, daq) is not None  # the calibration's channels and ranges
+    fake.volts = {(0, c): 0.1 * k for k, c in enumerate(ai)}
+    got = daq.read_inputs()
+    assert [r[1] for r in fake.reads] == list(ai)
+    assert [r[2] for r in fake.reads] == [0, 0, 2, 2, 2, 2, 0, 2, 2]  # links 2 and 3 on ±2.5 V
+    np.testing.assert_allclose(got, [0.1 * k for k in range(9)], atol=10.0 / MAXDATA)
+    fake.reads.clear()
+    monitors = daq.read_monitor()
+    assert [r[1] for r in fake.reads] == [22, 23, 24]  # vmon1..vmon3
+    np.testing.assert_allclose(monitors, [0.6, 0.7, 0.8], atol=10.0 / MAXDATA)  # half a ±10 V LSB
+    daq.write_outputs([1.0, -1.0, 0.0])
+    assert [w[1] for w in fake.writes] == [5, 6, 7]
+
+
+def test_channel_lists_that_do_not_fit_the_joints_are_named(fake):
+    with pytest.raises(ComediError, match=r"ai_channels: 6 board channels for the 9 channels "
+                                          r"pot1, tach1, .*, vmon3 of 3 joints"):
+        ComediDaq(fake.device, ai_channels=range(6), joints=3)
+    with pytest.raises(ComediError, match=r"ao_channels: 2 board channels for the 3 channels ao1, ao2, ao3"):
+        ComediDaq(fake.device, ao_channels=(0, 1), joints=3)
+    with pytest.raises(ComediError, match=r"ai_ranges: 6 ranges for the 9 channels"):
+        ComediDaq(fake.device, ai_ranges=(10.0,) * 6, joints=3)
+    assert fake.opened == 0  # refused before the device is opened
+
+
+def test_the_hardware_node_opens_a_board_for_the_model_s_joints_on_the_given_channels(fake):
+    from dd2lm.nodes.hw_node import HwParameters, open_backend
+    from dd2lm_sim.paths import config_dir
+
+    p = HwParameters(arm=three_link_params(), model_file=str(config_dir() / "models" / "three_link.yaml"),
+                     backend="comedi", comedi_device=fake.device, comedi_ao_channels=(3, 2, 1))
+    daq = open_backend(p, None)
+    assert daq.output_channels == ("ao1", "ao2", "ao3") and len(daq.input_channels) == 9
+    daq.write_outputs([0.0, 0.0, 0.0])
+    assert [w[1] for w in fake.writes] == [3, 2, 1]
+    daq.read_inputs()
+    assert [r[1] for r in fake.reads] == list(range(9))  # empty: consecutive from 0
+
+
+@pytest.mark.parametrize("value, why", [([0, 1.5], "not an integer"), ([0, -1], "out of range"),
+                                        (3, "wrong type")])
+def test_a_bad_channel_list_parameter_is_named_with_its_range(value, why):
+    from dd2lm.nodes.hw_node import HwParameters
+    from dd2lm_sim import schema
+
+    spec = next(s for s in schema.specs(HwParameters) if s.name == "comedi_ai_channels")
+    with pytest.raises(schema.ParamError, match=rf"parameter 'comedi_ai_channels' = .* is invalid \({why}\): "
+                                                r"must be a list of integers in \[0, 1023\] "):
+        spec.validate(value, "/dd2lm/dd2lm_hw")
+    assert spec.validate([4, 5], "/dd2lm/dd2lm_hw") == (4, 5)
+
+
 # --- the hardware node on the fake board -----------------------------------------------------
 @pytest.mark.parametrize("failure", ["read", "write"])
 def test_a_board_error_mid_run_gives_zero_volts_reports_it_and_leaves_active(fake, failure):
