@@ -109,5 +109,7 @@ def run(args: argparse.Namespace) -> int:
             summary["bag_note"] = "removed after the summary; --bag DIR keeps it"
         else:
             summary["bag_note"] = "kept: the run failed"
+    if result.logs and not result.ok:
+        summary["logs"] = str(next(iter(result.logs.values())).parent)
     print(json.dumps(summary, indent=2))
     return 0 if result.ok else 1

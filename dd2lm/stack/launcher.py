@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -114,7 +115,9 @@ MODEL_NODES = (CONTROLLER_NODE, OBSERVER_NODE)
 
 @dataclass
 class RunResult:
-    """Outcome of a run: the bag, per-node exit codes and CPU, failures (empty when fine)."""
+    """Outcome of a run: the bag, per-node exit codes and CPU, failures (empty when fine), each
+    process's log (none when the launcher removed its temporary directory after a run that went
+    well with the bag elsewhere)."""
     plan: Plan
     bag: Path
     exit_codes: dict[str, int | None]
@@ -483,6 +486,12 @@ def run_stack(plan: Plan, during: Callable[[Stack], None] | None = None,
     span = max(t_end - t_ready, 1e-9)
     cpu = {n: round(100.0 * (cpu1[n] - cpu0[n]) / span, 1)
            for n in stack.procs if cpu0.get(n) is not None and cpu1.get(n) is not None}
-    return RunResult(plan, stack.bag, codes, cpu, t_end - t_ready, stack.failures, stack.logs,
+    logs = stack.logs
+    if plan.run_dir is None and plan.bag is not None and not stack.failures:
+        # the launcher's own temporary directory, the bag elsewhere: a run that went well
+        # leaves nothing behind (a failed one keeps its logs, which its failures name)
+        shutil.rmtree(stack.run_dir, ignore_errors=True)
+        logs = {}
+    return RunResult(plan, stack.bag, codes, cpu, t_end - t_ready, stack.failures, logs,
                      stack.domain)
 
