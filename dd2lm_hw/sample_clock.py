@@ -64,6 +64,9 @@ START_REPUBLISH = 0.1
 STEP, ANSWERED, REPUBLISH, PAUSED = "step", "answered", "republish", "paused"
 #: The output mode of an inactive node's ticks (0 V, no command applied).
 INACTIVE = "inactive"
+#: real time: a /diagnostics window in which the clock skipped more than this share of its
+#: expected ticks is an overrun (the host does not hold the rate)
+OVERRUN_SKIPPED = 0.05
 
 
 def answers_previous(mode: str, state_stamp: int | None, due: int,
@@ -164,6 +167,7 @@ class TickStats:
         self.window_ticks = 0
         self.window_start: int | None = None
         self.window_late_max = 0
+        self._window_expected = 0   # the run's expected ticks when the window started
 
     @property
     def ticks(self) -> int:
@@ -187,13 +191,17 @@ class TickStats:
         self.window_late_max = max(self.window_late_max, late)
         return late
 
-    def window(self, now: int) -> tuple[float, float]:
-        """(achieved rate [Hz], max lateness [µs]) since the last call."""
+    def window(self, now: int) -> tuple[float, float, int, int]:
+        """(achieved rate [Hz], max lateness [µs], ticks expected, ticks the clock skipped)
+        since the last call."""
         span = (now - self.window_start) * 1e-9 if self.window_start is not None else 0.0
         rate = self.window_ticks / span if span > 0 else 0.0
         late = self.window_late_max * 1e-3
+        expected = self.count.expected - self._window_expected
+        skipped = max(expected - self.window_ticks, 0)
+        self._window_expected = self.count.expected
         self.window_ticks, self.window_start, self.window_late_max = 0, now, 0
-        return rate, late
+        return rate, late, expected, skipped
 
 
 def _inactive(n: int) -> Decision:
@@ -425,9 +433,15 @@ class SampleClock:
 
     # --- reporting and shutdown ---------------------------------------------------------------
     def report(self) -> dict:
-        """The sample clock's /diagnostics values (the rate window restarts)."""
-        rate, late_us = self.stats.window(self.now)
+        """The sample clock's /diagnostics values (the rate window restarts); ``overrun`` says
+        why the window is one (:data:`OVERRUN_SKIPPED`), else is empty."""
+        rate, late_us, expected, skipped = self.stats.window(self.now)
         g, s = self.guard.stats, self.stats
+        overrun = ""
+        if not self.lockstep and expected and skipped > OVERRUN_SKIPPED * expected:
+            overrun = (f"overrun: the clock skipped {skipped} of the last {expected} ticks "
+                       f"({skipped / expected:.0%}); this host does not hold {self.rate_hz:g} Hz "
+                       "(a lower rate_hz, or lockstep, gives a run it can hold)")
         return {
             "rate_hz": f"{rate:.1f}", "nominal_rate_hz": f"{self.rate_hz:g}",
             "ticks": s.ticks, **s.count.fields(), "deadline_misses": s.deadline_misses,
@@ -436,6 +450,7 @@ class SampleClock:
             "saturated_ticks": g.saturated_ticks, "timeout_ticks": g.timeout_ticks,
             "joint_limit_ticks": g.limit_ticks, "mode": self.mode, "paused": self.paused,
             "sim_time_s": f"{self._sim * 1e-9:.6f}" if self.lockstep else "",
+            "window_skipped_ticks": skipped, "overrun": overrun,
         }
 
     def shutdown(self) -> int | None:

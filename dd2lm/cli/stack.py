@@ -63,7 +63,7 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
     """Run the stack for ``args`` and return (summary dict, RunResult); the ROS domain in use
     is printed to ``stream`` (default: stderr) once the nodes start."""
     from dd2lm.stack.launcher import StackError, make_plan, requested_domain, run_stack
-    from dd2lm.stack.summary import summarize
+    from dd2lm.stack.summary import rate_warnings, summarize
     from dd2lm_control.bag import BagError
 
     try:
@@ -89,6 +89,9 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
     summary.update(cpu_percent=result.cpu, wall_s=round(result.wall_s, 3),
                    exit_codes=result.exit_codes, bag=str(result.bag), ok=result.ok,
                    failures=result.failures)
+    warnings = rate_warnings(summary)
+    if warnings:
+        summary["warnings"] = warnings
     if plan.lockstep and summary.get("ticks"):
         # ticks over the wall time between the first and last sample's reception:
         # start-up and the flush on stop are not steps
@@ -100,6 +103,7 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
 def run(args: argparse.Namespace) -> int:
     import json
     import shutil
+    import sys
 
     summary, result = run_and_summarize(args)
     if args.bag is None:
@@ -111,5 +115,7 @@ def run(args: argparse.Namespace) -> int:
             summary["bag_note"] = "kept: the run failed"
     if result.logs and not result.ok:
         summary["logs"] = str(next(iter(result.logs.values())).parent)
+    for warning in summary.get("warnings", []):
+        print(f"dd2lm stack: warning: {warning}", file=sys.stderr)
     print(json.dumps(summary, indent=2))
     return 0 if result.ok else 1

@@ -614,6 +614,11 @@ class HwNode(lifecycle_node_base()):
             message += "; " + self.periods.message(interface.VOLTAGE_COMMAND)
         values = dict(self.clock.report(), **(self.periods.values() if self.periods else {}), final=final,
                       ignored_commands=self.clock.ignored, lifecycle_state=self.lifecycle_state)
+        overrun = values["overrun"]
+        if overrun and not error:  # (the cause of any rate mismatch of the commands too)
+            level = DiagnosticStatus.WARN
+            message = f"output: {mode}; {overrun}"
+            self.get_logger().warning(overrun, throttle_duration_sec=10.0)
         if error:
             values["error"] = error
         status = DiagnosticStatus(level=level, name=f"{NAME}: sample clock", hardware_id=self.params.backend,

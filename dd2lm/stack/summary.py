@@ -44,6 +44,20 @@ from dd2lm_hw.sample_clock import count_ticks
 #: Output modes of ticks outside the run proper: the real-time start-up handshake and an
 #: inactive (lifecycle) hardware node's 0 V ticks.
 NOT_RUN = ("handshake", "inactive")
+#: a real-time run with fewer of its expected ticks on time than this did not hold its rate
+#: (the per-process stack's target at 1 kHz, docs/benchmarks.md)
+ON_TIME_WARNING = 0.99
+
+
+def rate_warnings(summary: dict) -> list[str]:
+    """What the user should hear of a summary: a real-time run that did not hold its rate."""
+    fraction = summary.get("on_time_fraction")
+    if summary.get("mode") != "real_time" or fraction is None or fraction >= ON_TIME_WARNING:
+        return []
+    return [f"on time {summary['on_time_ticks']} of {summary['expected_ticks']} expected ticks "
+            f"({fraction:.1%}; {summary['skipped_ticks']} skipped by the hardware clock): this host "
+            f"did not hold {summary['nominal_rate_hz']:g} Hz; a lower --rate, or --lockstep, gives "
+            "a run it can hold"]
 
 
 def _percentiles(x, scale: float) -> dict:

@@ -20,6 +20,9 @@ import statistics
 
 WINDOW = 50  # stamp differences per verdict
 TOLERANCE = 0.2  # relative difference of periods that counts as a mismatch
+#: the other cause of a longer period: a hardware clock that skips ticks (its samples, and the
+#: commands that answer them, come at a multiple of the period)
+OVERRUN_HINT = " (if they have it, the hardware node is skipping ticks: 'overrun' on its /diagnostics)"
 
 
 class PeriodWatch:
@@ -66,7 +69,7 @@ class PeriodWatch:
         period = self.periods[name]
         return (f"{name} comes every {_ms(period)} ({_hz(period)}) but this node runs every "
                 f"{_ms(self.period_ns)} ({_hz(self.period_ns)}, rate_hz): give every node of the "
-                "stack the same rate_hz")
+                f"stack the same rate_hz{OVERRUN_HINT}")
 
     def decided(self, name: str) -> bool:
         """Has ``name``'s period been estimated at least once?"""

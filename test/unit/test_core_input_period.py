@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from dd2lm_control.cores.input_period import TOLERANCE, WINDOW, PeriodWatch
+from dd2lm_control.cores.input_period import OVERRUN_HINT, TOLERANCE, WINDOW, PeriodWatch
 
 MS = 1_000_000  # [ns]
 
@@ -17,7 +17,7 @@ def test_the_hardware_at_1_khz_seen_by_a_node_at_250_hz_is_reported_once():
     assert messages == [] and not watch.decided("joint_states")  # WINDOW differences first
     messages = feed(watch, "joint_states", [k * MS for k in range(WINDOW, 5 * WINDOW)])
     assert messages == ["joint_states comes every 1 ms (1000 Hz) but this node runs every 4 ms "
-                        "(250 Hz, rate_hz): give every node of the stack the same rate_hz"]
+                        "(250 Hz, rate_hz): give every node of the stack the same rate_hz" + OVERRUN_HINT]
     assert watch.mismatched == {"joint_states"}
     assert watch.values() == {"joint_states_period_ms": "1.000", "rate_mismatch": "joint_states"}
 
@@ -27,7 +27,7 @@ def test_a_slower_input_and_its_recovery():
     stamps = [4 * k * MS for k in range(WINDOW + 1)]
     assert feed(watch, "reference", stamps) == [
         "reference comes every 4 ms (250 Hz) but this node runs every 1 ms (1000 Hz, rate_hz): "
-        "give every node of the stack the same rate_hz"]
+        "give every node of the stack the same rate_hz" + OVERRUN_HINT]
     start = stamps[-1]
     assert feed(watch, "reference", [start + k * MS for k in range(1, WINDOW + 1)]) == [
         "reference now comes every 1 ms (1000 Hz), this node's period"]

@@ -94,8 +94,10 @@ def test_tick_stats_count_every_expected_tick_and_skipped_ones_as_misses():
     assert (s.ticks, s.skipped, s.deadline_misses) == (3, 2, 3)
     assert c.fields() == {"expected_ticks": 5, "on_time_ticks": 2, "skipped_ticks": 2,
                           "on_time_fraction": 0.4}
-    rate, late_us = s.window(14 * T)
-    assert rate == pytest.approx(3 / 4e-3) and late_us == 0.2
+    rate, late_us, expected, skipped = s.window(14 * T)
+    assert rate == pytest.approx(3 / 4e-3) and late_us == 0.2 and (expected, skipped) == (5, 2)
+    s.tick(15 * T, 15 * T, True)
+    assert s.window(15 * T)[2:] == (1, 0)  # the next window counts its own ticks only
 
 
 def test_a_tick_is_on_time_when_it_answers_the_tick_due_one_period_before():
@@ -186,6 +188,32 @@ def test_real_time_a_late_tick_lets_the_arm_catch_up_first_and_counts_the_skips(
     assert (s.mode, s.state_stamp) == ("command", 3 * T + T // 5)
     assert sc.stats.deadline_misses == 3 and sc.stats.skipped == 2 and sc.stats.ticks == 3
     assert sc.stats.count.expected == 5 and sc.stats.count.on_time == 2
+
+
+def run_ticks(sc, clock, dues):
+    for due in dues:
+        clock.now = due
+        sc.tick(due)
+        sc.move_on()
+
+
+def test_real_time_a_window_with_more_than_one_in_twenty_ticks_skipped_is_an_overrun(params):
+    sc, daq, clock = make(params)
+    sc.start(handshake=False)
+    run_ticks(sc, clock, [k * T for k in range(100)])  # every tick ran
+    assert sc.report()["overrun"] == "" and sc.report()["window_skipped_ticks"] == 0
+    run_ticks(sc, clock, [k * T for k in range(100, 200) if k % 20])  # 5 of 100 skipped: the limit
+    assert sc.report()["overrun"] == ""
+    run_ticks(sc, clock, [k * T for k in range(200, 300) if k % 3])  # 33 of 100 skipped
+    report = sc.report()
+    assert report["window_skipped_ticks"] == 33
+    assert report["overrun"] == ("overrun: the clock skipped 33 of the last 100 ticks (33%); this host "
+                                 "does not hold 1000 Hz (a lower rate_hz, or lockstep, gives a run it can hold)")
+
+
+def test_lockstep_is_never_an_overrun(params):
+    sc, daq, clock = make(params, lockstep=True)
+    assert sc.report()["overrun"] == ""
 
 
 def test_real_time_handshake_holds_the_arm_until_a_command_answers_a_sample(params):

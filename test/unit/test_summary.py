@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from dd2lm.stack.summary import summarize
+from dd2lm.stack.summary import rate_warnings, summarize
 from dd2lm_control import interface
 from dd2lm_control.bag import TYPESTORE, BagWriter, joint_state_msg, string_msg
 from dd2lm_control.interface import format_label
@@ -62,6 +62,17 @@ def test_summary_of_a_run_without_misses_is_one(tmp_path):
     s = summarize(tmp_path / "bag", 1000.0)
     assert (s["expected_ticks"], s["on_time_ticks"], s["skipped_ticks"]) == (20, 20, 0)
     assert s["on_time_fraction"] == 1.0 and s["deadline_misses"] == 0
+
+
+def test_a_real_time_run_that_did_not_hold_its_rate_is_a_warning_and_lockstep_never(tmp_path):
+    stack_bag(tmp_path / "bag", ten_ticks_one_skipped())
+    s = dict(summarize(tmp_path / "bag", 1000.0), mode="real_time", nominal_rate_hz=1000.0)
+    assert rate_warnings(s) == ["on time 8 of 10 expected ticks (80.0%; 1 skipped by the hardware "
+                                "clock): this host did not hold 1000 Hz; a lower --rate, or "
+                                "--lockstep, gives a run it can hold"]
+    assert rate_warnings(dict(s, mode="lockstep")) == []
+    assert rate_warnings(dict(s, on_time_fraction=0.99)) == []  # the per-process target: held
+    assert rate_warnings(dict(s, on_time_fraction=None)) == []  # no ticks counted
 
 
 def test_report_states_the_expected_ticks_in_summary_md(tmp_path):
