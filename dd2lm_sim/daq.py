@@ -87,10 +87,11 @@ class SimulatedDaq:
         self._phase = self._rng.uniform(0.0, 2.0 * math.pi, n)
         self._noise_block, self._noise_next = [], 0
         self._divider = np.asarray(s.vmon_divider, float)
+        self._divider_floats = self._divider.tolist()
         self._per_joint = (s.pot_gain, s.tach_gain, s.tach_ripple, s.tach_segments)
         self._gain = np.broadcast_to(np.asarray(params.amplifier.gain, float), (n,)).copy()
         self._filtered_channels = slice(0, 2 * n)  # pot and tach channels (appendix C)
-        self._ao = np.zeros(n)
+        self._hold(np.zeros(n))
         self._filter = None
         self._filtered = None
         self._advance_dt = None
@@ -112,9 +113,9 @@ class SimulatedDaq:
         """Convert the monitor channels (vmon1, vmon2, ...) once more, now [V]: the armature
         voltages under the outputs last written (no noise source is drawn from)."""
         self._check_open()
-        demand = self._demand()
-        volts = self.plant.applied_voltage_for(demand) * self._divider
-        return self.monitor_adc.quantise(volts) if self.quantise else volts
+        applied = self.plant.applied_voltage_for(self._demand).tolist()
+        volts = [u * d for u, d in zip(applied, self._divider_floats)]
+        return np.array(self.monitor_adc.quantise_floats(volts) if self.quantise else volts)
 
     def write_outputs(self, volts) -> None:
         """Set the DAC outputs [V] (``ao1, ao2, ...``); beyond ±dac_range they saturate."""
@@ -125,13 +126,13 @@ class SimulatedDaq:
             count = "two" if n == 2 else str(n)
             raise ValueError(f"write_outputs needs {count} finite volts for {self.output_channels}, "
                              f"got {volts!r}")
-        self._ao = np.array(self.dac.quantise_floats(ao.tolist())) if self.quantise else np.clip(
-            ao, -self.params.daq.dac_range, self.params.daq.dac_range)
+        self._hold(np.array(self.dac.quantise_floats(ao.tolist())) if self.quantise else np.clip(
+            ao, -self.params.daq.dac_range, self.params.daq.dac_range))
 
     def advance(self, dt: float) -> None:
         """Let dt [s] pass: the arm moves under the last outputs (zero-order hold)."""
         self._check_open()
-        demand = self._demand()
+        demand = self._demand
         if not self.aa_filter:
             self.plant.step(dt, demand)
             return
@@ -154,7 +155,7 @@ class SimulatedDaq:
 
     def close(self) -> None:
         """Release the boards: outputs go to 0 V; further calls raise."""
-        self._ao = np.zeros(self.n_joints)
+        self._hold(np.zeros(self.n_joints))
         self._closed = True
 
     @property
@@ -166,12 +167,14 @@ class SimulatedDaq:
     def _monitor(self) -> np.ndarray:
         return self.plant.applied_voltage * self._divider
 
-    def _demand(self) -> tuple:
-        """The amplifiers' demanded motor volts for the DAC outputs now [V]."""
+    def _hold(self, ao: np.ndarray) -> None:
+        """Hold DAC volts ``ao`` [V] and the amplifiers' demanded motor volts for them [V]."""
+        self._ao = ao
         gain = self.params.amplifier.gain
         if isinstance(gain, float):
-            return tuple(gain * a for a in self._ao.tolist())
-        return tuple(g * a for g, a in zip(self._gain.tolist(), self._ao.tolist()))
+            self._demand = tuple(gain * a for a in ao.tolist())
+        else:
+            self._demand = tuple(g * a for g, a in zip(self._gain.tolist(), ao.tolist()))
 
     def _analogue(self, ideal: bool = False) -> np.ndarray:
         """Sensor voltages now, before the converter [V]; ``ideal``: no ripple or noise."""
