@@ -1,8 +1,10 @@
 """The Comedi adapter (dd2lm_hw.comedi) against a fake libcomedi: its ctypes functions replaced
 by a model of a board (an MPV901A-like input subdevice with ±10, ±5, ±2.5, ±1.25 V ranges and
 a ±10 V output subdevice). Channel, range and reference selection (table 3.1: link 2's
-channels on ±2.5 V), the calibration check, and read/write errors in a running hardware node
-(0 V, the error reported, the node leaves active)."""
+channels on ±2.5 V), the calibration check, the 3-link arm's channel sets, and in a running
+hardware node: read/write errors (0 V, the error reported, the node leaves active) and a board
+too slow for the rate (an overrun on /diagnostics)."""
+import contextlib
 import ctypes
 import threading
 import time
@@ -28,6 +30,7 @@ class FakeComedi:
         self.reads: list[tuple] = []
         self.writes: list[tuple] = []  # (sub, chan, range, aref, raw, ok)
         self.fail_read = self.fail_write = False
+        self.read_delay = 0.0  # [s] each conversion takes (a slow board)
         self.opened = self.closed = 0
         self._ptrs = {}
 
@@ -58,6 +61,8 @@ class FakeComedi:
 
     def comedi_data_read(self, dev, sub, chan, rng, aref, ref):
         self.reads.append((sub, chan, rng, aref))
+        if self.read_delay:
+            time.sleep(self.read_delay)
         if self.fail_read:
             return -1
         ref._obj.value = self.comedi_from_phys(self.volts.get((sub, chan), 0.0),
@@ -200,8 +205,10 @@ def test_a_bad_channel_list_parameter_is_named_with_its_range(value, why):
 
 
 # --- the hardware node on the fake board -----------------------------------------------------
-@pytest.mark.parametrize("failure", ["read", "write"])
-def test_a_board_error_mid_run_gives_zero_volts_reports_it_and_leaves_active(fake, failure):
+@contextlib.contextmanager
+def hardware_node(fake, rate_hz=200.0):
+    """A hardware node on the fake board at ``rate_hz``, spun on its own thread with a probe
+    collecting /diagnostics statuses: yields (node, statuses); unconfigured at first."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from fault_harness import domain
@@ -212,7 +219,7 @@ def test_a_board_error_mid_run_gives_zero_volts_reports_it_and_leaves_active(fak
     from dd2lm_control import interface
 
     argv = ["dd2lm_hw_node", "--ros-args", "-p", "backend:=comedi", "-p", f"comedi_device:={fake.device}",
-            "-p", "rate_hz:=200.0", "-p", "rt_priority:=0", "-p", "diagnostics_period:=0.1"]
+            "-p", f"rate_hz:={rate_hz}", "-p", "rt_priority:=0", "-p", "diagnostics_period:=0.1"]
     rclpy.init(args=argv, domain_id=domain())
     node = probe = spinner = None
     stop = threading.Event()
@@ -228,33 +235,7 @@ def test_a_board_error_mid_run_gives_zero_volts_reports_it_and_leaves_active(fak
         spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)],
                                    daemon=True)
         spinner.start()
-        assert node.lifecycle_state == "unconfigured" and fake.opened == 0  # nothing open yet
-        from rclpy.lifecycle import TransitionCallbackReturn as R
-        assert node.trigger_configure() == R.SUCCESS and fake.opened == 1
-        assert node.trigger_activate() == R.SUCCESS
-        end = time.monotonic() + 20
-        while len(fake.writes) < 40 and time.monotonic() < end:
-            time.sleep(0.01)
-        assert len(fake.writes) >= 40, "the clock did not run"
-        fake.volts[(1, 0)] = 0.0
-        if failure == "read":
-            fake.fail_read = True
-        else:
-            fake.fail_write = True
-        end = time.monotonic() + 10
-        while node.lifecycle_state != "finalized" and time.monotonic() < end:
-            time.sleep(0.01)
-        assert node.lifecycle_state == "finalized" and node.finished and node.exit_code == 1
-        last = {}
-        for sub, chan, _, _, raw, _ in fake.writes:
-            last[chan] = raw
-        assert last == {0: zero_raw(), 1: zero_raw()}, "0 V is the last thing written to both outputs"
-        assert fake.closed == 1
-        end = time.monotonic() + 5
-        want = f"comedi_data_{failure} failed on subdevice {0 if failure == 'read' else 1} channel 0"
-        while not any(s.level == s.ERROR and want in s.message for s in statuses) and time.monotonic() < end:
-            time.sleep(0.02)
-        assert any(s.level == s.ERROR and want in s.message for s in statuses), [s.message for s in statuses][-3:]
+        yield node, statuses
     finally:
         stop.set()
         if spinner is not None:
@@ -263,3 +244,56 @@ def test_a_board_error_mid_run_gives_zero_volts_reports_it_and_leaves_active(fak
             if n is not None:
                 n.destroy_node()
         rclpy.try_shutdown()
+
+
+def wait_for(condition, seconds):
+    end = time.monotonic() + seconds
+    while not condition() and time.monotonic() < end:
+        time.sleep(0.01)
+    return condition()
+
+
+@pytest.mark.parametrize("failure", ["read", "write"])
+def test_a_board_error_mid_run_gives_zero_volts_reports_it_and_leaves_active(fake, failure):
+    from rclpy.lifecycle import TransitionCallbackReturn as R
+
+    with hardware_node(fake) as (node, statuses):
+        assert node.lifecycle_state == "unconfigured" and fake.opened == 0  # nothing open yet
+        assert node.trigger_configure() == R.SUCCESS and fake.opened == 1
+        assert node.trigger_activate() == R.SUCCESS
+        assert wait_for(lambda: len(fake.writes) >= 40, 20), "the clock did not run"
+        fake.volts[(1, 0)] = 0.0
+        if failure == "read":
+            fake.fail_read = True
+        else:
+            fake.fail_write = True
+        assert wait_for(lambda: node.lifecycle_state == "finalized", 10)
+        assert node.finished and node.exit_code == 1
+        last = {}
+        for sub, chan, _, _, raw, _ in fake.writes:
+            last[chan] = raw
+        assert last == {0: zero_raw(), 1: zero_raw()}, "0 V is the last thing written to both outputs"
+        assert fake.closed == 1
+        want = f"comedi_data_{failure} failed on subdevice {0 if failure == 'read' else 1} channel 0"
+        assert wait_for(lambda: any(s.level == s.ERROR and want in s.message for s in statuses), 5), \
+            [s.message for s in statuses][-3:]
+
+
+def test_a_board_too_slow_for_the_rate_is_an_overrun_on_diagnostics(fake):
+    """Six conversions of 1.5 ms each make a 9 ms tick at 200 Hz (5 ms): on any host the clock
+    skips ticks, and /diagnostics says so (WARN), with the count."""
+    from rclpy.lifecycle import TransitionCallbackReturn as R
+
+    fake.read_delay = 1.5e-3
+    with hardware_node(fake, rate_hz=200.0) as (node, statuses):
+        assert node.trigger_configure() == R.SUCCESS and node.trigger_activate() == R.SUCCESS
+
+        def overruns():
+            return [s for s in list(statuses) if "overrun: the clock skipped" in s.message]
+        assert wait_for(overruns, 10), [s.message for s in statuses][-3:]
+        s = overruns()[0]
+        assert s.level == s.WARN
+        assert s.message.startswith("output: ")
+        skipped = int({kv.key: kv.value for kv in s.values}["window_skipped_ticks"])
+        assert skipped > 0 and f"skipped {skipped} of the last" in s.message
+        assert "does not hold 200 Hz" in s.message
