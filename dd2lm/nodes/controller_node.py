@@ -30,7 +30,9 @@ import sys
 import time
 from dataclasses import dataclass, make_dataclass
 
-from dd2lm.ros.parameters import InputTimeout, Lockstep, ModelFile, SampleRate, arm_group, declare, on_set
+from dd2lm.ros.matched import MatchedPublisher
+from dd2lm.ros.parameters import (InputTimeout, Lockstep, ModelFile, SampleRate, WaitForReaders, arm_group,
+                                  declare, on_set)
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
@@ -84,7 +86,7 @@ LawGains = make_dataclass("LawGains", [(name, g, group(g)) for name, g in
 
 
 @dataclass(frozen=True, kw_only=True)
-class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile):
+class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile, WaitForReaders):
     controller: str = choice("control law; may be changed while running (bumpless)", CONTROLLERS,
                              default="independent_joint", read_only=False)
     model_backend: str = choice("inverse model of the model-based laws", BACKENDS, default="bondgraph")
@@ -198,8 +200,9 @@ class ControllerNode(stack_node_base()):
                                    observed=p.velocity_source == "observed")
         self.periods = PeriodWatch(self.matcher.period_ns, (interface.JOINT_STATES, interface.REFERENCE))
         self._last_msg = None
-        self.pub = self.create_publisher(Float64MultiArray, interface.VOLTAGE_COMMAND,
-                                         qos.profile(interface.publisher_qos()))
+        self.pub = MatchedPublisher(self.create_publisher(Float64MultiArray, interface.VOLTAGE_COMMAND,
+                                                          qos.profile(interface.publisher_qos())),
+                                    p.wait_for_subscribers)
         # Woken by joint_states only; the reference and the estimate, published ahead,
         # are taken from the inbox when a state comes (:mod:`.inbox`).
         self.create_subscription(JointStateMsg, interface.JOINT_STATES, self._on_state,

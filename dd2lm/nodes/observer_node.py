@@ -26,7 +26,9 @@ import sys
 import time
 from dataclasses import dataclass
 
-from dd2lm.ros.parameters import InputTimeout, Lockstep, ModelFile, SampleRate, arm_group, declare, on_set
+from dd2lm.ros.matched import MatchedPublisher
+from dd2lm.ros.parameters import (InputTimeout, Lockstep, ModelFile, SampleRate, WaitForReaders, arm_group,
+                                  declare, on_set)
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
@@ -45,7 +47,7 @@ NAME = interface.OBSERVER_NODE
 
 
 @dataclass(frozen=True, kw_only=True)
-class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile):
+class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFile, WaitForReaders):
     form: str = choice("observer model: the generated bond-graph form or the thesis's appendix B "
                        "transcription", FORMS, default="bondgraph")
     poles: tuple = numbers("observer error poles (eq 5.26), one per state (2 per joint) or one for "
@@ -100,8 +102,9 @@ class ObserverNode(stack_node_base()):
         self.periods = PeriodWatch(self.steps.period_ns, (interface.JOINT_STATES,))
         self._last_msgs: list = []
         sub_qos = qos.profile(interface.control_qos(p.lockstep))
-        self.pub = self.create_publisher(JointState, interface.OBSERVED_JOINT_STATES,
-                                         qos.profile(interface.publisher_qos()))
+        self.pub = MatchedPublisher(self.create_publisher(JointState, interface.OBSERVED_JOINT_STATES,
+                                                          qos.profile(interface.publisher_qos())),
+                                    p.wait_for_subscribers)
         self.create_subscription(Float64MultiArray, interface.APPLIED_VOLTAGE, self._on_applied, sub_qos,
                                  raw=True)
         self.states = self.inbox().subscribe(JointState, interface.JOINT_STATES, sub_qos)

@@ -29,7 +29,7 @@ from typing import Any, Callable, Iterable
 import yaml
 
 from dd2lm_sim import schema
-from dd2lm_sim.schema import ParamError, Spec, flag, group, number, text
+from dd2lm_sim.schema import ParamError, Spec, flag, group, integer, number, text
 
 #: Parameters rclpy or ROS tooling handle themselves.
 STANDARD = {"use_sim_time", "start_type_description_service"}
@@ -45,6 +45,14 @@ class Lockstep:
     lockstep: bool = flag("lockstep run: the hardware node steps the simulated arm only when the "
                           "command for the last state has come and publishes /clock; every "
                           "control-path subscription is reliable", default=False)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WaitForReaders:
+    wait_for_subscribers: int = integer("publish the node's output only once its topic has this many "
+                                        "matched subscriptions (the launcher: every reader, the "
+                                        "recorder's included, so that the bag has the run's start); "
+                                        "0 publishes at once", "", 0, 100, default=0)
 
 
 @dataclass(frozen=True, kw_only=True)

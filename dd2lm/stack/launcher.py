@@ -232,6 +232,11 @@ def launcher_settings(plan: Plan, bag: Path, ready: Path) -> dict:
     hw.update(duration=plan.duration, ready_file=str(ready), wait_for_subscribers=state_subs,
               # recorder (+ observer) (+ trajectory in real time, for its time origin)
               wait_for_applied_subscribers=1 + observed + (not plan.lockstep))
+    # the controller's commands (hardware node, recorder) and the observer's estimates
+    # (controller, recorder) go out only once their readers have matched: the bag has the start
+    doc[f"{NAMESPACE}/{CONTROLLER_NODE}"]["ros__parameters"]["wait_for_subscribers"] = 2
+    if observed:
+        doc[f"{NAMESPACE}/{OBSERVER_NODE}"]["ros__parameters"]["wait_for_subscribers"] = 2
     for name in plan.nodes:
         if name != RECORDER_NODE:
             doc[f"{NAMESPACE}/{name}"]["ros__parameters"]["rate_hz"] = float(plan.rate_hz)

@@ -67,6 +67,9 @@ def test_launch_file_compiles_and_plans_the_same_nodes(tmp_path):
     settings = launcher_settings(plan, tmp_path / "bag", tmp_path / "ready")
     hw = settings["/dd2lm/dd2lm_hw"]["ros__parameters"]
     assert hw["wait_for_subscribers"] == 3 and hw["wait_for_applied_subscribers"] == 3
+    # commands (hardware node, recorder) and estimates (controller, recorder) wait for their readers
+    assert settings["/dd2lm/dd2lm_controller"]["ros__parameters"]["wait_for_subscribers"] == 2
+    assert settings["/dd2lm/dd2lm_observer"]["ros__parameters"]["wait_for_subscribers"] == 2
     lockstep = launcher_settings(make_plan(plan.config, 1.0, lockstep=True), tmp_path / "b2",
                                  tmp_path / "r2")
     assert lockstep["/dd2lm/dd2lm_hw"]["ros__parameters"]["wait_for_subscribers"] == 4
