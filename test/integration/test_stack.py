@@ -151,7 +151,9 @@ def test_lockstep_runs_are_deterministic(tmp_path_factory):
 
 
 def real_time_plan(tmp_path, name="pd_velocity_ff", duration=2.5, rate=250.0):
-    return make_plan(STACK / f"{name}.yaml", duration, rate, tmp_path / "bag")
+    plan = make_plan(STACK / f"{name}.yaml", duration, rate, tmp_path / "bag")
+    plan.run_dir = tmp_path / "run"  # (a run that fails on purpose keeps its logs: here, not in /tmp)
+    return plan
 
 
 def test_controller_killed_mid_run_gives_zero_volts_within_the_timeout(tmp_path):

@@ -2,6 +2,8 @@
 run that went well with its bag elsewhere (nothing of the run but the bag is left), keeps it
 when the run failed (the logs its failures name) or when the bag is inside it, and never
 removes a directory the caller chose."""
+import shutil
+
 import pytest
 
 from dd2lm.stack import launcher
@@ -54,9 +56,12 @@ def test_the_launcher_removes_only_its_own_directory_of_a_run_that_went_well(
         plan.run_dir = tmp_path / "run"
     result = launcher.run_stack(plan)
     (run_dir,) = made
-    assert result.ok is not fail
-    assert run_dir.exists() is not removed
-    if removed:
-        assert result.logs == {}
-    else:
-        assert result.logs["dd2lm_hw"].read_text() == "clock started\n"
+    try:
+        assert result.ok is not fail
+        assert run_dir.exists() is not removed
+        if removed:
+            assert result.logs == {}
+        else:
+            assert result.logs["dd2lm_hw"].read_text() == "clock started\n"
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)  # (what the launcher kept, the test removes)
