@@ -190,7 +190,7 @@ class SimulatedDaq:
         n = self.n_joints
         state = self.plant.state
         pot_gain, tach_gain, ripple, segments = self._per_joint
-        phase, divider = self._phase, self._divider
+        phase, divider = self._phase, self._divider_floats
         with_ripple = self.ripple and not ideal
         volts = []
         for j in range(n):

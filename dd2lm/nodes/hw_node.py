@@ -605,20 +605,20 @@ class HwNode(lifecycle_node_base()):
 
         from dd2lm.ros.wire import time_msg
         mode = self.clock.mode
+        values = dict(self.clock.report(), **(self.periods.values() if self.periods else {}), final=final,
+                      ignored_commands=self.clock.ignored, lifecycle_state=self.lifecycle_state)
+        overrun = values["overrun"]
         level = DiagnosticStatus.OK if mode == "command" else DiagnosticStatus.WARN
         message = error or f"output: {mode}"
         if error:
             level = DiagnosticStatus.ERROR
+        elif overrun:  # (the cause of any rate mismatch of the commands too: said instead of it)
+            level = DiagnosticStatus.WARN
+            message += "; " + overrun
+            self.get_logger().warning(overrun, throttle_duration_sec=10.0)
         elif self.periods is not None and self.periods.mismatched:
             level = DiagnosticStatus.WARN
             message += "; " + self.periods.message(interface.VOLTAGE_COMMAND)
-        values = dict(self.clock.report(), **(self.periods.values() if self.periods else {}), final=final,
-                      ignored_commands=self.clock.ignored, lifecycle_state=self.lifecycle_state)
-        overrun = values["overrun"]
-        if overrun and not error:  # (the cause of any rate mismatch of the commands too)
-            level = DiagnosticStatus.WARN
-            message = f"output: {mode}; {overrun}"
-            self.get_logger().warning(overrun, throttle_duration_sec=10.0)
         if error:
             values["error"] = error
         status = DiagnosticStatus(level=level, name=f"{NAME}: sample clock", hardware_id=self.params.backend,
