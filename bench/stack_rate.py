@@ -64,7 +64,7 @@ def row(s: dict, mode: str) -> dict:
         "skipped_ticks": s.get("skipped_ticks"), "on_time_ticks": s.get("on_time_ticks"),
         "on_time_fraction": s.get("on_time_fraction"),
         "output_modes": s.get("output_modes"),
-        "recorder_missed_ticks": (s.get("hw_ticks") or 0) - recorded,
+        "recorder_missed_ticks": s.get("recorder_missed_ticks"),
         "gaps": s.get("gaps"),
         "cpu_percent": s.get("cpu_percent"), "failures": s.get("failures"),
         "lockstep_steps_per_s": s.get("lockstep_steps_per_s"),

@@ -63,7 +63,7 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
     """Run the stack for ``args`` and return (summary dict, RunResult); the ROS domain in use
     is printed to ``stream`` (default: stderr) once the nodes start."""
     from dd2lm.stack.launcher import StackError, make_plan, requested_domain, run_stack
-    from dd2lm.stack.summary import rate_warnings, summarize
+    from dd2lm.stack.summary import run_warnings, summarize
     from dd2lm_control.bag import BagError
 
     try:
@@ -89,7 +89,7 @@ def run_and_summarize(args: argparse.Namespace, during=None, stream=None) -> tup
     summary.update(cpu_percent=result.cpu, wall_s=round(result.wall_s, 3),
                    exit_codes=result.exit_codes, bag=str(result.bag), ok=result.ok,
                    failures=result.failures)
-    warnings = rate_warnings(summary)
+    warnings = run_warnings(summary)
     if warnings:
         summary["warnings"] = warnings
     if plan.lockstep and summary.get("ticks"):

@@ -23,7 +23,12 @@ and the output mode; see :mod:`dd2lm_control.interface`), so:
 - received span: wall time from the first sample's reception to the last's [s] (the
   bag time; in lockstep the steps per second are ticks over it);
 - RMS and max tracking error per joint: measured angle − reference for the same sample [rad];
-- the hardware node's counters from its last /diagnostics (rejected commands, saturation).
+- the hardware node's counters from its last /diagnostics (rejected commands, saturation,
+  its own tick counts ``hw_*``) and, from its ``final`` one, ``recorder_missed_ticks``:
+  ticks it ran that the bag lacks. The bag's counts cover the ticks the bag holds; on a
+  host that does not hold the rate the real-time nodes take the CPU and the recorder
+  (nice 10) falls behind its readers' history, so there the hardware node's count is
+  the run's and the bag's a lower bound.
 """
 from __future__ import annotations
 
@@ -49,15 +54,27 @@ NOT_RUN = ("handshake", "inactive")
 ON_TIME_WARNING = 0.99
 
 
-def rate_warnings(summary: dict) -> list[str]:
-    """What the user should hear of a summary: a real-time run that did not hold its rate."""
-    fraction = summary.get("on_time_fraction")
-    if summary.get("mode") != "real_time" or fraction is None or fraction >= ON_TIME_WARNING:
-        return []
-    return [f"on time {summary['on_time_ticks']} of {summary['expected_ticks']} expected ticks "
-            f"({fraction:.1%}; {summary['skipped_ticks']} skipped by the hardware clock): this host "
-            f"did not hold {summary['nominal_rate_hz']:g} Hz; a lower --rate, or --lockstep, gives "
-            "a run it can hold"]
+def run_warnings(summary: dict) -> list[str]:
+    """What the user should hear of a summary: a real-time run that did not hold its rate
+    (by the hardware node's final count when the bag has it, else the bag's), and a bag
+    that lacks ticks the hardware node ran."""
+    out = []
+    missed = summary.get("recorder_missed_ticks")
+    own = missed is not None   # the final /diagnostics is in the bag
+    expected = summary["hw_expected_ticks"] if own else summary.get("expected_ticks")
+    on_time = summary["hw_on_time_ticks"] if own else summary.get("on_time_ticks")
+    if summary.get("mode") == "real_time" and expected and on_time / expected < ON_TIME_WARNING:
+        skipped = expected - summary["hw_ticks"] if own else summary["skipped_ticks"]
+        counter = "the hardware node's count" if own else "the bag's count"
+        out.append(f"on time {on_time} of {expected} expected ticks ({on_time / expected:.1%}; "
+                   f"{skipped} skipped by the hardware clock; {counter}): this host did not hold "
+                   f"{summary['nominal_rate_hz']:g} Hz; a lower --rate, or --lockstep, gives a run "
+                   "it can hold")
+    if missed:
+        out.append(f"the bag lacks {missed} of the {summary['hw_ticks']} ticks the hardware node "
+                   "ran: the recorder did not keep up (the bag's expected_ticks, on_time_ticks and "
+                   "skipped_ticks count the ticks it holds; hw_* are the run's)")
+    return out
 
 
 def _percentiles(x, scale: float) -> dict:
@@ -116,6 +133,7 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
     span = (stamps[-1] - stamps[0]) * 1e-9
     received = [t for t, _ in states]
     diag = _last_diagnostics(msgs[interface.DIAGNOSTICS])
+    final = diag.get("final") == "True"
     return {
         "ticks": int(len(stamps)),
         "sim_time_s": round(span, 6),
@@ -135,6 +153,7 @@ def summarize(path: Path, rate_hz: float, namespace: str = NAMESPACE) -> dict:
         "hw_ticks": _int(diag.get("ticks")),
         "hw_expected_ticks": _int(diag.get("expected_ticks")),
         "hw_on_time_ticks": _int(diag.get("on_time_ticks")),
+        "recorder_missed_ticks": int(diag["ticks"]) - counted.present if final else None,
         "messages": {name: len(v) for name, v in msgs.items()},
         "configs": [json.loads(m.data)["node"] for _, m in msgs[interface.CONFIG]],
     }

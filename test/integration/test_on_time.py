@@ -4,9 +4,11 @@
 The test counts the bag's ticks itself, from the applied_voltage labels: every
 tick due from the first counted one to the last at the nominal period, and
 those that applied the command computed from the state of the tick due one
-period before. The summary the run prints and the hardware node's own
-/diagnostics counters must give exactly those numbers. The run may be slow on
-a loaded host (ticks skipped, commands late): the equality is what is tested.
+period before. The summary the run prints must give exactly those numbers, and so must
+the hardware node's own final /diagnostics when the bag kept every tick it
+ran (else they bound the bag's, and the summary warns of the missing ones).
+The run may be slow on a loaded host (ticks skipped, commands late, the
+recorder behind): the equalities and bounds are what is tested.
 """
 import argparse
 
@@ -53,24 +55,28 @@ def test_real_time_run_reports_the_on_time_fraction_of_its_own_bag(tmp_path):
     expected, on_time, ran = count_from_labels(msgs[interface.topic_name(interface.APPLIED_VOLTAGE)])
     print(f"{expected} ticks expected, {ran} ran, {on_time} on time: {on_time / expected:.4f}; "
           f"summary {summary['on_time_fraction']}")
-    assert expected >= 10_000  # 10 s at 1 kHz, the tick at 0 and at 10 s included
     assert (summary["expected_ticks"], summary["on_time_ticks"], summary["skipped_ticks"]) == \
         (expected, on_time, expected - ran)
     assert summary["on_time_fraction"] == on_time / expected
     assert summary["deadline_misses"] == expected - on_time
     # the hardware node counted the same ticks the same way: its last word (published on
-    # stop) equals the bag's count whenever the recorder kept every tick (on a loaded
-    # host it can fall more than its history behind, and the bag's count is then a
-    # lower bound: a tick missing from the bag is not known to have run)
+    # stop) equals the bag's count whenever the recorder kept every tick; on a loaded host
+    # the real-time nodes take the CPU, the recorder falls more than its history behind,
+    # and the bag's count is then a lower bound (a tick missing from the bag is not known
+    # to have run)
     final = [values(s) for _, s in statuses(msgs[interface.DIAGNOSTICS], interface.HW_NODE)
              if values(s)["final"] == "True"]
     assert len(final) == 1, "the hardware node's final /diagnostics is not in the bag"
     hw = final[0]
-    assert int(hw["expected_ticks"]) == expected
+    assert int(hw["expected_ticks"]) >= 10_000  # 10 s at 1 kHz, the tick at 0 and at 10 s included
+    assert summary["recorder_missed_ticks"] == int(hw["ticks"]) - ran
     if int(hw["ticks"]) == ran:
+        assert int(hw["expected_ticks"]) == expected
         assert int(hw["on_time_ticks"]) == on_time
         assert float(hw["on_time_fraction"]) == on_time / expected
     else:
-        assert int(hw["ticks"]) > ran and int(hw["on_time_ticks"]) >= on_time
+        assert int(hw["ticks"]) > ran and int(hw["expected_ticks"]) >= expected
+        assert int(hw["on_time_ticks"]) >= on_time
+        assert any("the bag lacks" in w for w in summary["warnings"])
         print(f"the recorder missed {int(hw['ticks']) - ran} ticks; the hardware node counted "
-              f"{hw['on_time_ticks']} on time")
+              f"{hw['on_time_ticks']} on time of {hw['expected_ticks']}")
