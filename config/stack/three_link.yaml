@@ -2,8 +2,8 @@
 # `dd2lm bondgraph from-urdf` from config/models/three_link.urdf, motors in
 # three_link_motors.yaml), its parameters config/three_link.yaml (joints 1-2 the DD2lm's, joint 3
 # assumed). Computed torque on the bond-graph inverse model with friction compensation, the
-# nonlinear observer (smooth friction law) feeding back the three angles and joint 1's
-# velocity, on the demanding profile for three joints (joint 2 in antiphase), stiction on in
+# nonlinear observer (smooth friction law) feeding back the three angles, on the demanding
+# profile for three joints (joint 2 in antiphase), stiction on in
 # the simulated arm. Every node sizes itself from the model file (three joints, their URDF names
 # in JointState.name); the bag holds the URDF, so /tf shows the three links in Foxglove.
 # docs/any-arm.md walks through it.

@@ -28,11 +28,11 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, make_dataclass
+from dataclasses import dataclass, fields, make_dataclass
 
 from dd2lm.ros.matched import MatchedPublisher
 from dd2lm.ros.parameters import (InputTimeout, Lockstep, ModelFile, SampleRate, WaitForReaders, arm_group,
-                                  declare, on_set)
+                                  declare, declare_in_force, not_given, on_set)
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
@@ -61,22 +61,22 @@ TOPIC = {"state": interface.JOINT_STATES, "ref": interface.REFERENCE, "observed"
 def _gains(name: str, law) -> type:
     """The schema of one law's gains ``<law>.kp``, ``<law>.kv``, defaults and units from its class."""
     kp_unit, kv_unit = law.gain_units
-    fields = [
-        ("kp", tuple, numbers(f"{name}: position gains, one per joint or one for all (default: "
-                              "the DD2lm's)", kp_unit, 0.0, 1e6, default=law.defaults["kp"])),
+    gains = [
+        ("kp", tuple, numbers(f"{name}: position gains, one per joint or one for all (not given: "
+                              "the law's default for the arm, the DD2lm's table on the DD2lm)", kp_unit, 0.0, 1e6, default=law.defaults["kp"])),
         ("kv", tuple, numbers(f"{name}: velocity gains, one per joint or one for all", kv_unit,
                               0.0, 1e6, default=law.defaults["kv"])),
     ]
     if hasattr(law, "integral_units"):  # the model-based laws: integral action with anti-windup
         ki_unit, i_unit = law.integral_units
-        fields += [
+        gains += [
             ("ki", tuple, numbers(f"{name}: integral gains on the position error, one per joint or "
                                   "one for all; 0 is none", ki_unit, 0.0, 1e6, default=(0.0, 0.0))),
             ("i_max", tuple, numbers(f"{name}: bound of the integral term (anti-windup clamp), one "
                                      "per joint or one for all", i_unit, 0.0, 1e6,
                                      default=(law.default_i_max,) * 2)),
         ]
-    return make_dataclass(f"{law.__name__}Gains", fields, frozen=True)
+    return make_dataclass(f"{law.__name__}Gains", gains, frozen=True)
 
 
 #: Every law of :data:`dd2lm_control.controllers.CONTROLLERS` with its gains.
@@ -112,26 +112,29 @@ class ControllerParameters(Scheduling, InputTimeout, SampleRate, Lockstep, Model
     arm: Params = arm_group()
 
 
-def build_switch(p: ControllerParameters, log=None):
+#: every law's gains (``<law>.kp``, ``<law>.kv``, ``<law>.ki``, ``<law>.i_max``): sized by the
+#: arm, so a gain not given is the law's own default for the arm (:func:`build_switch`)
+GAINS = tuple(f"{law.name}.{gain.name}" for law in fields(LawGains) for gain in fields(law.type))
+
+
+def build_switch(p: ControllerParameters, log=None, defaulted: frozenset[str] = frozenset()):
     """The laws on one arm model behind a BumplessSwitch, the active one named by ``controller``.
 
-    A gain is one number or one per joint of the model (else a ValueError names it). Gains left
-    at the DD2lm's two-joint defaults mean, on an arm of another number of joints, the law's
-    own default there; a law that has none (the gain tables are the DD2lm's) and was given
-    none is left out of the switch (said to ``log``) unless it is the active one, which then
-    fails naming the gains to give.
+    A gain is one number or one per joint of the model (else a ValueError names it). A gain
+    named in ``defaulted`` (of :data:`GAINS`: not given) is the law's own default for the arm,
+    the DD2lm's tables on the DD2lm; a law that has none for another arm and was given none is
+    left out of the switch (said to ``log``) unless it is the active one, which then fails
+    naming the gains to give.
     """
     from dd2lm_control.controllers import BumplessSwitch, make_controller
     from dd2lm_sim.arm_model import build_arm_model
 
     model = build_arm_model(p.arm, backend=p.model_backend, model_file=p.model_path)
-    defaults = LawGains()
     laws = {}
     for name in CONTROLLERS:
-        gains, default = getattr(p.gains, name), getattr(defaults, name)
-        given = {k: getattr(gains, k) for k in ("kp", "kv", "ki", "i_max") if hasattr(gains, k)}
-        if model.n_joints != 2:  # the defaults are the DD2lm's: the law's own for this arm
-            given = {k: v for k, v in given.items() if v != getattr(default, k)}
+        gains = getattr(p.gains, name)
+        given = {k: getattr(gains, k) for k in ("kp", "kv", "ki", "i_max")
+                 if hasattr(gains, k) and f"{name}.{k}" not in defaulted}
         for key, value in given.items():
             if len(value) not in (1, model.n_joints):
                 raise ValueError(f"parameter '{name}.{key}' = {list(value)} is invalid (length "
@@ -150,6 +153,17 @@ def build_switch(p: ControllerParameters, log=None):
             if log is not None:  # no gains for this arm, none given: not switchable to
                 log(f"{name} left out: {exc}")
     return BumplessSwitch(laws, p.controller, blend=p.blend)
+
+
+def gains_in_force(switch, names) -> dict[str, tuple[float, ...]]:
+    """The values the switch's laws run with of the gain parameters ``names`` (``<law>.kp``,
+    ...; none for a law left out of the switch)."""
+    out = {}
+    for name in names:
+        law, key = name.split(".")
+        if law in switch.controllers:
+            out[name] = tuple(float(x) for x in getattr(switch.controllers[law], key))
+    return out
 
 
 def build_cross_check(p: ControllerParameters, model, log=None):
@@ -183,10 +197,12 @@ class ControllerNode(stack_node_base()):
         from dd2lm.ros.inbox import retry_timer
         from dd2lm.ros.watchdog import attach
 
-        self.params = p = declare(self, self.PARAMETERS, argv)
+        defaulted = not_given(self, GAINS)
+        self.params = p = declare(self, self.PARAMETERS, argv, later=defaulted)
         self.trace = StageTrace(NAME)  # (off unless DD2LM_TRACE_DIR is set)
         try:
-            self.switch = build_switch(p, self.get_logger().info)
+            self.switch = build_switch(p, self.get_logger().info, defaulted)
+            self.params = p = declare_in_force(self, gains_in_force(self.switch, defaulted))
             model = next(iter(self.switch.controllers.values())).model
             self.cross_check = build_cross_check(p, model, self.get_logger().warning)
             self.wire = JointWire(model.joint_names)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from dd2lm.ros.matched import MatchedPublisher
 from dd2lm.ros.parameters import (InputTimeout, Lockstep, ModelFile, SampleRate, WaitForReaders, arm_group,
-                                  declare, on_set)
+                                  declare, declare_in_force, not_given, on_set)
 from dd2lm.ros.runtime import NodeExit, run, stack_node_base
 from dd2lm.ros.scheduling import Scheduling
 from dd2lm.ros.trace import StageTrace
@@ -51,9 +51,9 @@ class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFi
     form: str = choice("observer model: the generated bond-graph form or the thesis's appendix B "
                        "transcription", FORMS, default="bondgraph")
     poles: tuple = numbers("observer error poles (eq 5.26), one per state (2 per joint) or one for "
-                           "every state", "1/s", -1e4, -1e-6, default=(-10.0, -10.0, -10.0, -10.0))
-    outputs: str = text("fed-back outputs, comma separated (thj, wj, waj of joint j; the default "
-                        "is the DD2lm's: on another arm, every joint angle)", default="th1,th2,w1")
+                           "every state (not given: -10 for every state)", "1/s", -1e4, -1e-6, default=(-10.0, -10.0, -10.0, -10.0))
+    outputs: str = text("fed-back outputs, comma separated (thj, wj, waj of joint j; not given: "
+                        "the DD2lm's th1,th2,w1, on another arm every joint angle)", default="th1,th2,w1")
     integrator: str = choice("integration per sample", INTEGRATORS, default="euler")
     model_friction: str = choice("friction law in the observer model (smooth: the stiction law's "
                                  "levels with a tanh zero crossing)", FRICTIONS, default="viscous")
@@ -62,18 +62,28 @@ class ObserverParameters(Scheduling, InputTimeout, SampleRate, Lockstep, ModelFi
     arm: Params = arm_group()
 
 
-def build_observer(p: ObserverParameters):
-    """The observer of the node's parameters."""
+#: sized by the arm: not given, they are the observer's own defaults for it (:func:`build_observer`)
+ARM_SIZED = ("poles", "outputs")
+
+
+def build_observer(p: ObserverParameters, defaulted: frozenset[str] = frozenset()):
+    """The observer of the node's parameters; those of :data:`ARM_SIZED` named in ``defaulted``
+    (not given) are the observer's defaults for the arm (the DD2lm's: the schema's; another
+    arm: −10 /s for every state, every joint angle fed back)."""
     from dd2lm_control.observer import Observer, observer_form
 
     form = observer_form(p.arm, p.form, p.model_friction, model_file=p.model_path,
                          width=p.friction_width)
-    poles, outputs = p.poles, p.outputs
-    if getattr(form, "n_joints", 2) != 2:  # the DD2lm's defaults: the observer's own for this arm
-        fields = ObserverParameters.__dataclass_fields__
-        poles = poles[:1] if poles == fields["poles"].default else poles  # -10 for every state
-        outputs = None if outputs == fields["outputs"].default else outputs
+    poles = None if "poles" in defaulted else p.poles
+    outputs = None if "outputs" in defaulted else p.outputs
     return Observer(form, poles=poles, outputs=outputs, integrator=p.integrator)
+
+
+def in_force(observer, names) -> dict:
+    """The values ``observer`` runs with of the parameters ``names`` (of :data:`ARM_SIZED`)."""
+    values = {"poles": tuple(float(x) for x in observer.gain.requested),  # (the defaults are real)
+              "outputs": ",".join(observer.gain.outputs)}
+    return {name: values[name] for name in names}
 
 
 class ObserverNode(stack_node_base()):
@@ -88,13 +98,15 @@ class ObserverNode(stack_node_base()):
         from dd2lm.ros.inbox import retry_timer
         from dd2lm.ros.watchdog import attach
 
-        self.params = p = declare(self, self.PARAMETERS, argv)
+        defaulted = not_given(self, ARM_SIZED)
+        self.params = p = declare(self, self.PARAMETERS, argv, later=defaulted)
         self.trace = StageTrace(NAME)  # (off unless DD2LM_TRACE_DIR is set)
-        on_set(self)
         try:
-            observer = build_observer(p)
+            observer = build_observer(p, defaulted)
         except ValueError as exc:
             raise NodeExit(f"{self.get_fully_qualified_name()}: observer: {exc}") from exc
+        self.params = p = declare_in_force(self, in_force(observer, defaulted))
+        on_set(self)
         self.publish_config()
         self.lockstep = p.lockstep
         self.wire = JointWire(p.joint_names())

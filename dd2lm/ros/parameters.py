@@ -262,9 +262,17 @@ def _declared(parameters: type, given: dict) -> list[Spec]:
     return out
 
 
-def declare(node, parameters: type, argv: Iterable[str]) -> Any:
+def not_given(node, names: Iterable[str]) -> frozenset[str]:
+    """Those of ``names`` that no parameter file or ``-p`` gave ``node``."""
+    return frozenset(n for n in names if n not in node._parameter_overrides)  # noqa: SLF001
+
+
+def declare(node, parameters: type, argv: Iterable[str], later: Iterable[str] = ()) -> Any:
     """Declare the schema ``parameters`` on ``node``; return its validated object.
 
+    ``later``: names not declared now; they hold the schema's default in the object
+    until :func:`declare_in_force` declares them with the values the node chose (the
+    arm's defaults of an arm-sized parameter that was not given: :func:`not_given`).
     Raises :class:`ParamError` for a bad value, :class:`ParameterFileError` for
     a key in a parameter file that this node does not have.
     """
@@ -286,7 +294,11 @@ def declare(node, parameters: type, argv: Iterable[str]) -> Any:
         if key not in known and key not in STANDARD and not key.startswith("qos_overrides."):
             raise ParameterFileError(f"{where}: unknown parameter '{key}' (given with -p){has}")
     given = {}
+    later = set(later)
+    node.undeclared = frozenset(later)
     for spec in specs:
+        if spec.name in later:
+            continue
         default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
         try:
             given[spec.name] = node.declare_parameter(spec.name, default, descriptor(spec)).value
@@ -297,6 +309,20 @@ def declare(node, parameters: type, argv: Iterable[str]) -> Any:
             spec.validate(value, where)  # raises, naming why
             raise spec.error(value, where, "refused by ROS") from exc
     return schema.build(parameters, given, where)
+
+
+def declare_in_force(node, values: dict[str, Any]) -> Any:
+    """Declare the parameters :func:`declare` left for later with the ``values`` in force
+    (names of its ``later`` the node has no value for stay undeclared, and out of its
+    ``config``); returns ``node.params`` with those values."""
+    where = node.get_fully_qualified_name()
+    specs = {s.name: s for s in schema.specs(type(node.params))}
+    for name, value in values.items():
+        spec = specs[name]
+        default = list(value) if isinstance(value, tuple) else value
+        node.declare_parameter(name, default, descriptor(spec))
+    node.undeclared = frozenset(node.undeclared) - set(values)
+    return schema.replace(node.params, values, where)
 
 
 def on_set(node, apply: Callable[[Any, set[str]], None] | None = None) -> None:

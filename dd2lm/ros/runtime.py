@@ -44,6 +44,7 @@ def stack_node_base():
         exit_code = 0
         PARAMETERS: type = None  # the node's parameter schema (``--help`` lists it)
         params = None  # the node's parameter object (its schema, :mod:`.parameters`)
+        undeclared = frozenset()  # its names not declared, out of ``config`` (:func:`.parameters.declare`)
         periods = None  # its inputs' PeriodWatch (:mod:`dd2lm_control.cores.input_period`)
         _inbox = None
         _config_again = False
@@ -86,8 +87,8 @@ def stack_node_base():
             """Called after a stop request, before :meth:`close`: finish queued work."""
 
         def publish_config(self) -> None:
-            """Publish this node's full parameter set (``self.params``, flat dotted names) as
-            JSON on ``config`` (latched)."""
+            """Publish this node's full parameter set (``self.params``, flat dotted names, but
+            for those not declared) as JSON on ``config`` (latched)."""
             import json
 
             from std_msgs.msg import String
@@ -98,7 +99,8 @@ def stack_node_base():
             if not hasattr(self, "_config_pub"):
                 self._config_pub = self.create_publisher(String, interface.CONFIG, qos.profile(interface.config_qos()))
             self._config_pub.publish(String(data=json.dumps(
-                {"node": self.get_fully_qualified_name(), "parameters": values(self.params)})))
+                {"node": self.get_fully_qualified_name(),
+                 "parameters": {k: v for k, v in values(self.params).items() if k not in self.undeclared}})))
 
         def republish_config_once(self) -> None:
             """Publish the parameter set again once the data flows (a late-joining

@@ -389,3 +389,10 @@ def test_the_three_link_arm_runs_in_the_stack_sized_from_its_model_file(tmp_path
     [(_, static)] = msgs[interface.TF_STATIC]
     assert {(t.header.frame_id, t.child_frame_id) for t in static.transforms} == {
         ("link1", "motor2"), ("link2", "motor3"), ("link3", "tip")}   # the fixed ones, once
+    # the configuration recorded is the one in force: gains not given are the laws' own for
+    # three joints, and the laws without any (the DD2lm's volt-gain tables) are not there
+    configs = {c["node"]: c["parameters"] for c in (json.loads(m.data) for _, m in msgs[interface.topic_name(interface.CONFIG)])}
+    ctl = configs[f"{interface.NAMESPACE}/{interface.CONTROLLER_NODE}"]
+    assert ctl["computed_torque.ki"] == [0.0] * 3 and len(ctl["computed_torque.i_max"]) == 3
+    assert not any(k.startswith(("independent_joint.", "pd_velocity_ff.")) for k in ctl)
+    assert configs[f"{interface.NAMESPACE}/{interface.OBSERVER_NODE}"]["poles"] == [-40.0]  # as given
