@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -29,7 +29,10 @@ from dd2lm_sim.motor import torque_from_voltage, voltage_from_torque
 from dd2lm_sim.params import ParamError, Params
 
 
-def _pinocchio(params: Params, model_file):
+def _pinocchio(params: Params, model_file, model_values=None):
+    if model_values:
+        raise ValueError(f"model_values {sorted(model_values)}: the pinocchio backend has no model "
+                         "file to set them in (its arm is the parameters')")
     if model_file is not None:
         raise ValueError(f"model_file = {str(model_file)!r}: the pinocchio backend builds its URDF "
                          "from the parameters; a bond-graph file needs backend 'bondgraph'")
@@ -37,29 +40,32 @@ def _pinocchio(params: Params, model_file):
     return PinocchioArm(params)
 
 
-def _bondgraph(params: Params, model_file):
+def _bondgraph(params: Params, model_file, model_values=None):
     from dd2lm_sim.bondgraph.backend import BondGraphArm
-    return BondGraphArm(params, model_file)
+    return BondGraphArm(params, model_file, model_values)
 
 
-#: backend name -> factory(params, model_file) of the rigid body
-BACKENDS: dict[str, Callable[[Params, str | Path | None], object]] = {"bondgraph": _bondgraph,
-                                                                       "pinocchio": _pinocchio}
+#: backend name -> factory(params, model_file, model_values) of the rigid body
+BACKENDS: dict[str, Callable[..., object]] = {"bondgraph": _bondgraph, "pinocchio": _pinocchio}
 
 
 def build_arm_model(params: Params, backend: str = "bondgraph",
-                    model_file: str | Path | None = None) -> "ArmModel":
+                    model_file: str | Path | None = None,
+                    model_values: Mapping[str, float] | None = None) -> "ArmModel":
     """The arm model of ``params`` on the rigid-body ``backend`` (a :data:`BACKENDS` name).
 
     ``model_file``: the bond-graph file of the ``bondgraph`` backend
-    (default: config/models/dd2lm.yaml). Build it once and pass it on.
+    (default: config/models/dd2lm.yaml). ``model_values``: numbers for the model file's
+    parameters that it gives as numbers (name -> value, e.g. ``{"m2": 0.5}``; one bound to a
+    parameter, ``mm: arm.mm``, is set through ``params``), e.g. a Monte-Carlo sample's (see
+    :mod:`dd2lm_sim.arm_variant`). Build it once and pass it on.
     """
     try:
         factory = BACKENDS[backend]
     except KeyError:
         raise ValueError(f"unknown dynamics backend '{backend}'; choose one of "
                          f"{', '.join(sorted(BACKENDS))}") from None
-    return ArmModel(params, factory(params, model_file), backend, model_file)
+    return ArmModel(params, factory(params, model_file, model_values), backend, model_file)
 
 
 def scalar_mass_bias(backend):

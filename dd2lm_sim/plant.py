@@ -257,7 +257,7 @@ class Plant:
         x, best, best_bad = self._x, None, math.inf
         n = self.n_joints
         forced = at_rest.index(must_move) if must_move is not None else None
-        for choice in _rest_modes(len(at_rest), forced):
+        for choice in rest_modes(len(at_rest), forced):
             stuck, direction = list(self._stuck), list(self._dir)
             for j, d in zip(at_rest, choice):
                 stuck[j], direction[j] = d == 0, d
@@ -432,7 +432,7 @@ class Plant:
         return kinds, events
 
 
-def _rest_modes(n: int, forced: int | None):
+def rest_modes(n: int, forced: int | None):
     """Stick/slip choices (0 stuck, ±1 sliding) for n joints at rest, most stuck
     first (then in the order stuck, +, − per joint); the joint at index ``forced``
     is never stuck."""

@@ -1,19 +1,20 @@
 """``dd2lm robustness --scenario NAME``: closed-loop sensitivity to parameter errors (§4.4);
-``--samples N``: the Monte-Carlo distribution over N drawn arms (:mod:`dd2lm_control.montecarlo`)."""
+``--samples N``: the Monte-Carlo distribution over N drawn arms (:mod:`dd2lm_control.montecarlo`),
+of the DD2lm or of a bond-graph model file's arm (``--model FILE --params FILE``)."""
 from __future__ import annotations
 
 import argparse
 import json
 
-from dd2lm.cli.common import add_param_args, default_of, params_from_args
+from dd2lm.cli.common import add_model_option, add_param_args, default_of, model_path, params_from_args
 
 #: the Monte-Carlo's default scenario: the stack's loop on the model arm
 MC_SCENARIO = "ct-observed-stiction"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from dd2lm_control import montecarlo as M
     from dd2lm_control.observer import FORMS, observer_form
-    from dd2lm_control.montecarlo import DEFAULT_SPREADS
     from dd2lm_control.robustness import FACTORS, VARIATIONS
     from dd2lm_sim.friction import FRICTION_MODELS
 
@@ -25,7 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "change from nominal (§4.4, figures 4.25-4.26). With --samples N: "
                                    "draw N arms around nominal (--spread), run the scenario's first "
                                    "run once for each (the arms stepped together as arrays) and give "
-                                   "the distribution of the tracking error.")
+                                   "the distribution of the tracking error; the arm is the DD2lm or "
+                                   "that of a bond-graph file (--model FILE, with its --params FILE).")
     p.add_argument("--scenario", default=None,
                    help="a `dd2lm simulate` scenario, e.g. test2-smooth-measured (required for the sweep; "
                         f"with --samples the default is {MC_SCENARIO})")
@@ -37,8 +39,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="Monte-Carlo: seed of the draws (sample i's noise seed is S + 1 + i; default 0)")
     p.add_argument("--spread", action="append", default=None, metavar="KEY=FRACTION",
-                   help="Monte-Carlo: draw KEY uniformly within ±FRACTION of nominal (repeatable; "
-                        f"default: {' '.join(f'{k}={v:g}' for k, v in DEFAULT_SPREADS.items())})")
+                   help="Monte-Carlo: draw KEY, a parameter of the arm (of its model file, e.g. m2 or "
+                        "J3, or a joint's k2_j, ra_j, b_j, B_j, f1_j, f2_j), uniformly within "
+                        "±FRACTION of nominal (repeatable; default: the masses mm, m2..mn "
+                        f"±{M.MASS_SPREAD:g}, each joint's k2_j ±{M.MOTOR_SPREAD:g} and f1_j, f2_j "
+                        f"±{M.STICTION_SPREAD:g}, those the arm has)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="default: the profile's")
     p.add_argument("--friction", choices=FRICTION_MODELS, default=None,
                    help="arm friction model (default: the scenario's)")
@@ -51,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per core)")
     p.add_argument("--out", metavar="DIR", help="write robustness.json (montecarlo.json) and the plots here")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
+    add_model_option(p)
     add_param_args(p)
     p.set_defaults(func=run)
 
@@ -71,6 +77,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--spread draws the arms of a Monte-Carlo run: give --samples N too")
     if args.scenario is None:
         raise ValueError("--scenario NAME is required for the halve/double sweep (or give --samples N)")
+    if args.model_file is not None:
+        raise ValueError(f"--model {args.model_file}: the halve/double sweep varies the DD2lm's "
+                         f"{', '.join(R.VARIATIONS)}; for a model file's arm give --samples N")
     args.rate = 100.0 if args.rate is None else args.rate
     options = ScenarioOptions(rate=args.rate, duration=args.duration, form=args.form)
     nominal, variants = R.sweep(args.scenario, build_arm_model(params), options, args.friction,
@@ -103,11 +112,11 @@ def _monte_carlo(args: argparse.Namespace, params) -> int:
 
     scenario = args.scenario or MC_SCENARIO
     rate = 1000.0 if args.rate is None else args.rate
-    spreads = M.parse_spreads(args.spread) if args.spread else None
+    model = build_arm_model(params, model_file=model_path(args))
+    spreads = M.parse_spreads(args.spread, model) if args.spread else None
     options = ScenarioOptions(rate=rate, duration=args.duration, form=args.form)
     jobs = args.jobs or min(os.cpu_count() or 1, 2)
-    report = M.monte_carlo(scenario, build_arm_model(params), options, args.samples, args.seed,
-                           spreads, args.friction, jobs)
+    report = M.monte_carlo(scenario, model, options, args.samples, args.seed, spreads, args.friction, jobs)
     report["rate_hz"] = rate
     if args.out:
         report["plots"] = [str(p) for p in M.plot(args.out, report)]
@@ -115,13 +124,15 @@ def _monte_carlo(args: argparse.Namespace, params) -> int:
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    print(f"Monte-Carlo of {scenario} at {rate:g} Hz: {args.samples} arms, seed {args.seed}, spreads "
-          + ", ".join(f"{k} ±{v:g}" for k, v in report["spreads"].items()))
+    arm = model.model_file or "the DD2lm"
+    print(f"Monte-Carlo of {scenario} at {rate:g} Hz on {arm}: {args.samples} arms, seed {args.seed}, "
+          "spreads " + ", ".join(f"{k} ±{v:g}" for k, v in report["spreads"].items()))
     for name in M.METRICS:
         s = report["summary"][name]
-        print(f"{name + ' [rad]':<18} " + "   ".join(
-            f"joint {j + 1}: median {s['median'][j]:.4g} (p5 {s['p5'][j]:.4g}, p95 {s['p95'][j]:.4g}, "
-            f"max {s['max'][j]:.4g})" for j in (0, 1)))
+        print(f"{name} [rad]")
+        for j, joint in enumerate(report["joints"]):
+            print(f"  {joint}: median {s['median'][j]:.4g} (p5 {s['p5'][j]:.4g}, p95 {s['p95'][j]:.4g}, "
+                  f"max {s['max'][j]:.4g})")
     for p in report.get("plots", []):
         print(f"wrote {p}")
     return 0

@@ -2,8 +2,10 @@
 
 ``run_batch(spec, model, params_list, seeds)`` runs the loop of ``spec`` —
 profile → controller → arm → observer, in :func:`loop.run`'s order — once
-per arm of ``params_list`` (each arm its own parameters; the controller and
-the observer keep ``model``'s, the nominal ones), every arm advanced in the
+per arm of ``params_list`` (each arm its own parameters, and with
+``model_values`` its own numbers of ``model``'s file, :mod:`dd2lm_sim.arm_variant`;
+the controller and the observer keep ``model``'s, the nominal ones), every arm
+of ``model``'s n joints advanced in the
 same step: :class:`~dd2lm_sim.plant_batch.BatchPlant`, the controller's
 :func:`~dd2lm_control.controllers_batch.batch_law` and the
 :class:`~dd2lm_control.observer.batch.BatchObserver`. Arm ``i``'s
@@ -47,10 +49,11 @@ def check_batchable(spec) -> None:
             raise ValueError(f"run '{spec.label}': {name} = {value!r}; the batch loop runs {name} = {allowed}")
 
 
-def run_batch(spec, model, params_list, seeds, record: bool = False) -> BatchResult:
-    """Run ``spec`` for every arm of ``params_list`` (see module doc); ``seeds``: one per arm."""
+def run_batch(spec, model, params_list, seeds, record: bool = False, model_values=None) -> BatchResult:
+    """Run ``spec`` for every arm of ``params_list`` (see module doc); ``seeds``: one per arm;
+    ``model_values``: per arm, numbers for ``model``'s file's parameters (None: the file's)."""
     from dd2lm_control.controllers_batch import batch_law
-    from dd2lm_control.experiments.loop import _observer
+    from dd2lm_control.experiments.loop import _observer, _per_joint
     from dd2lm_control.observer.batch import BatchObserver
     from dd2lm_sim.plant_batch import BatchPlant
 
@@ -64,15 +67,16 @@ def run_batch(spec, model, params_list, seeds, record: bool = False) -> BatchRes
     steps = int(round(duration / dt)) + 1
     t_axis = np.arange(steps) * dt
     plant = BatchPlant(params_list, spec.arm.friction, "rk4", int(spec.arm.substeps),
-                       model.model_file, spec.arm.amplifier)
-    plant.reset(spec.q0, spec.v0)
-    law = batch_law(spec.controller)
+                       model.model_file, spec.arm.amplifier, model_values)
     nj = spec.controller.n_joints
+    q0, v0 = _per_joint("q0", spec.q0, nj), _per_joint("v0", spec.v0, nj)
+    plant.reset(q0, v0)
+    law = batch_law(spec.controller)
     observer = None
     if spec.observer is not None:
         observer = BatchObserver(_observer(model, spec.observer), n_arms)
-        observer.reset(spec.q0 if spec.observer_q0 is None else spec.observer_q0,
-                       spec.v0 if spec.observer_v0 is None else spec.observer_v0)
+        observer.reset(q0 if spec.observer_q0 is None else _per_joint("observer_q0", spec.observer_q0, nj),
+                       v0 if spec.observer_v0 is None else _per_joint("observer_v0", spec.observer_v0, nj))
     noise = _noise(spec.arm.noise, t_axis, seeds, nj)
     sq = np.zeros((n_arms, nj))
     worst = np.zeros((n_arms, nj))

@@ -109,7 +109,7 @@ def run(spec: RunSpec, model) -> RunResult:
     return its time series.
 
     The arm runs on ``model``, or, with ``spec.overrides``, on a model built from
-    its parameters with the overrides (the controller, made on its own model,
+    its parameters (and its file's numbers) with the overrides (the controller, made on its own model,
     and the observer keep the nominal ones). An observer form given by name
     is built from ``model``'s parameters and model file.
     """
@@ -229,11 +229,11 @@ def _delay_steps(delay: float, dt: float) -> tuple[int, float]:
 
 
 def _arm_model(model, overrides: dict | None):
-    """``model``, or one on its backend and model file with the parameters overridden."""
-    if not overrides:
-        return model
-    from dd2lm_sim.arm_model import build_arm_model
-    return build_arm_model(model.params.replace(**overrides), model.backend, model.model_file)
+    """``model``, or one on its backend and model file with the overrides: the arm's keys
+    (:func:`dd2lm_sim.arm_variant.arm_keys`: a model file's numbers too) set where they
+    live, any other key in the parameters."""
+    from dd2lm_sim.arm_variant import variant_model
+    return variant_model(model, overrides or {}, strict=False)
 
 
 def _observer(model, options: dict):

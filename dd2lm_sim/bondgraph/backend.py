@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dd2lm_sim.bondgraph.numeric import JointMap, _floats, load_form
+from dd2lm_sim.bondgraph.numeric import JointMap, _floats, generated_form_module, load_form
 
 
 class BondGraphArm:
@@ -24,14 +24,17 @@ class BondGraphArm:
     """
     friction = "viscous"   # the law of the file's R:b elements
 
-    def __init__(self, params, model_path=None):
+    def __init__(self, params, model_path=None, model_values=None):
         if params.arm.rotor_inertia:
             raise ValueError("arm.rotor_inertia = true: the DD2lm bond graph neglects the "
                              "rotor inertias (thesis §2.4.2); use --backend pinocchio")
-        self._fwd = load_form("forward", params, model_path)
-        self._trq = load_form("torque", params, model_path)
-        self._inv = load_form("inverse", params, model_path)
-        self._rinv = load_form("rigid_inverse", params, model_path)
+        if model_values:
+            sources = generated_form_module("inverse", model_path).PARAMETER_SOURCES
+            model_values = numeric_values(sources, model_values, model_path)
+        self._fwd = load_form("forward", params, model_path, overrides=model_values)
+        self._trq = load_form("torque", params, model_path, overrides=model_values)
+        self._inv = load_form("inverse", params, model_path, overrides=model_values)
+        self._rinv = load_form("rigid_inverse", params, model_path, overrides=model_values)
         self._fwd_map, self._trq_map = JointMap(self._fwd), JointMap(self._trq)
         #: mass_bias((q1, q2, v1, v2)) -> (M11, M12, M22, c1, c2): the generated
         #: ∂y/∂a and y(a = 0) of the rigid inverse model, the plant's hot path
@@ -41,7 +44,8 @@ class BondGraphArm:
         self.n_joints = self._joints
         self.joint_names = self._inv.joint_names or tuple(f"joint{j}" for j in range(1, self._joints + 1))
         #: the model file's parameters: name -> "group.key" (bound to the parameters) or a number
-        self.parameter_sources = dict(self._inv.module.PARAMETER_SOURCES)
+        #: (the file's, or its ``model_values`` entry)
+        self.parameter_sources = {**self._inv.module.PARAMETER_SOURCES, **(model_values or {})}
         self._inv_y = self._inv.fns.y
         self._motor_voltages = self._inv.fns.motor_voltages
         self._motor_torques = self._inv.fns.motor_torques
@@ -92,6 +96,25 @@ class BondGraphArm:
         """The joint torques [N·m] of the file's actuators for motor voltages u [V] at joint
         velocities v."""
         return np.array(self._motor_torques((0.0,) * self._joints + tuple(_floats(v)), _floats(u)))
+
+
+def numeric_values(sources, values, model_path=None) -> dict[str, float]:
+    """``values`` (model parameter name -> number) checked against the model file's parameters
+    ``sources``: each names a parameter the file gives as a number (a ValueError names one that
+    is not the file's, or that the file binds to the parameters: that one is set there)."""
+    where = str(model_path) if model_path is not None else "config/models/dd2lm.yaml"
+    numeric = sorted(k for k, v in sources.items() if not isinstance(v, str))
+    out = {}
+    for name, value in values.items():
+        binding = sources.get(name)
+        if isinstance(binding, str):
+            raise ValueError(f"model value '{name}': {where} binds it to the parameter {binding}; "
+                             f"set that parameter instead (its numbers: {', '.join(numeric) or 'none'})")
+        if name not in sources:
+            raise ValueError(f"model value '{name}' is not a parameter of {where}; its numbers: "
+                             f"{', '.join(numeric) or 'none'}")
+        out[name] = float(value)
+    return out
 
 
 def upper_to_matrix(values, n: int) -> np.ndarray:

@@ -127,19 +127,28 @@ def test_batch_loop_refuses_what_it_does_not_run():
 def test_draws_lie_within_their_spread_around_nominal():
     from dd2lm_control.montecarlo import draw, parse_spreads
 
-    spreads = parse_spreads(["mm=0.2", "f1_2=0.5"])
-    drawn = draw(P, spreads, 400, seed=3)
+    model = build_arm_model(P)
+    spreads = parse_spreads(["mm=0.2", "f1_2=0.5"], model)
+    drawn = draw(model, spreads, 400, seed=3)
     mm = np.array([d["mm"] for d in drawn]) / P.arm.mm
     f = np.array([d["f1_2"] for d in drawn]) / P.friction.f1[1]
     assert 0.8 <= mm.min() < 0.85 and 1.15 < mm.max() <= 1.2
     assert 0.5 <= f.min() < 0.6 and 1.4 < f.max() <= 1.5
-    assert draw(P, spreads, 5, seed=3) == drawn[:5]          # the seed fixes the draws
+    assert draw(model, spreads, 5, seed=3) == drawn[:5]      # the seed fixes the draws
     with pytest.raises(ValueError, match="fraction must be in"):
         parse_spreads(["mm=1.5"])
     with pytest.raises(ValueError, match="KEY=FRACTION"):
         parse_spreads(["mm"])
-    with pytest.raises(ValueError, match="unknown parameter"):
-        parse_spreads(["nope=0.1"])
+    with pytest.raises(ValueError, match="unknown parameter 'nope'"):
+        parse_spreads(["nope=0.1"], model)
+
+
+def test_dd2lm_default_draws_are_the_thesis_parameters():
+    """The DD2lm's default spreads are §4.4's parameters (and the order the draws take)."""
+    from dd2lm_control.montecarlo import default_spreads
+
+    assert default_spreads(build_arm_model(P)) == {
+        "mm": 0.2, "m2": 0.2, "k2_1": 0.1, "k2_2": 0.1, "f1_1": 0.5, "f2_1": 0.5, "f1_2": 0.5, "f2_2": 0.5}
 
 
 def test_cli_monte_carlo_writes_samples_summary_and_plots(tmp_path, capsys):
