@@ -179,6 +179,7 @@ class BatchPlant:
 
     def _update_mode(self) -> None:
         self._m = self._mode(self._stuck, self._dir)
+        self._arms.forget_patterns()         # the stuck flags may have changed in place
 
     # ------------------------------------------------------------------ step
     def step(self, dt: float, demand) -> None:
@@ -425,6 +426,11 @@ class _Arms:
         self.tri = nj * (nj + 1) // 2
         self.diag = [j * nj - j * (j - 1) // 2 for j in range(nj)]   # M[j][j] in mass_bias's order
         self._pairs = [[self.diag[min(i, j)] + abs(j - i) for j in range(nj)] for i in range(nj)]
+        self.forget_patterns()
+
+    def forget_patterns(self) -> None:
+        """Drop the kept stuck patterns (a new mode)."""
+        self._last_patterns = ((), None)
 
     def take(self, idx) -> "_Arms":
         """The arms ``idx`` of this set (indices into it)."""
@@ -527,21 +533,25 @@ class _Arms:
 
     def _patterns(self, stuck, stuck_set):
         """(free joints, the arms that have them or None for all) for the stuck patterns
-        present; the all-free pattern first."""
+        present; the all-free pattern first. A mode's stuck flags are the same over a step's
+        evaluations: the last ones' patterns are kept (by identity)."""
         J = range(self.nj)
         if stuck_set is not None:
             return [([j for j in J if j not in stuck_set], None)]
-        if not any(s.any() for s in stuck):
-            return [(list(J), None)]
+        cached, patterns = self._last_patterns
+        if len(cached) == len(stuck) and all(a is b for a, b in zip(cached, stuck)):
+            return patterns
         code = np.zeros(self.n, int)
         for j in J:
             code += np.asarray(stuck[j]).astype(int) << j
-        present = np.unique(code)
+        present = np.flatnonzero(np.bincount(code, minlength=1))
         if len(present) == 1:
-            return [([j for j in J if not (present[0] >> j) & 1], None)]
-        out = [(list(J), None)]
-        out += [([j for j in J if not (p >> j) & 1], code == p) for p in present if p]
-        return out
+            patterns = [([j for j in J if not (present[0] >> j) & 1], None)]
+        else:
+            patterns = [(list(J), None)]
+            patterns += [([j for j in J if not (p >> j) & 1], code == p) for p in present if p]
+        self._last_patterns = (tuple(stuck), patterns)
+        return patterns
 
     def _solve(self, mb, t, free):
         """q̈ of the ``free`` joints from M_ff·a_f = t_f (Cholesky, plant_equations' solve
