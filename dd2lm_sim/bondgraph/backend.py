@@ -18,7 +18,8 @@ from dd2lm_sim.bondgraph.numeric import JointMap, _floats, generated_form_module
 
 
 class BondGraphArm:
-    """Arm dynamics derived from a bond-graph file (default: the shipped DD2lm).
+    """Arm dynamics derived from a bond-graph file (default: the shipped DD2lm); ``model_values``
+    (name -> number) replace numbers the file gives its parameters (:func:`numeric_values`).
 
     Vectors are per joint: q [rad], v [rad/s], a [rad/s²], tau [N·m], u [V].
     """
