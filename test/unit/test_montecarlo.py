@@ -67,13 +67,16 @@ def test_batch_plant_steps_each_arm_as_the_scalar_plant_through_stick_and_slip()
     np.testing.assert_allclose(batch.applied_voltage, [p.applied_voltage for p in plants], atol=1e-9)
 
 
-def test_batch_plant_follows_the_scalar_amplifier_limits_per_arm():
+@pytest.mark.parametrize("amplifiers", [None, {"i_cont": [2.0, 1.5], "t_peak": [0.5, 0.4]}])
+def test_batch_plant_follows_the_scalar_amplifier_limits_per_arm(amplifiers):
     """Large demands: each arm's current reserve runs empty (limit 10 A -> 2 A) at its own time,
-    as the scalar plant's does."""
+    as the scalar plant's does; with one amplifier value per joint both take the n-joint
+    equations (``make_equations_n``)."""
     from dd2lm_sim.plant import Plant
     from dd2lm_sim.plant_batch import BatchPlant
 
     _, params = _arms(3, 6)
+    params = [p.replace(**amplifiers) for p in params] if amplifiers else params
     batch = BatchPlant(params, ("stiction", "viscous"))
     plants = [Plant(build_arm_model(p), ("stiction", "viscous")) for p in params]
     worst, limited = 0.0, np.zeros((3, 2), bool)
@@ -228,13 +231,13 @@ def test_three_link_batch_plant_steps_each_arm_as_the_scalar_plant_through_stick
 def test_three_link_batch_plant_follows_each_amplifier_limits(three_link):
     """Per-joint amplifiers (joint 3's: 3 A peak, 1 A continuous): each reserve runs empty at
     its own time, as the scalar plant's."""
+    from dd2lm_sim.arm_variant import variant_model
     from dd2lm_sim.plant import Plant
     from dd2lm_sim.plant_batch import BatchPlant
 
     drawn, arms = _three_link_arms(three_link, 2, 13)
     batch = BatchPlant([a.params for a in arms], "viscous", model_file=THREE_LINK[0],
                        model_values=[a.model_values for a in arms])
-    from dd2lm_sim.arm_variant import variant_model
     plants = [Plant(variant_model(three_link, d), "viscous") for d in drawn]
     worst, limited = 0.0, np.zeros((2, 3), bool)
     for k in range(900):
