@@ -40,21 +40,45 @@ def _inverse_voltage(controller):
     return inverse_voltage
 
 
+def _friction_volts(controller):
+    """``(v, vd) -> [volts per joint]``: the model-based law's Coulomb compensation
+    (:meth:`dd2lm_control.controllers._ModelBased.friction_volts`) of joint velocities ``v``
+    (arrays of N, or numbers) and desired velocities ``vd`` [rad/s]; None without it."""
+    if not controller.coulomb:
+        return None
+    sm, slope, J = controller.smooth, controller._slope, controller.joints
+
+    def volts(v, vd):
+        return [sm.volts_per_torque[j] * (slope[j] * v[j] + sm.coulomb(j, vd[j])) for j in J]
+    return volts
+
+
 def batch_law(controller):
-    """``law(q, v, ref) -> (N, n)`` volts of ``controller`` for N arms (see module doc)."""
+    """``law(q, v, ref) -> (N, n)`` volts of ``controller`` for N arms (see module doc); the
+    model-based laws with their Coulomb compensation, not with integral action (a
+    ValueError names ``ki``)."""
     kp, kv, v_max, J = controller.kp, controller.kv, controller.v_max, controller.joints
+    if isinstance(controller, C._ModelBased) and any(controller.ki):
+        raise ValueError(f"{controller.name}: ki = {list(controller.ki)}; the batch law has no "
+                         "integral action (ki must be 0)")
     if isinstance(controller, C.ComputedTorque):
-        inverse = _inverse_voltage(controller)
+        inverse, friction = _inverse_voltage(controller), _friction_volts(controller)
 
         def law(q, v, ref):
-            a = [ref.a[j] + kv[j] * (ref.v[j] - v[:, j]) + kp[j] * (ref.q[j] - q[:, j]) for j in J]
-            return np.stack(np.broadcast_arrays(*inverse(q, v, a)), axis=1)
+            vj = [v[:, j] for j in J]
+            a = [ref.a[j] + kv[j] * (ref.v[j] - vj[j]) + kp[j] * (ref.q[j] - q[:, j]) for j in J]
+            u = list(inverse(q, v, a))
+            if friction is not None:
+                u = [x + y for x, y in zip(u, friction(vj, ref.v))]
+            return np.stack(np.broadcast_arrays(*u), axis=1)
     elif isinstance(controller, C.FeedForward):
-        inverse = _inverse_voltage(controller)
+        inverse, friction = _inverse_voltage(controller), _friction_volts(controller)
 
         def law(q, v, ref):
             shape = (len(q), len(J))
-            base = inverse(np.broadcast_to(ref.q, shape), np.broadcast_to(ref.v, shape), ref.a)
+            base = list(inverse(np.broadcast_to(ref.q, shape), np.broadcast_to(ref.v, shape), ref.a))
+            if friction is not None:
+                base = [x + y for x, y in zip(base, friction(ref.v, ref.v))]
             return np.stack([base[j] + (kp[j] * (ref.q[j] - q[:, j]) + kv[j] * (ref.v[j] - v[:, j]))
                              for j in J], axis=1)
     elif isinstance(controller, C.PDVelocityFeedForward):

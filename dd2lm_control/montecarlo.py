@@ -173,6 +173,11 @@ def summary(metrics: dict[str, np.ndarray]) -> dict:
     return out
 
 
+def _arm_name(report: dict) -> str:
+    """The arm of a report, for a title: its model file's name, or the DD2lm."""
+    return Path(report["model_file"]).name if report.get("model_file") else "the DD2lm"
+
+
 def plot(out_dir: str | Path, report: dict) -> list[Path]:
     """``montecarlo_hist.png``: the RMS tracking error's histogram per joint;
     ``montecarlo_params.png``: each joint's RMS error against each drawn parameter (as a
@@ -191,7 +196,7 @@ def plot(out_dir: str | Path, report: dict) -> list[Path]:
         ax.set_ylabel("samples")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Monte-Carlo: {report['scenario']}, {n} arms")
+    fig.suptitle(f"Monte-Carlo: {report['scenario']} on {_arm_name(report)}, {n} arms")
     paths = [save(fig, out / "montecarlo_hist.png")]
     keys = list(report["spreads"])
     cols = min(len(keys), PLOT_COLUMNS)
@@ -212,6 +217,6 @@ def plot(out_dir: str | Path, report: dict) -> list[Path]:
     for k in range(len(keys), blocks * cols):          # the last row's empty places
         for j in range(nj):
             axes[(blocks - 1) * nj + j][k % cols].set_visible(False)
-    fig.suptitle("Monte-Carlo: tracking error against each drawn parameter")
+    fig.suptitle(f"Monte-Carlo on {_arm_name(report)}: tracking error against each drawn parameter")
     paths.append(save(fig, out / "montecarlo_params.png"))
     return paths

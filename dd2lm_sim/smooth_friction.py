@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from dd2lm_sim.params import Params
 
 
@@ -47,6 +49,11 @@ class SmoothCoulomb:
     def extra(self, j: int, omega: float) -> float:
         """(B − b)·ω + τc(ω) of joint ``j`` [N·m]: what a viscous (b) model lacks."""
         return self.slope_change[j] * omega + self.coulomb(j, omega)
+
+    def extra_array(self, j: int, omega: np.ndarray) -> np.ndarray:
+        """:meth:`extra` of joint ``j`` over an array of velocities [rad/s] -> [N·m]."""
+        s = np.tanh(omega / self.width)
+        return self.slope_change[j] * omega + np.where(s >= 0.0, self.f1[j] * s, self.f2[j] * s)
 
     def describe(self) -> dict:
         return {"width": self.width, "f1": list(self.f1), "f2": list(self.f2)}

@@ -8,8 +8,10 @@ import json
 
 from dd2lm.cli.common import add_model_option, add_param_args, default_of, model_path, params_from_args
 
-#: the Monte-Carlo's default scenario: the stack's loop on the model arm
+#: the Monte-Carlo's default scenario: the stack's loop on the model arm (the DD2lm's,
+#: config/stack/computed_torque.yaml), on another arm the loop of config/stack/three_link.yaml
 MC_SCENARIO = "ct-observed-stiction"
+MC_SCENARIO_OTHER_ARM = "ct-compensated"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "that of a bond-graph file (--model FILE, with its --params FILE).")
     p.add_argument("--scenario", default=None,
                    help="a `dd2lm simulate` scenario, e.g. test2-smooth-measured (required for the sweep; "
-                        f"with --samples the default is {MC_SCENARIO})")
+                        f"with --samples the default is {MC_SCENARIO}, with --model "
+                        f"{MC_SCENARIO_OTHER_ARM})")
     p.add_argument("--rate", type=float, default=None, metavar="HZ",
                    help="control rate (default: 100 Hz, the rate of the thesis's tests, §4.3.1; with "
                         "--samples 1000 Hz)")
@@ -109,10 +112,12 @@ def _monte_carlo(args: argparse.Namespace, params) -> int:
     from dd2lm_control import montecarlo as M
     from dd2lm_control.experiments import ScenarioOptions
     from dd2lm_sim.arm_model import build_arm_model
+    from dd2lm_sim.bondgraph.model import DEFAULT_MODEL_FILE
 
-    scenario = args.scenario or MC_SCENARIO
     rate = 1000.0 if args.rate is None else args.rate
     model = build_arm_model(params, model_file=model_path(args))
+    dd2lm = model.model_file is None or Path(model.model_file).resolve() == DEFAULT_MODEL_FILE.resolve()
+    scenario = args.scenario or (MC_SCENARIO if dd2lm else MC_SCENARIO_OTHER_ARM)
     spreads = M.parse_spreads(args.spread, model) if args.spread else None
     options = ScenarioOptions(rate=rate, duration=args.duration, form=args.form)
     jobs = args.jobs or min(os.cpu_count() or 1, 2)

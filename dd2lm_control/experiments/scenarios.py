@@ -187,6 +187,22 @@ def ct_observed_stiction(model, opts: ScenarioOptions) -> list[RunSpec]:
                  observer=_observer(opts, (-40.0,) * (2 * n), "rk4"))]
 
 
+def ct_compensated(model, opts: ScenarioOptions) -> list[RunSpec]:
+    """The stack's loop of another arm (config/stack/three_link.yaml) on the model arm: computed
+    torque kp = 25, kv = 10 with the Coulomb levels compensated on the desired velocity's sign,
+    observed velocities (RK4 observer, poles −40 for every state, smooth friction law, the
+    observer's default outputs for the arm), stiction, noise; the demanding profile of n joints
+    at ±0.3 rad (at ±0.8 rad the three-link arm's motor 2 would need 42 V)."""
+    n = joint_count(model)
+    observer = dict(_observer(opts, (-40.0,) * (2 * n), "rk4"), friction="smooth", friction_width=0.01)
+    return [_run(opts, label="computed torque + Coulomb compensation, observed velocities",
+                 profile=make_profile("demanding", n_joints=n, amplitude=0.3), feedback="observed",
+                 controller=make_controller("computed_torque", model, kp=25.0, kv=10.0, coulomb=True,
+                                            coulomb_width=0.05),
+                 arm=_arm(opts, friction="stiction", noise=_per_joint_noise(NOISY, n)),
+                 observer=observer)]
+
+
 def _comparison(profile: str):
     """§6.4.3. Thesis preset: on the arm at 28 Hz with link 2's velocity differentiated;
     computed torque on the Sun over the CONIC link, the PD laws on the targets."""
@@ -241,6 +257,10 @@ SCENARIOS: dict[str, tuple[str, Callable[[object, ScenarioOptions], list[RunSpec
     "ct-observed-stiction": ("the stack's loop on the model arm: computed torque kp=25 kv=10, observed "
                              "velocities (RK4, poles -40), stiction, noise, demanding profile",
                              ct_observed_stiction),
+    "ct-compensated": ("the stack's loop of another arm (config/stack/three_link.yaml) on the model arm: "
+                       "computed torque with Coulomb compensation, observed velocities (RK4, poles -40, "
+                       "smooth friction), stiction, noise, demanding profile at ±0.3 rad",
+                       ct_compensated),
     "compare-smooth": ("independent joint vs PD + velocity ff vs computed torque, smooth profile (§6.4.3)",
                        _comparison("smooth")),
     "compare-demanding": ("the same three controllers on the demanding profile (figs 6.17-6.19)",

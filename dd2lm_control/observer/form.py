@@ -152,8 +152,12 @@ class ObserverForm:
         obs = generated_form_module("observer" + suffix, self.model_file, arrays=True).bind(self._obs.values)
         fwd = generated_form_module("forward" + suffix, self.model_file, arrays=True).bind(self._fwd.values)
         zeros, rows, every = self._zeros, self._rows, len(self._obs.output_names)
+        sm, joints = self.smooth, range(self.n_joints)
 
         def xdot(x, u, l):
+            if sm is not None:  # motor_input over arrays: the smooth law's extra friction
+                w, g = fwd.joint_velocities(x), sm.volts_per_torque
+                u = tuple(u[j] - g[j] * sm.extra_array(j, w[j]) for j in joints)
             return obs.xdot(x, (*u, *l))
 
         def outputs(x, u):

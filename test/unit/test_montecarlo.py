@@ -93,7 +93,7 @@ def test_batch_plant_follows_the_scalar_amplifier_limits_per_arm(amplifiers):
     assert worst <= 1e-9
 
 
-@pytest.mark.parametrize("scenario", ["ct-observed-stiction", "ct-noise-w2"])
+@pytest.mark.parametrize("scenario", ["ct-observed-stiction", "ct-noise-w2", "ct-compensated"])
 def test_batch_run_equals_the_scalar_runs(scenario):
     """A handful of samples: the vectorised plant, observer and controller give each arm's
     scalar run (its parameters, its noise seed) to 1e-9."""
@@ -125,6 +125,10 @@ def test_batch_loop_refuses_what_it_does_not_run():
         check_batchable(replace(spec, arm=replace(spec.arm, kind="daq")))
     with pytest.raises(ValueError, match="observer_voltage = 'sampled'"):
         check_batchable(replace(spec, observer_voltage="sampled"))
+    from dd2lm_control.controllers import make_controller
+    from dd2lm_control.controllers_batch import batch_law
+    with pytest.raises(ValueError, match=r"ki = \[0.5, 0.5\]; the batch law has no integral action"):
+        batch_law(make_controller("computed_torque", model, ki=0.5))
 
 
 def test_draws_lie_within_their_spread_around_nominal():
@@ -253,7 +257,7 @@ def test_three_link_batch_plant_follows_each_amplifier_limits(three_link):
     assert worst <= 1e-9
 
 
-@pytest.mark.parametrize("scenario", ["ct-observed-stiction", "ct-noise-w2"])
+@pytest.mark.parametrize("scenario", ["ct-observed-stiction", "ct-noise-w2", "ct-compensated"])
 def test_three_link_batch_run_equals_the_scalar_runs(three_link, scenario):
     """The three-link arm's drawn samples: the vectorised plant, observer and controller give
     each arm's scalar run (its drawn values as the run's overrides, its noise seed) to 1e-9."""
@@ -321,6 +325,7 @@ def test_cli_monte_carlo_of_the_three_link_arm(tmp_path, capsys):
     assert code == 0
     report = json.loads(capsys.readouterr().out)
     assert report["joints"] == ["joint1", "joint2", "joint3"] and report["nominal"] == {"m3": 0.06, "f1_3": 0.004}
+    assert report["scenario"] == "ct-compensated"   # another arm's default: three_link.yaml's loop
     rms = np.array([s["metrics"]["rms_error"] for s in report["samples"]])
     assert rms.shape == (3, 3) and np.all(rms[:, :2] > 1e-8) and np.all(rms < 0.5)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["montecarlo.json", "montecarlo_hist.png",
