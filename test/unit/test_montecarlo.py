@@ -48,11 +48,20 @@ def test_batch_plant_steps_each_arm_as_the_scalar_plant_through_stick_and_slip()
     plants = [Plant(build_arm_model(p), "stiction") for p in params]
     rng = np.random.default_rng(4)
     phase = rng.uniform(0.0, 6.0, (4, 2))
-    worst, stuck_samples, releases = 0.0, 0, 0
-    before = np.zeros((4, 2), bool)
-    for k in range(1500):
-        t = k * 1e-3
-        u = 3.0 * np.sin(2 * np.pi * np.array([1.0, 1.7]) * t + phase) + rng.normal(size=(4, 2)) * 0.3
+    volts = [3.0 * np.sin(2 * np.pi * np.array([1.0, 1.7]) * k * 1e-3 + phase) + rng.normal(size=(4, 2)) * 0.3
+             for k in range(1500)]
+    worst, stuck_samples, releases, _ = step_alongside(batch, plants, volts)
+    assert stuck_samples > 100 and releases > 5      # the test goes through stick and slip
+    assert worst <= 1e-9
+
+
+def step_alongside(batch, plants, volts):
+    """Step the batch plant and each arm's scalar plant with the (arms, joints) ``volts`` of each
+    1-ms sample, the stuck joints equal at every sample; returns the largest state difference
+    and the counts of stuck joint-samples, releases and samples with joints at rest together."""
+    worst, stuck_samples, releases, together = 0.0, 0, 0, 0
+    before = np.zeros(np.shape(volts[0]), bool)
+    for u in volts:
         batch.step(1e-3, u)
         for i, plant in enumerate(plants):
             plant.step(1e-3, u[i])
@@ -61,10 +70,10 @@ def test_batch_plant_steps_each_arm_as_the_scalar_plant_through_stick_and_slip()
         worst = max(worst, np.max(np.abs(np.array([p.state for p in plants]).T - batch._x)))
         stuck_samples += stuck.sum()
         releases += (before & ~stuck).sum()
+        together += (stuck.sum(axis=1) >= 2).sum()
         before = stuck
-    assert stuck_samples > 100 and releases > 5      # the test goes through stick and slip
-    assert worst <= 1e-9
     np.testing.assert_allclose(batch.applied_voltage, [p.applied_voltage for p in plants], atol=1e-9)
+    return worst, stuck_samples, releases, together
 
 
 @pytest.mark.parametrize("amplifiers", [None, {"i_cont": [2.0, 1.5], "t_peak": [0.5, 0.4]}])
@@ -97,7 +106,7 @@ def test_batch_plant_follows_the_scalar_amplifier_limits_per_arm(amplifiers):
 def test_batch_run_equals_the_scalar_runs(scenario):
     """A handful of samples: the vectorised plant, observer and controller give each arm's
     scalar run (its parameters, its noise seed) to 1e-9."""
-    from dd2lm_control.experiments import ScenarioOptions, build_runs, run
+    from dd2lm_control.experiments import ScenarioOptions, build_runs
     from dd2lm_control.experiments.batch_loop import run_batch
 
     model = build_arm_model(P)
@@ -105,8 +114,16 @@ def test_batch_run_equals_the_scalar_runs(scenario):
     over, params = _arms(3, 5)
     seeds = [7, 8, 9]
     got = run_batch(spec, model, params, seeds, record=True)
-    for i in range(3):
-        want = run(replace(spec, overrides=over[i], seed=seeds[i]), model)
+    assert_each_arm_is_its_scalar_run(got, spec, model, over, seeds)
+
+
+def assert_each_arm_is_its_scalar_run(got, spec, model, overrides, seeds):
+    """Arm i of the batch result ``got`` (recorded) is the scalar run of ``spec`` with
+    ``overrides[i]`` and noise seed ``seeds[i]`` to 1e-9: angles, estimates, RMS error."""
+    from dd2lm_control.experiments import run
+
+    for i, seed in enumerate(seeds):
+        want = run(replace(spec, overrides=overrides[i], seed=seed), model)
         np.testing.assert_allclose(got.q[i], want.q, atol=1e-9, rtol=0)
         if want.q_obs is not None:
             np.testing.assert_allclose(got.q_obs[i], want.q_obs, atol=1e-9, rtol=0)
@@ -211,25 +228,11 @@ def test_three_link_batch_plant_steps_each_arm_as_the_scalar_plant_through_stick
     assert plants[0].model.rigid.parameter_sources["m2"] == drawn[0]["m2"]   # the drawn arm
     rng = np.random.default_rng(12)
     phase = rng.uniform(0.0, 6.0, (3, 3))
-    worst, stuck_samples, releases, together = 0.0, 0, 0, 0
-    before = np.zeros((3, 3), bool)
-    for k in range(1000):
-        t = k * 1e-3
-        u = np.array([2.0, 1.5, 0.6]) * np.sin(2 * np.pi * np.array([1.3, 2.1, 2.9]) * t + phase) \
-            + rng.normal(size=(3, 3)) * 0.1
-        batch.step(1e-3, u)
-        for i, plant in enumerate(plants):
-            plant.step(1e-3, u[i])
-        stuck = np.array([p.stuck for p in plants])
-        np.testing.assert_array_equal(batch.stuck, stuck)
-        worst = max(worst, np.max(np.abs(np.array([p.state for p in plants]).T - batch._x)))
-        stuck_samples += stuck.sum()
-        releases += (before & ~stuck).sum()
-        together += (stuck.sum(axis=1) >= 2).sum()
-        before = stuck
+    volts = [np.array([2.0, 1.5, 0.6]) * np.sin(2 * np.pi * np.array([1.3, 2.1, 2.9]) * k * 1e-3 + phase)
+             + rng.normal(size=(3, 3)) * 0.1 for k in range(1000)]
+    worst, stuck_samples, releases, together = step_alongside(batch, plants, volts)
     assert stuck_samples > 100 and releases > 5 and together > 20   # stick, slip, joints at rest together
     assert worst <= 1e-9
-    np.testing.assert_allclose(batch.applied_voltage, [p.applied_voltage for p in plants], atol=1e-9)
 
 
 def test_three_link_batch_plant_follows_each_amplifier_limits(three_link):
@@ -261,7 +264,7 @@ def test_three_link_batch_plant_follows_each_amplifier_limits(three_link):
 def test_three_link_batch_run_equals_the_scalar_runs(three_link, scenario):
     """The three-link arm's drawn samples: the vectorised plant, observer and controller give
     each arm's scalar run (its drawn values as the run's overrides, its noise seed) to 1e-9."""
-    from dd2lm_control.experiments import ScenarioOptions, build_runs, run
+    from dd2lm_control.experiments import ScenarioOptions, build_runs
     from dd2lm_control.experiments.batch_loop import run_batch
 
     spec = build_runs(scenario, three_link, ScenarioOptions(rate=1000.0, duration=0.5))[0]
@@ -270,14 +273,7 @@ def test_three_link_batch_run_equals_the_scalar_runs(three_link, scenario):
     got = run_batch(spec, three_link, [a.params for a in arms], seeds, record=True,
                     model_values=[a.model_values for a in arms])
     assert got.q.shape == (3, 501, 3)
-    for i in range(3):
-        want = run(replace(spec, overrides=drawn[i], seed=seeds[i]), three_link)
-        np.testing.assert_allclose(got.q[i], want.q, atol=1e-9, rtol=0)
-        if want.q_obs is not None:
-            np.testing.assert_allclose(got.q_obs[i], want.q_obs, atol=1e-9, rtol=0)
-        rms = np.sqrt(np.mean((want.q_ref - want.q) ** 2, axis=0))
-        np.testing.assert_allclose(got.rms_error[i], rms, rtol=1e-9)
-    assert not np.allclose(got.q[0], got.q[1], atol=1e-4)     # the arms differ
+    assert_each_arm_is_its_scalar_run(got, spec, three_link, drawn, seeds)
 
 
 def test_three_link_spreads_are_the_arms_parameters(three_link):
