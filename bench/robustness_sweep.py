@@ -20,7 +20,7 @@ def main(argv=None) -> None:
     ap.add_argument("--jobs", type=int, default=None)
     args = ap.parse_args(argv)
     from dd2lm_control.experiments import ScenarioOptions
-    from dd2lm_control.robustness import FACTORS, VARIATIONS, _evaluate, sweep
+    from dd2lm_control.robustness import FACTORS, _evaluate, sweep, variations
     from dd2lm_sim.arm_model import build_arm_model
     from dd2lm_sim.params import load_params
 
@@ -31,7 +31,8 @@ def main(argv=None) -> None:
     parallel = time.perf_counter() - t0
     source = (params, "bondgraph", None)
     tasks = [(args.scenario, options, source, None, None, None)]
-    tasks += [(args.scenario, options, source, label, f, None) for label in VARIATIONS for f in FACTORS]
+    labels = variations(build_arm_model(params))
+    tasks += [(args.scenario, options, source, label, f, None) for label in labels for f in FACTORS]
     t0 = time.perf_counter()
     for task in tasks:
         _evaluate(task)

@@ -1,34 +1,47 @@
 """Robustness of the closed loop to parameter errors (§4.4, figures 4.25-4.26).
 
-Each of mm, m2, k2_1, k2_2 and the stiction levels (f1, f2) of each joint is
-halved and doubled in the simulated arm while the controller and the
-observer keep the nominal parameters, as a real controller would keep its
-own; every variant runs the scenario's first run in its own process
-(concurrent.futures) with the same noise seed, and is compared with the
-nominal run. A worker rebuilds the nominal arm model from its parameters,
-backend and file (a bond-graph model does not pickle) and runs the variant
-through ``RunSpec.overrides``: the arm alone gets a model of the perturbed
-parameters (:func:`dd2lm_control.experiments.run`).
+Each of the arm's :func:`variations` — for the DD2lm mm, m2, k2_1, k2_2 and
+the stiction levels (f1, f2) of each joint; for another arm the masses link 1
+carries, each motor constant and each joint's stiction levels, the keys of
+the Monte-Carlo's default spreads — is halved and doubled in the simulated
+arm while the controller and the observer keep the nominal parameters, as a
+real controller would keep its own; every variant runs the scenario's first
+run in its own process (concurrent.futures) with the same noise seed, and is
+compared with the nominal run. A worker rebuilds the nominal arm model from
+its parameters, backend and file (a bond-graph model does not pickle) and
+runs the variant through ``RunSpec.overrides``: the arm alone gets a model of
+the perturbed values, set wherever they live (:mod:`dd2lm_sim.arm_variant`).
 """
 from __future__ import annotations
 
+import re
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-#: label -> parameters scaled together
-VARIATIONS: dict[str, tuple[str, ...]] = {
-    "mm": ("mm",), "m2": ("m2",), "k2_1": ("k2_1",), "k2_2": ("k2_2",),
-    "stiction 1": ("f1_1", "f2_1"), "stiction 2": ("f1_2", "f2_2"),
-}
 FACTORS = (0.5, 2.0)
+_STICTION = re.compile(r"f[12]_([1-9][0-9]*)")
+
+
+def variations(model) -> dict[str, tuple[str, ...]]:
+    """label -> the keys scaled together, for the arm of ``model`` (an ArmModel): each key of
+    the Monte-Carlo's default spreads on its own, a joint's two stiction levels together as
+    ``stiction j``."""
+    from dd2lm_control.montecarlo import default_spreads
+
+    out: dict[str, tuple[str, ...]] = {}
+    for key in default_spreads(model):
+        hit = _STICTION.fullmatch(key)
+        label = f"stiction {hit.group(1)}" if hit else key
+        out[label] = out.get(label, ()) + (key,)
+    return out
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One run: ``label`` and ``factor`` (None for nominal); t [s], q, q_ref (N, 2) [rad]."""
+    """One run: ``label`` and ``factor`` (None for nominal); t [s], q, q_ref (N, n) [rad]."""
     label: str
     factor: float | None
     t: np.ndarray
@@ -41,18 +54,12 @@ class Variant:
         return np.sqrt(np.mean((self.q_ref - self.q) ** 2, axis=0))
 
 
-def overrides(params, label: str, factor: float) -> dict[str, float]:
-    """The parameters of variation ``label`` multiplied by ``factor``: ``{key: value}``."""
-    values = {}
-    for key in VARIATIONS[label]:
-        group = "arm" if key in ("mm", "m2") else "motor" if key.startswith("k2") else "friction"
-        values[key] = getattr(getattr(params, group), key) * factor
-    return values
+def overrides(model, label: str, factor: float) -> dict[str, float]:
+    """The values of variation ``label`` of ``model``'s arm multiplied by ``factor``:
+    ``{key: value}`` (:func:`dd2lm_sim.arm_variant.arm_keys`' keys)."""
+    from dd2lm_sim.arm_variant import nominal_values
 
-
-def scaled(params, label: str, factor: float):
-    """``params`` with the parameters of variation ``label`` multiplied by ``factor``."""
-    return params.replace(**overrides(params, label, factor))
+    return {key: value * factor for key, value in nominal_values(model, variations(model)[label]).items()}
 
 
 def _evaluate(task) -> Variant:
@@ -67,18 +74,21 @@ def _evaluate(task) -> Variant:
     if friction is not None:
         spec = replace(spec, arm=replace(spec.arm, friction=friction))
     if factor is not None:                                    # the arm alone is perturbed
-        spec = replace(spec, overrides={**(spec.overrides or {}), **overrides(params, label, factor)})
+        spec = replace(spec, overrides={**(spec.overrides or {}), **overrides(nominal, label, factor)})
     result = run(spec, nominal)
     return Variant(label, factor, result.t, result.q, result.q_ref)
 
 
 def sweep(scenario: str, model, options, friction: str | None = None, jobs: int | None = None,
-          labels=tuple(VARIATIONS), factors=FACTORS) -> tuple[Variant, list[Variant]]:
+          labels=None, factors=FACTORS) -> tuple[Variant, list[Variant]]:
     """The nominal run and every (label, factor) variant of the nominal arm ``model``
-    (an ArmModel), evaluated in ``jobs`` processes."""
+    (an ArmModel), evaluated in ``jobs`` processes; ``labels`` of :func:`variations`
+    (None: all of them)."""
+    known = variations(model)
+    labels = tuple(known) if labels is None else tuple(labels)
     for label in labels:
-        if label not in VARIATIONS:
-            raise ValueError(f"unknown parameter '{label}'; choose from {', '.join(VARIATIONS)}")
+        if label not in known:
+            raise ValueError(f"unknown parameter '{label}' for this arm; choose from {', '.join(known)}")
     for factor in factors:
         if not factor > 0:
             raise ValueError(f"factor {factor!r} must be > 0")
@@ -96,8 +106,9 @@ def table(nominal: Variant, variants: list[Variant]) -> list[dict]:
     """Per variant: RMS tracking error per joint, its change from nominal [%], and the RMS
     deviation from the nominal trajectory [rad]."""
     base = nominal.rms_error
+    zeros = [0.0] * len(base)
     rows = [{"parameter": "nominal", "factor": 1.0, "rms_error": base.tolist(),
-             "change_percent": [0.0, 0.0], "rms_from_nominal": [0.0, 0.0]}]
+             "change_percent": zeros, "rms_from_nominal": zeros}]
     for v in variants:
         e = v.rms_error
         rows.append({"parameter": v.label, "factor": v.factor, "rms_error": e.tolist(),
@@ -106,8 +117,10 @@ def table(nominal: Variant, variants: list[Variant]) -> list[dict]:
     return rows
 
 
-def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_figure: int = 3) -> list[Path]:
-    """Figures like 4.25-4.26: link positions for ×factor against nominal and the set point."""
+def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_figure: int = 3,
+         arm: str = "the DD2lm") -> list[Path]:
+    """Figures like 4.25-4.26: link positions for ×factor against nominal and the set point
+    (``arm``: the arm's name, for the title)."""
     from dd2lm_control.plotting import TIME_LABEL, pyplot, save
 
     out = Path(out_dir)
@@ -116,7 +129,9 @@ def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_fig
     paths = []
     for start in range(0, len(labels), per_figure):
         group = labels[start:start + per_figure]
-        fig, axes = pyplot().subplots(len(group), 2, sharex=True, figsize=(10, 2.6 * len(group)), squeeze=False)
+        joints = nominal.q.shape[1]
+        fig, axes = pyplot().subplots(len(group), joints, sharex=True,
+                                      figsize=(5 * joints, 2.6 * len(group)), squeeze=False)
         for row, label in zip(axes, group):
             for j, ax in enumerate(row):
                 ax.plot(nominal.t, nominal.q_ref[:, j], "k--", lw=0.8, label="set point")
@@ -128,6 +143,6 @@ def plot(out_dir: str | Path, nominal: Variant, variants: list[Variant], per_fig
                 ax.legend(loc="best", fontsize=7)
         for ax in axes[-1]:
             ax.set_xlabel(TIME_LABEL)
-        fig.suptitle("Robustness: closed loop with one arm parameter halved or doubled")
+        fig.suptitle(f"Robustness on {arm}: closed loop with one arm parameter halved or doubled")
         paths.append(save(fig, out / f"robustness_{start // per_figure + 1}.png"))
     return paths

@@ -17,12 +17,14 @@ MC_SCENARIO_OTHER_ARM = "ct-compensated"
 def register(sub: argparse._SubParsersAction) -> None:
     from dd2lm_control import montecarlo as M
     from dd2lm_control.observer import FORMS, observer_form
-    from dd2lm_control.robustness import FACTORS, VARIATIONS
+    from dd2lm_control.robustness import FACTORS
     from dd2lm_sim.friction import FRICTION_MODELS
 
     p = sub.add_parser("robustness", help="halve and double arm parameters in a closed-loop scenario",
                        description="Halve and double each of mm, m2, k2_1, k2_2 and each joint's "
-                                   "stiction levels in the simulated arm (the controller keeps the "
+                                   "stiction levels (another arm: the masses link 1 carries, each "
+                                   "k2_j and each joint's stiction levels) in the simulated arm (the "
+                                   "controller keeps the "
                                    "nominal values), run the scenario's first run for each in "
                                    "parallel processes, and tabulate the RMS tracking error and its "
                                    "change from nominal (§4.4, figures 4.25-4.26). With --samples N: "
@@ -52,8 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="arm friction model (default: the scenario's)")
     p.add_argument("--form", choices=FORMS, default=default_of(observer_form, "form"),
                    help="observer form for scenarios with an observer (default: %(default)s)")
-    p.add_argument("--parameters", nargs="+", choices=list(VARIATIONS), default=list(VARIATIONS),
-                   metavar="P", help=f"parameters to vary (default: all of {', '.join(VARIATIONS)})")
+    p.add_argument("--parameters", nargs="+", default=None, metavar="P",
+                   help="parameters to vary (default: all of the arm's; the DD2lm's: mm, m2, k2_1, "
+                        "k2_2, 'stiction 1', 'stiction 2')")
     p.add_argument("--factors", type=float, nargs="+", default=list(FACTORS),
                    help=f"factors on each parameter (default: {' '.join(f'{f:g}' for f in FACTORS)})")
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per core)")
@@ -80,26 +83,28 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--spread draws the arms of a Monte-Carlo run: give --samples N too")
     if args.scenario is None:
         raise ValueError("--scenario NAME is required for the halve/double sweep (or give --samples N)")
-    if args.model_file is not None:
-        raise ValueError(f"--model {args.model_file}: the halve/double sweep varies the DD2lm's "
-                         f"{', '.join(R.VARIATIONS)}; for a model file's arm give --samples N")
     args.rate = 100.0 if args.rate is None else args.rate
     options = ScenarioOptions(rate=args.rate, duration=args.duration, form=args.form)
-    nominal, variants = R.sweep(args.scenario, build_arm_model(params), options, args.friction,
+    model = build_arm_model(params, model_file=model_path(args))
+    nominal, variants = R.sweep(args.scenario, model, options, args.friction,
                                 args.jobs, args.parameters, args.factors)
     rows = R.table(nominal, variants)
-    report = {"scenario": args.scenario, "rate_hz": args.rate, "friction": args.friction, "table": rows}
+    report = {"scenario": args.scenario, "rate_hz": args.rate, "friction": args.friction,
+              "model_file": None if model.model_file is None else str(model.model_file), "table": rows}
     if args.out:
-        report["plots"] = [str(p) for p in R.plot(args.out, nominal, variants)]
+        arm = Path(model.model_file).name if model.model_file else "the DD2lm"
+        report["plots"] = [str(p) for p in R.plot(args.out, nominal, variants, arm=arm)]
         (Path(args.out) / "robustness.json").write_text(json.dumps(report, indent=2))
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    print(f"robustness of {args.scenario} at {args.rate:g} Hz (RMS tracking error, change from nominal)")
-    print(f"{'parameter':<12} {'factor':>6} {'rms e1 [rad]':>13} {'change':>8} {'rms e2 [rad]':>13} {'change':>8}")
+    joints = range(1, len(rows[0]["rms_error"]) + 1)
+    print(f"robustness of {args.scenario} at {args.rate:g} Hz on {model.model_file or 'the DD2lm'} "
+          "(RMS tracking error, change from nominal)")
+    print(f"{'parameter':<12} {'factor':>6}" + "".join(f" {f'rms e{j} [rad]':>13} {'change':>8}" for j in joints))
     for r in rows:
         e, c = r["rms_error"], r["change_percent"]
-        print(f"{r['parameter']:<12} {r['factor']:>6g} {e[0]:>13.4g} {c[0]:>+7.1f}% {e[1]:>13.4g} {c[1]:>+7.1f}%")
+        print(f"{r['parameter']:<12} {r['factor']:>6g}" + "".join(f" {x:>13.4g} {y:>+7.1f}%" for x, y in zip(e, c)))
     for p in report.get("plots", []):
         print(f"wrote {p}")
     return 0

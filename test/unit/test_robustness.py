@@ -4,16 +4,46 @@ import json
 import pytest
 
 from dd2lm.cli.main import main
-from dd2lm_control.robustness import VARIATIONS, scaled
+from dd2lm_control.robustness import overrides, variations
+from dd2lm_sim.arm_model import build_arm_model
+from dd2lm_sim.paths import config_dir
+
+THREE_LINK = (str(config_dir() / "models" / "three_link.yaml"), config_dir() / "three_link.yaml")
 
 
 def test_scaled_parameters(params):
-    p = scaled(params, "stiction 2", 2.0)
-    assert (p.friction.f1_2, p.friction.f2_2) == (2 * params.friction.f1_2, 2 * params.friction.f2_2)
-    assert p.friction.f1_1 == params.friction.f1_1
-    assert scaled(params, "k2_2", 0.5).motor.k2_2 == 0.5 * params.motor.k2_2
-    assert scaled(params, "mm", 0.5).arm.mm == 0.5 * params.arm.mm
-    assert set(VARIATIONS) == {"mm", "m2", "k2_1", "k2_2", "stiction 1", "stiction 2"}
+    model = build_arm_model(params)
+    assert overrides(model, "stiction 2", 2.0) == {"f1_2": 2 * params.friction.f1_2,
+                                                   "f2_2": 2 * params.friction.f2_2}
+    assert overrides(model, "k2_2", 0.5) == {"k2_2": 0.5 * params.motor.k2_2}
+    assert overrides(model, "mm", 0.5) == {"mm": 0.5 * params.arm.mm}
+    assert list(variations(model)) == ["mm", "m2", "k2_1", "k2_2", "stiction 1", "stiction 2"]
+
+
+def test_a_model_files_arm_varies_its_own_parameters():
+    from dd2lm_sim.params import load_params
+    model = build_arm_model(load_params(THREE_LINK[1]), model_file=THREE_LINK[0])
+    assert list(variations(model)) == ["m2", "m3", "k2_1", "k2_2", "k2_3",
+                                       "stiction 1", "stiction 2", "stiction 3"]
+    assert overrides(model, "m3", 2.0) == {"m3": 0.12}     # the file's number, 0.06 kg
+    assert overrides(model, "stiction 3", 0.5) == {"f1_3": 0.002, "f2_3": 0.002}
+
+
+def test_the_sweep_of_the_three_link_arm(tmp_path, capsys):
+    """The sweep on the model file's arm: one parameter halved and doubled, three joints in the
+    table and in the plot's columns; a parameter the arm does not have is named."""
+    code = main(["robustness", "--scenario", "ct-compensated", "--duration", "1", "--rate", "1000",
+                 "--model", THREE_LINK[0], "--params", str(THREE_LINK[1]), "--parameters", "m3",
+                 "--jobs", "1", "--json", "--out", str(tmp_path)])
+    text = capsys.readouterr()
+    assert code == 0, text.err
+    rows = json.loads(text.out)["table"]
+    assert [(r["parameter"], r["factor"]) for r in rows] == [("nominal", 1.0), ("m3", 0.5), ("m3", 2.0)]
+    assert all(len(r["rms_error"]) == 3 for r in rows)
+    assert rows[1]["rms_from_nominal"][2] > 1e-4     # link 3's mass moves link 3
+    assert main(["robustness", "--scenario", "ct-compensated", "--model", THREE_LINK[0],
+                 "--params", str(THREE_LINK[1]), "--parameters", "mm"]) == 2
+    assert "unknown parameter 'mm' for this arm; choose from m2, m3" in capsys.readouterr().err
 
 
 def test_sweep_in_parallel_matches_a_serial_run(params, tmp_path, capsys):
