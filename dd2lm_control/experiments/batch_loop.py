@@ -97,11 +97,11 @@ def run_batch(spec, model, params_list, seeds, record: bool = False, model_value
             if rec_o is not None:
                 rec_o[:, k] = q_est
         if spec.feedback == "true":
-            u = law(q, v, ref)
+            u = law(t, q, v, ref)
         elif spec.feedback == "measured":
-            u = law(qm, vm, ref)
+            u = law(t, qm, vm, ref)
         else:
-            u = law(qm, v_est, ref)
+            u = law(t, qm, v_est, ref)
         plant.step(dt, u)
         if observer is not None:
             observer.update(dt, qm, vm, plant.applied_voltage)

@@ -132,6 +132,28 @@ def assert_each_arm_is_its_scalar_run(got, spec, model, overrides, seeds):
     assert not np.allclose(got.q[0], got.q[1], atol=1e-4)     # the arms differ
 
 
+@pytest.mark.parametrize("law, gains", [("computed_torque", {"ki": 40.0, "i_max": 2.0, "coulomb": True}),
+                                        ("feedforward", {"ki": 8.0, "i_max": 0.5})])
+def test_batch_integral_action_equals_the_scalar_laws(law, gains):
+    """The model-based laws' integral action (anti-windup clamp, conditional integration) for
+    N arms gives each arm's scalar run to 1e-9, and it acts: the runs differ from ki = 0. From
+    ct-feedback's (1, -1) rad error the outputs saturate and the integrals reach their clamp."""
+    from dd2lm_control.controllers import make_controller
+    from dd2lm_control.experiments import ScenarioOptions, build_runs
+    from dd2lm_control.experiments.batch_loop import run_batch
+
+    model = build_arm_model(P)
+    spec = build_runs("ct-feedback", model, ScenarioOptions(rate=1000.0, duration=0.8))[0]
+    spec = replace(spec, controller=make_controller(law, model, **gains),
+                   arm=replace(spec.arm, friction="stiction"))
+    over, params = _arms(3, 5)
+    seeds = [7, 8, 9]
+    got = run_batch(spec, model, params, seeds, record=True)
+    assert_each_arm_is_its_scalar_run(got, spec, model, over, seeds)
+    without = replace(spec, controller=make_controller(law, model, **dict(gains, ki=0.0)))
+    assert np.abs(run_batch(without, model, params, seeds, record=True).q - got.q).max() > 1e-4
+
+
 def test_batch_loop_refuses_what_it_does_not_run():
     from dd2lm_control.experiments import ScenarioOptions, build_runs
     from dd2lm_control.experiments.batch_loop import check_batchable
@@ -142,10 +164,6 @@ def test_batch_loop_refuses_what_it_does_not_run():
         check_batchable(replace(spec, arm=replace(spec.arm, kind="daq")))
     with pytest.raises(ValueError, match="observer_voltage = 'sampled'"):
         check_batchable(replace(spec, observer_voltage="sampled"))
-    from dd2lm_control.controllers import make_controller
-    from dd2lm_control.controllers_batch import batch_law
-    with pytest.raises(ValueError, match=r"ki = \[0.5, 0.5\]; the batch law has no integral action"):
-        batch_law(make_controller("computed_torque", model, ki=0.5))
 
 
 def test_draws_lie_within_their_spread_around_nominal():
