@@ -41,19 +41,6 @@ def _inverse_voltage(controller):
     return inverse_voltage
 
 
-def _friction_volts(controller):
-    """``(v, vd) -> [volts per joint]``: the model-based law's Coulomb compensation
-    (:meth:`dd2lm_control.controllers._ModelBased.friction_volts`) of joint velocities ``v``
-    (arrays of N, or numbers) and desired velocities ``vd`` [rad/s]; None without it."""
-    if not controller.coulomb:
-        return None
-    sm, slope, J = controller.smooth, controller._slope, controller.joints
-
-    def volts(v, vd):
-        return [sm.volts_per_torque[j] * (slope[j] * v[j] + sm.coulomb(j, vd[j])) for j in J]
-    return volts
-
-
 class BatchIntegral:
     """The model-based law's integral action for N arms (:class:`dd2lm_control.controllers._ModelBased`):
     ki·∫e within ±i_max per arm and joint, conditional integration (no integration of an error
@@ -85,7 +72,9 @@ def batch_law(controller):
     model-based law's integral state is the law's own (one law per run)."""
     kp, kv, v_max, J = controller.kp, controller.kv, controller.v_max, controller.joints
     if isinstance(controller, C._ModelBased):
-        inverse, friction = _inverse_voltage(controller), _friction_volts(controller)
+        inverse = _inverse_voltage(controller)
+        # the Coulomb compensation: the scalar law's own, adding to the volts of each joint
+        friction = controller.friction_volts if controller.coulomb else None
         integral = BatchIntegral(controller) if any(controller.ki) else None
     if isinstance(controller, C.ComputedTorque):
         def law(t, q, v, ref):
@@ -96,7 +85,7 @@ def batch_law(controller):
                 a = [a[j] + integral.term(j) for j in J]
             u = list(inverse(q, v, a))
             if friction is not None:
-                u = [x + y for x, y in zip(u, friction(vj, ref.v))]
+                friction(vj, ref.v, u)
             if integral is not None:
                 integral.integrate(t, e, u)
             return np.stack(np.broadcast_arrays(*u), axis=1)
@@ -105,7 +94,7 @@ def batch_law(controller):
             shape = (len(q), len(J))
             base = list(inverse(np.broadcast_to(ref.q, shape), np.broadcast_to(ref.v, shape), ref.a))
             if friction is not None:
-                base = [x + y for x, y in zip(base, friction(ref.v, ref.v))]
+                friction(ref.v, ref.v, base)
             e = [ref.q[j] - q[:, j] for j in J]
             feedback = [kp[j] * e[j] + kv[j] * (ref.v[j] - v[:, j]) for j in J]
             if integral is not None:

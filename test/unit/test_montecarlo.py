@@ -133,7 +133,7 @@ def assert_each_arm_is_its_scalar_run(got, spec, model, overrides, seeds):
 
 
 @pytest.mark.parametrize("law, gains", [("computed_torque", {"ki": 40.0, "i_max": 2.0, "coulomb": True}),
-                                        ("feedforward", {"ki": 8.0, "i_max": 0.5})])
+                                        ("feedforward", {"ki": 8.0, "i_max": 0.5, "coulomb": True})])
 def test_batch_integral_action_equals_the_scalar_laws(law, gains):
     """The model-based laws' integral action (anti-windup clamp, conditional integration) for
     N arms gives each arm's scalar run to 1e-9, and it acts: the runs differ from ki = 0. From
