@@ -66,13 +66,13 @@ def parse_spreads(items, model=None) -> dict[str, float]:
     return out
 
 
-def check_spreads(model, spreads) -> None:
-    """A ValueError naming the first key of ``spreads`` that is not a parameter of ``model``'s
-    arm, and the allowed keys."""
+def check_spreads(model, spreads) -> dict[str, float]:
+    """The nominal value of each key of ``spreads`` on ``model``'s arm; a ValueError naming the
+    first key that is not a parameter of the arm, and the allowed keys."""
     from dd2lm_sim.arm_variant import nominal_values
 
     try:
-        nominal_values(model, spreads)
+        return nominal_values(model, spreads)
     except ValueError as exc:
         raise ValueError(f"--spread: {exc}") from None
 
@@ -80,14 +80,11 @@ def check_spreads(model, spreads) -> None:
 def draw(model, spreads: dict[str, float], samples: int, seed: int) -> list[dict[str, float]]:
     """``samples`` value sets {key: value} for ``model``'s arm, each key uniform in
     nominal·[1 − f, 1 + f]."""
-    from dd2lm_sim.arm_variant import nominal_values
-
     if samples < 1:
         raise ValueError(f"--samples {samples} must be >= 1")
-    check_spreads(model, spreads)
+    values = check_spreads(model, spreads)
     rng = np.random.default_rng(seed)
     keys = list(spreads)
-    values = nominal_values(model, keys)
     nominal = np.array([values[k] for k in keys])
     factors = 1.0 + rng.uniform(-1.0, 1.0, (samples, len(keys))) * np.array([spreads[k] for k in keys])
     return [dict(zip(keys, (nominal * f).tolist())) for f in factors]
@@ -152,11 +149,9 @@ def monte_carlo(scenario: str, model, options, samples: int, seed: int = 0, spre
     metrics = {m: np.concatenate([p[m] for p in parts]) for m in METRICS}
     rows = [{"params": drawn[i], "seed": seeds[i],
              "metrics": {m: metrics[m][i].tolist() for m in METRICS}} for i in range(samples)]
-    from dd2lm_sim.arm_variant import nominal_values
-
     return {"scenario": scenario, "model_file": None if model.model_file is None else str(model.model_file),
             "joints": list(model.joint_names), "spreads": spreads,
-            "nominal": nominal_values(model, spreads), "seed": seed, "samples": rows,
+            "nominal": check_spreads(model, spreads), "seed": seed, "samples": rows,
             "summary": summary(metrics)}
 
 
@@ -173,9 +168,9 @@ def summary(metrics: dict[str, np.ndarray]) -> dict:
     return out
 
 
-def _arm_name(report: dict) -> str:
-    """The arm of a report, for a title: its model file's name, or the DD2lm."""
-    return Path(report["model_file"]).name if report.get("model_file") else "the DD2lm"
+def arm_name(model_file) -> str:
+    """The arm of ``model_file`` for a plot's title: the file's name, or the DD2lm (None)."""
+    return Path(model_file).name if model_file else "the DD2lm"
 
 
 def plot(out_dir: str | Path, report: dict) -> list[Path]:
@@ -196,7 +191,8 @@ def plot(out_dir: str | Path, report: dict) -> list[Path]:
         ax.set_ylabel("samples")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Monte-Carlo: {report['scenario']} on {_arm_name(report)}, {n} arms")
+    arm = arm_name(report.get("model_file"))
+    fig.suptitle(f"Monte-Carlo: {report['scenario']} on {arm}, {n} arms")
     paths = [save(fig, out / "montecarlo_hist.png")]
     keys = list(report["spreads"])
     cols = min(len(keys), PLOT_COLUMNS)
@@ -217,6 +213,6 @@ def plot(out_dir: str | Path, report: dict) -> list[Path]:
     for k in range(len(keys), blocks * cols):          # the last row's empty places
         for j in range(nj):
             axes[(blocks - 1) * nj + j][k % cols].set_visible(False)
-    fig.suptitle(f"Monte-Carlo on {_arm_name(report)}: tracking error against each drawn parameter")
+    fig.suptitle(f"Monte-Carlo on {arm}: tracking error against each drawn parameter")
     paths.append(save(fig, out / "montecarlo_params.png"))
     return paths

@@ -70,6 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from dd2lm_control import montecarlo as M
     from dd2lm_control import robustness as R
     from dd2lm_control.experiments import ScenarioOptions
     from dd2lm_sim.arm_model import build_arm_model
@@ -92,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
     report = {"scenario": args.scenario, "rate_hz": args.rate, "friction": args.friction,
               "model_file": None if model.model_file is None else str(model.model_file), "table": rows}
     if args.out:
-        arm = Path(model.model_file).name if model.model_file else "the DD2lm"
-        report["plots"] = [str(p) for p in R.plot(args.out, nominal, variants, arm=arm)]
+        report["plots"] = [str(p) for p in R.plot(args.out, nominal, variants,
+                                                  arm=M.arm_name(model.model_file))]
         (Path(args.out) / "robustness.json").write_text(json.dumps(report, indent=2))
     if args.json:
         print(json.dumps(report, indent=2))
